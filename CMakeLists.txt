@@ -1,0 +1,91 @@
+cmake_minimum_required(VERSION 3.18)
+# The one place the version number lives: Python reads it through scikit-build-core's regex
+# provider (pyproject.toml), C++ through the generated deltaest/version.hpp.
+project(deltaest VERSION 0.1.0 LANGUAGES CXX)
+
+if(SKBUILD)
+  set(_deltaest_python_default ON)
+else()
+  set(_deltaest_python_default OFF)
+endif()
+option(DELTAEST_BUILD_PYTHON "Build the Python extension module" ${_deltaest_python_default})
+option(DELTAEST_BUILD_TESTS "Build the C++ tests" OFF)
+option(DELTAEST_BUILD_BENCH "Build the Google Benchmark microbenchmarks" OFF)
+option(DELTAEST_BUILD_EXAMPLES "Build the C++ examples" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 NO_MODULE QUIET)
+if(NOT Eigen3_FOUND)
+  message(FATAL_ERROR
+    "deltaest needs Eigen 3.3 or newer, which was not found.\n"
+    "On Debian/Ubuntu install it with:  apt-get install libeigen3-dev\n"
+    "or point CMake at it with -DEigen3_DIR=<prefix>/share/eigen3/cmake")
+endif()
+
+include(GNUInstallDirs)
+
+configure_file(cpp/include/deltaest/version.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/deltaest/version.hpp @ONLY)
+
+# ---- the C++ library ------------------------------------------------------------------------
+file(GLOB DELTAEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+add_library(deltaest STATIC ${DELTAEST_SOURCES})
+add_library(deltaest::deltaest ALIAS deltaest)
+target_compile_features(deltaest PUBLIC cxx_std_17)
+set_target_properties(deltaest PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(deltaest PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(deltaest PUBLIC Eigen3::Eigen)
+# Warnings only for our own build; no ISA flags (-march=...) in the public interface.
+target_compile_options(deltaest PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+
+# ---- the Python extension -------------------------------------------------------------------
+if(DELTAEST_BUILD_PYTHON)
+  find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  file(GLOB DELTAEST_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/bindings/*.cpp)
+  python_add_library(_core MODULE ${DELTAEST_BINDINGS} WITH_SOABI)
+  target_link_libraries(_core PRIVATE deltaest pybind11::headers)
+  target_compile_definitions(_core PRIVATE DELTAEST_VERSION_INFO=${PROJECT_VERSION})
+  install(TARGETS _core DESTINATION deltaest COMPONENT python)
+endif()
+
+# ---- C++ tests, benchmarks, examples --------------------------------------------------------
+if(DELTAEST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(DELTAEST_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(DELTAEST_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# ---- install rules for C++ users (never inside a Python wheel) ------------------------------
+if(NOT SKBUILD)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS deltaest EXPORT deltaestTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY cpp/include/deltaest DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.hpp")
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/deltaest/version.hpp
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/deltaest)
+  install(EXPORT deltaestTargets NAMESPACE deltaest::
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/deltaest)
+  configure_package_config_file(cmake/deltaestConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/deltaestConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/deltaest)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/deltaestConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/deltaestConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/deltaestConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/deltaest)
+endif()

@@ -1,0 +1,69 @@
+// convert.hpp — NumPy ↔ fixed-size Eigen conversion with the checks every binding shares.
+// Wrong shapes and non-finite values raise ValueError naming the argument.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <string>
+
+#include "deltaest/status.hpp"
+#include "deltaest/types.hpp"
+
+namespace deltaest::python {
+
+namespace py = pybind11;
+
+/// Converts an array-like of exactly `Rows` finite numbers into a fixed-size vector.
+template <int Rows>
+Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name) {
+  py::array_t<double, py::array::c_style | py::array::forcecast> arr;
+  try {
+    arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  } catch (const py::error_already_set&) {
+    arr = py::array_t<double, py::array::c_style | py::array::forcecast>();
+  }
+  if (!arr) throw py::value_error(std::string(name) + " must be an array of numbers");
+  if (arr.ndim() != 1 || arr.shape(0) != Rows) {
+    std::string shape = "(";
+    for (py::ssize_t d = 0; d < arr.ndim(); ++d) {
+      shape += std::to_string(arr.shape(d)) + (d + 1 < arr.ndim() ? ", " : "");
+    }
+    shape += arr.ndim() == 1 ? ",)" : ")";
+    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(Rows) +
+                          ",), got " + shape);
+  }
+  Eigen::Matrix<double, Rows, 1> v;
+  for (int i = 0; i < Rows; ++i) v(i) = arr.at(i);
+  if (!v.allFinite()) {
+    throw py::value_error(std::string(name) + " must be finite, got a NaN or inf");
+  }
+  return v;
+}
+
+inline Vec3<double> to_vec3(const py::handle& obj, const char* name) { return to_vector<3>(obj, name); }
+
+/// Raises ValueError with `what` and the status description unless `status` is kOk.
+inline void check(Status status, const std::string& what) {
+  if (status != Status::kOk) throw py::value_error(what + ": " + to_string(status));
+}
+
+/// Copies a fixed-size Eigen matrix or vector into a new float64 NumPy array.
+template <typename Derived>
+py::array_t<double> to_numpy(const Eigen::MatrixBase<Derived>& m) {
+  using Plain = typename Derived::PlainObject;
+  const Plain value = m;
+  if constexpr (Plain::ColsAtCompileTime == 1) {
+    py::array_t<double> out(static_cast<py::ssize_t>(value.rows()));
+    for (Eigen::Index i = 0; i < value.rows(); ++i) out.mutable_at(i) = value(i);
+    return out;
+  } else {
+    py::array_t<double> out({static_cast<py::ssize_t>(value.rows()),
+                             static_cast<py::ssize_t>(value.cols())});
+    for (Eigen::Index i = 0; i < value.rows(); ++i)
+      for (Eigen::Index j = 0; j < value.cols(); ++j) out.mutable_at(i, j) = value(i, j);
+    return out;
+  }
+}
+
+}  // namespace deltaest::python

@@ -1,0 +1,16 @@
+// module.cpp — the deltaest._core extension module: one bind_<area>() per area.
+#include <pybind11/pybind11.h>
+
+#include "deltaest/version.hpp"
+
+namespace py = pybind11;
+
+namespace deltaest::python {
+void bind_model(py::module_& m);
+}  // namespace deltaest::python
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "deltaest C++ core: Delta robot model, disturbance estimators, closed-loop simulator";
+  m.attr("__version__") = DELTAEST_VERSION;
+  deltaest::python::bind_model(m);
+}

@@ -1,0 +1,38 @@
+// friction.hpp — joint friction torque of eq. (36).
+#pragma once
+
+#include <stdexcept>
+
+#include "deltaest/model/params.hpp"
+
+namespace deltaest {
+
+/// τ_F = γ1 (tanh γ2 θ̇ − tanh γ3 θ̇) + γ4 tanh γ5 θ̇ + γ6 θ̇, per joint (eq. 36).
+/// Invariant: the parameters passed validation.
+template <typename Scalar>
+class Friction {
+ public:
+  using Params = FrictionParams<Scalar>;
+
+  /// Throws std::invalid_argument when `params` fail validation.
+  explicit Friction(const Params& params = Params()) : params_(params) {
+    if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
+  }
+
+  const Params& params() const noexcept { return params_; }
+
+  /// Friction torque [N·m] at joint velocity `dtheta` [rad/s]. Real-time safe.
+  Vec3<Scalar> torque(const Vec3<Scalar>& dtheta) const noexcept {
+    const auto& p = params_;
+    return (p.gamma1.array() * ((p.gamma2.array() * dtheta.array()).tanh() -
+                                (p.gamma3.array() * dtheta.array()).tanh()) +
+            p.gamma4.array() * (p.gamma5.array() * dtheta.array()).tanh() +
+            p.gamma6.array() * dtheta.array())
+        .matrix();
+  }
+
+ private:
+  Params params_;
+};
+
+}  // namespace deltaest

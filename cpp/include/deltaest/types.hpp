@@ -1,0 +1,33 @@
+// types.hpp — sizes and fixed-size Eigen aliases used throughout deltaest.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace deltaest {
+
+/// Number of actuated joints of the 3-DoF Delta robot.
+inline constexpr int kJoints = 3;
+/// Measurements of the AKF: joint angles and (pseudo-measured) joint velocities.
+inline constexpr int kMeasurements = 2 * kJoints;
+/// Extended AKF state [θ; θ̇; ζ] (paper eq. 6).
+inline constexpr int kStates = 3 * kJoints;
+
+template <typename Scalar> using Vec3 = Eigen::Matrix<Scalar, kJoints, 1>;
+template <typename Scalar> using Mat3 = Eigen::Matrix<Scalar, kJoints, kJoints>;
+template <typename Scalar> using MeasVec = Eigen::Matrix<Scalar, kMeasurements, 1>;
+template <typename Scalar> using MeasMat = Eigen::Matrix<Scalar, kMeasurements, kMeasurements>;
+template <typename Scalar> using StateVec = Eigen::Matrix<Scalar, kStates, 1>;
+template <typename Scalar> using StateMat = Eigen::Matrix<Scalar, kStates, kStates>;
+template <typename Scalar> using GainMat = Eigen::Matrix<Scalar, kStates, kMeasurements>;
+
+/// Tolerances that depend on the scalar type.
+template <typename Scalar> struct Tolerance;
+template <> struct Tolerance<double> {
+  /// Relative threshold below which a configuration counts as singular (docs/conventions.md).
+  static constexpr double kSingular = 1e-9;
+};
+template <> struct Tolerance<float> {
+  static constexpr float kSingular = 1e-5f;
+};
+
+}  // namespace deltaest

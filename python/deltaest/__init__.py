@@ -1,0 +1,25 @@
+"""deltaest: real-time estimation and compensation of joint disturbances on Delta robots.
+
+The C++ core (``deltaest._core``) holds the robot model, the three estimators of the paper
+"Adaptive Disturbance Estimation and Compensation for Delta Robots" (AKF, LFDM, AMB), the
+PD controller with adaptive compensation gain and the closed-loop simulator. The plain NumPy
+reference implementation it is tested against lives in :mod:`deltaest.reference`.
+"""
+
+from __future__ import annotations
+
+from ._core import (
+    DeltaParams,
+    DeltaRobot,
+    Friction,
+    FrictionParams,
+    __version__,
+)
+
+__all__ = [
+    "DeltaParams",
+    "DeltaRobot",
+    "Friction",
+    "FrictionParams",
+    "__version__",
+]

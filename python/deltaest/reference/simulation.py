@@ -1,0 +1,271 @@
+"""Closed-loop simulation of docs/simulation.md, step for step, written for clarity.
+
+The plant is the full model of eq. (1) with the friction of eq. (36), integrated by classical
+RK4 with the torque held over each sample; AKF, LFDM and AMB observe the same run side by side
+and at most one of them compensates (eqs. 35, 37).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .control import PdController, adaptive_gain
+from .estimators import Akf, AkfDecoupled, Amb, Lfdm
+from .model import (
+    Array,
+    DeltaParams,
+    FrictionParams,
+    _jacobian_dot,
+    as_per_joint,
+    as_vector,
+    forward_dynamics,
+    kinematics,
+    nominal_inertia,
+)
+from .trajectory import Trajectory, make_trajectory
+
+MASK64 = (1 << 64) - 1
+
+
+class SplitMix64:
+    """SplitMix64 generator with uniforms in (0, 1] and Box–Muller normals (docs/simulation.md)."""
+
+    def __init__(self, seed: int) -> None:
+        self.state = int(seed) & MASK64
+        self._spare: float | None = None
+
+    def next_u64(self) -> int:
+        """Next 64-bit output."""
+        self.state = (self.state + 0x9E3779B97F4A7C15) & MASK64
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+        return z ^ (z >> 31)
+
+    def uniform(self) -> float:
+        """u = ((z >> 11) + 1)·2^−53 ∈ (0, 1]."""
+        return ((self.next_u64() >> 11) + 1) * 2.0**-53
+
+    def normal(self) -> float:
+        """Standard normal; Box–Muller pairs r cos 2πu₂ then r sin 2πu₂, r = sqrt(−2 ln u₁)."""
+        if self._spare is not None:
+            n, self._spare = self._spare, None
+            return n
+        u1 = self.uniform()
+        u2 = self.uniform()
+        r = math.sqrt(-2.0 * math.log(u1))
+        self._spare = r * math.sin(2.0 * math.pi * u2)
+        return r * math.cos(2.0 * math.pi * u2)
+
+
+# --------------------------------------------------------------------------------------------
+# Configuration
+# --------------------------------------------------------------------------------------------
+
+COMPENSATE = ("none", "akf", "lfdm", "amb", "true")
+
+_TOP_KEYS = {
+    "duration",
+    "dt",
+    "substeps",
+    "seed",
+    "compensate",
+    "robot",
+    "friction",
+    "controller",
+    "akf",
+    "lfdm",
+    "sensors",
+    "trajectory",
+}
+_CONTROLLER_DEFAULTS: dict[str, Any] = {"kp": 25.0, "kd": 1.0, "n": 100.0, "e_m": 1.0, "k_t": 0.3}
+_SENSOR_DEFAULTS: dict[str, Any] = {
+    "velocity_noise_var": 0.001,
+    "accel_noise_var": 0.001,
+    "encoder_counts": 0,
+    "accel_bias": (0.0, 0.0, 0.0),
+}
+_AKF_KEYS = {"r0", "q0", "p0", "x0", "e_bar0", "omega_bar0", "n_r", "n_q", "adaptive", "decoupled"}
+
+
+def _section(cfg: dict[str, Any], name: str, allowed: set[str]) -> dict[str, Any]:
+    sec = cfg.get(name) or {}
+    if not isinstance(sec, dict):
+        raise TypeError(f"config section {name!r} must be a dict, got {type(sec).__name__}")
+    unknown = set(sec) - allowed
+    if unknown:
+        raise ValueError(f"unknown keys {sorted(unknown)} in config section {name!r}")
+    return dict(sec)
+
+
+def encoder(theta: Array, counts: int) -> Array:
+    """Encoder reading: θ rounded to the nearest multiple of 2π/counts (half away from zero);
+    counts = 0 means exact."""
+    if counts == 0:
+        return theta.copy()
+    q = 2.0 * math.pi / counts
+    x = theta / q
+    return q * np.sign(x) * np.floor(np.abs(x) + 0.5)
+
+
+def rk4_step(
+    params: DeltaParams, friction: FrictionParams, theta: Array, dtheta: Array, tau: Array, h: float
+) -> tuple[Array, Array]:
+    """One classical RK4 step of length h on (θ, θ̇) with the torque held."""
+
+    def f(th: Array, w: Array) -> Array:
+        return forward_dynamics(params, th, w, tau, friction)
+
+    k1_t, k1_w = dtheta, f(theta, dtheta)
+    k2_t, k2_w = dtheta + 0.5 * h * k1_w, f(theta + 0.5 * h * k1_t, dtheta + 0.5 * h * k1_w)
+    k3_t, k3_w = dtheta + 0.5 * h * k2_w, f(theta + 0.5 * h * k2_t, dtheta + 0.5 * h * k2_w)
+    k4_t, k4_w = dtheta + h * k3_w, f(theta + h * k3_t, dtheta + h * k3_w)
+    theta_new = theta + (h / 6.0) * (k1_t + 2.0 * k2_t + 2.0 * k3_t + k4_t)
+    dtheta_new = dtheta + (h / 6.0) * (k1_w + 2.0 * k2_w + 2.0 * k3_w + k4_w)
+    return theta_new, dtheta_new
+
+
+# --------------------------------------------------------------------------------------------
+# The loop
+# --------------------------------------------------------------------------------------------
+
+RESULT_KEYS = (
+    "t",
+    "theta",
+    "theta_d",
+    "dtheta",
+    "tau",
+    "zeta",
+    "zeta_hat_akf",
+    "zeta_hat_lfdm",
+    "zeta_hat_amb",
+    "lam",
+    "p",
+    "p_d",
+)
+
+
+def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
+    """Run the closed loop of docs/simulation.md and return the record.
+
+    ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (20), seed (1),
+    compensate ("none" | "akf" | "lfdm" | "amb" | "true"), robot ({DeltaParams fields}),
+    friction ({FrictionParams fields}), controller ({kp, kd, n, e_m, k_t}),
+    akf ({Akf arguments except dt/inertia, plus decoupled=False}), lfdm ({sigma}),
+    sensors ({velocity_noise_var=0.001, accel_noise_var=0.001, encoder_counts=0,
+    accel_bias=[0, 0, 0]}), trajectory ({kind="paper", ...} see ``make_trajectory``).
+
+    Returns float64 arrays: ``t`` (n) and, each (n, 3), ``theta`` (true θ), ``theta_d``,
+    ``dtheta`` (true θ̇), ``tau`` (torque applied from t_k on), ``zeta`` (true ζ, eq. 2),
+    ``zeta_hat_akf``, ``zeta_hat_lfdm``, ``zeta_hat_amb``, ``lam`` (eq. 35), ``p`` (FK(θ)),
+    ``p_d``; n = round(duration/dt), t_k = k·dt.
+    """
+    cfg = dict(cfg or {})
+    unknown = set(cfg) - _TOP_KEYS
+    if unknown:
+        raise ValueError(f"unknown config keys {sorted(unknown)}")
+    duration = float(cfg.get("duration", 10.0))
+    dt = float(cfg.get("dt", 1e-3))
+    substeps = int(cfg.get("substeps", 20))
+    seed = int(cfg.get("seed", 1))
+    compensate = cfg.get("compensate", "none")
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ValueError(f"duration must be finite and positive, got {duration!r}")
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt must be finite and positive, got {dt!r}")
+    if substeps < 1:
+        raise ValueError(f"substeps must be at least 1, got {substeps}")
+    if compensate not in COMPENSATE:
+        raise ValueError(f"compensate must be one of {COMPENSATE}, got {compensate!r}")
+
+    params = DeltaParams(**_section(cfg, "robot", set(DeltaParams.__dataclass_fields__)))
+    friction = FrictionParams(**_section(cfg, "friction", set(FrictionParams.__dataclass_fields__)))
+    ctrl = {**_CONTROLLER_DEFAULTS, **_section(cfg, "controller", set(_CONTROLLER_DEFAULTS))}
+    sens = {**_SENSOR_DEFAULTS, **_section(cfg, "sensors", set(_SENSOR_DEFAULTS))}
+    akf_cfg = _section(cfg, "akf", _AKF_KEYS)
+    lfdm_cfg = _section(cfg, "lfdm", {"sigma"})
+    traj_cfg = cfg.get("trajectory") or {}
+    if not isinstance(traj_cfg, dict):
+        raise TypeError("config section 'trajectory' must be a dict")
+
+    inertia = nominal_inertia(params)
+    traj: Trajectory = make_trajectory(params, traj_cfg)
+    pd = PdController(ctrl["kp"], ctrl["kd"], ctrl["n"], dt)
+    e_m = as_per_joint(ctrl["e_m"], "e_m", positive=True)
+    k_t = as_per_joint(ctrl["k_t"], "k_t", positive=True)
+    decoupled = bool(akf_cfg.pop("decoupled", False))
+    akf = (AkfDecoupled if decoupled else Akf)(dt=dt, inertia=inertia, **akf_cfg)
+    lfdm = Lfdm(dt=dt, inertia=inertia, **lfdm_cfg)
+    amb = Amb(params)
+    sigma_v = math.sqrt(float(sens["velocity_noise_var"]))
+    sigma_a = math.sqrt(float(sens["accel_noise_var"]))
+    counts = int(sens["encoder_counts"])
+    if counts < 0:
+        raise ValueError(f"encoder_counts must be >= 0, got {counts}")
+    bias = as_vector(sens["accel_bias"], 3, "accel_bias")
+    rng = SplitMix64(seed)
+
+    n = round(duration / dt)
+    h = dt / substeps
+    rec = {key: np.zeros((n, 3)) for key in RESULT_KEYS if key != "t"}
+    rec["t"] = np.arange(n) * dt
+
+    theta = traj.initial_theta()
+    dtheta = np.zeros(3)  # the robot starts at rest
+    tau_prev = np.zeros(3)
+    theta_m_prev = encoder(theta, counts)
+
+    for k in range(n):
+        t_k = k * dt
+        if k > 0:  # plant over [t_{k−1}, t_k], τ_prev held (zero-order hold)
+            for _ in range(substeps):
+                theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_prev, h)
+        ddtheta = forward_dynamics(params, theta, dtheta, tau_prev, friction)
+        zeta = tau_prev - inertia * ddtheta  # true ζ, eq. (2)
+
+        noise = np.array([rng.normal() for _ in range(6)])
+        theta_m = encoder(theta, counts)
+        dtheta_m = (theta_m - theta_m_prev) / dt + sigma_v * noise[:3]
+        kin = kinematics(params, theta)
+        accel_m = (
+            kin.jac @ ddtheta + _jacobian_dot(kin, dtheta) @ dtheta + bias + sigma_a * noise[3:]
+        )
+
+        z_akf = akf.step(np.concatenate([theta_m, dtheta_m]), tau_prev)
+        z_lfdm = lfdm.step(dtheta_m, tau_prev)
+        z_amb = amb.step(theta_m, dtheta_m, accel_m, tau_prev)
+
+        theta_d, _, _ = traj(t_k)
+        e = theta_d - theta_m
+        lam = adaptive_gain(e, e_m, k_t)
+        comp = {"none": np.zeros(3), "akf": z_akf, "lfdm": z_lfdm, "amb": z_amb, "true": zeta}
+        tau = pd.step(e) + lam * comp[compensate]
+
+        rec["theta"][k] = theta
+        rec["theta_d"][k] = theta_d
+        rec["dtheta"][k] = dtheta
+        rec["tau"][k] = tau
+        rec["zeta"][k] = zeta
+        rec["zeta_hat_akf"][k] = z_akf
+        rec["zeta_hat_lfdm"][k] = z_lfdm
+        rec["zeta_hat_amb"][k] = z_amb
+        rec["lam"][k] = lam
+        rec["p"][k] = kin.p
+        rec["p_d"][k] = traj.task(t_k)[0]
+        tau_prev = tau
+        theta_m_prev = theta_m
+    return rec
+
+
+def mse(result: dict[str, Array], name: str) -> Array:
+    """MSE(j) = (1/n) Σ_i (ζ_i(j) − ζ̂_i(j))² per joint over all samples (eq. 38).
+
+    ``name`` is "akf", "lfdm" or "amb" (or a full key such as "zeta_hat_akf").
+    """
+    key = name if name.startswith("zeta_hat_") else f"zeta_hat_{name}"
+    if key not in result:
+        raise ValueError(f"no estimate {key!r} in the result")
+    return np.mean((result["zeta"] - result[key]) ** 2, axis=0)

@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# Sets up a fresh machine and runs the main job.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+python3 examples/model_demo.py

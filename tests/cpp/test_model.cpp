@@ -1,0 +1,185 @@
+// test_model.cpp — facts about the robot model that need no reference implementation, for double
+// and float: kinematic round trips, finite-difference derivatives, M symmetric positive definite,
+// the gravity balance, and the statuses of bad inputs.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <random>
+
+#include "deltaest/model/delta_robot.hpp"
+
+namespace deltaest {
+namespace {
+
+template <typename Scalar>
+class ModelTest : public ::testing::Test {
+ protected:
+  using V3 = Vec3<Scalar>;
+  using M3 = Mat3<Scalar>;
+  DeltaRobot<Scalar> robot;
+  std::mt19937 rng{12345};
+
+  /// A random reachable pose in the working space |p_xy| ≤ 0.15 m, −0.5 ≤ p_z ≤ −0.3 m.
+  V3 random_pose() {
+    std::uniform_real_distribution<double> uxy(-0.15, 0.15), uz(-0.5, -0.3);
+    for (;;) {
+      const V3 p(Scalar(uxy(rng)), Scalar(uxy(rng)), Scalar(uz(rng)));
+      V3 theta;
+      if (p.template head<2>().norm() <= Scalar(0.15) && robot.ik(p, theta) == Status::kOk) return p;
+    }
+  }
+  // Tolerances: double keeps ~1e-12 on round trips; float has 24-bit mantissas, and the
+  // kinematics chains ~10 operations on O(0.1–1) values, so 1e-4 rad / 1e-5 m.
+  static constexpr Scalar kRoundTrip = std::is_same_v<Scalar, double> ? Scalar(1e-12) : Scalar(2e-4);
+  static constexpr Scalar kFd = std::is_same_v<Scalar, double> ? Scalar(1e-7) : Scalar(5e-2);
+  static constexpr Scalar kFdStep = std::is_same_v<Scalar, double> ? Scalar(1e-6) : Scalar(1e-2);
+};
+
+using Scalars = ::testing::Types<double, float>;
+TYPED_TEST_SUITE(ModelTest, Scalars);
+
+TYPED_TEST(ModelTest, FkOfIkIsIdentity) {
+  using V3 = Vec3<TypeParam>;
+  for (int n = 0; n < 300; ++n) {
+    const V3 p = this->random_pose();
+    V3 theta, back;
+    ASSERT_EQ(this->robot.ik(p, theta), Status::kOk);
+    ASSERT_EQ(this->robot.fk(theta, back), Status::kOk);
+    EXPECT_LT((back - p).norm(), this->kRoundTrip) << p.transpose();
+    ASSERT_EQ(this->robot.ik(back, theta), Status::kOk);
+    V3 theta2;
+    ASSERT_EQ(this->robot.ik(p, theta2), Status::kOk);
+    EXPECT_LT((theta - theta2).norm(), this->kRoundTrip * 10);
+  }
+}
+
+TYPED_TEST(ModelTest, ConstraintsHoldAtFk) {
+  using V3 = Vec3<TypeParam>;
+  const auto& q = this->robot.params();
+  for (int n = 0; n < 100; ++n) {
+    V3 theta;
+    ASSERT_EQ(this->robot.ik(this->random_pose(), theta), Status::kOk);
+    V3 p;
+    ASSERT_EQ(this->robot.fk(theta, p), Status::kOk);
+    for (int i = 0; i < kJoints; ++i) {
+      const V3 u = this->robot.chain_axis(i);
+      const V3 elbow = q.f * u + q.la * (std::cos(theta(i)) * u - std::sin(theta(i)) * V3::UnitZ());
+      EXPECT_NEAR((elbow - (p + q.r * u)).norm(), q.lb, this->kRoundTrip * 10);
+    }
+    EXPECT_LT(p.z(), TypeParam(0));
+  }
+}
+
+TYPED_TEST(ModelTest, JacobianMatchesCentralDifferences) {
+  using V3 = Vec3<TypeParam>;
+  using M3 = Mat3<TypeParam>;
+  const TypeParam h = this->kFdStep;
+  for (int n = 0; n < 50; ++n) {
+    V3 theta;
+    ASSERT_EQ(this->robot.ik(this->random_pose(), theta), Status::kOk);
+    M3 J, fd;
+    ASSERT_EQ(this->robot.jacobian(theta, J), Status::kOk);
+    for (int j = 0; j < kJoints; ++j) {
+      V3 pp, pm;
+      ASSERT_EQ(this->robot.fk(theta + h * V3::Unit(j), pp), Status::kOk);
+      ASSERT_EQ(this->robot.fk(theta - h * V3::Unit(j), pm), Status::kOk);
+      fd.col(j) = (pp - pm) / (2 * h);
+    }
+    EXPECT_LT((J - fd).norm(), this->kFd * J.norm());
+  }
+}
+
+TYPED_TEST(ModelTest, JacobianDotMatchesDifferencesAlongAMotion) {
+  using V3 = Vec3<TypeParam>;
+  using M3 = Mat3<TypeParam>;
+  const TypeParam h = this->kFdStep;
+  std::uniform_real_distribution<double> uv(-2.0, 2.0);
+  for (int n = 0; n < 50; ++n) {
+    V3 theta;
+    ASSERT_EQ(this->robot.ik(this->random_pose(), theta), Status::kOk);
+    const V3 dtheta(TypeParam(uv(this->rng)), TypeParam(uv(this->rng)), TypeParam(uv(this->rng)));
+    M3 Jd, Jp, Jm;
+    ASSERT_EQ(this->robot.jacobian_dot(theta, dtheta, Jd), Status::kOk);
+    ASSERT_EQ(this->robot.jacobian(theta + h * dtheta, Jp), Status::kOk);
+    ASSERT_EQ(this->robot.jacobian(theta - h * dtheta, Jm), Status::kOk);
+    const M3 fd = (Jp - Jm) / (2 * h);
+    EXPECT_LT((Jd - fd).norm(), this->kFd * (Jd.norm() + TypeParam(1e-3)));
+  }
+}
+
+TYPED_TEST(ModelTest, MassMatrixIsSymmetricPositiveDefinite) {
+  using V3 = Vec3<TypeParam>;
+  using M3 = Mat3<TypeParam>;
+  for (int n = 0; n < 100; ++n) {
+    V3 theta;
+    ASSERT_EQ(this->robot.ik(this->random_pose(), theta), Status::kOk);
+    M3 M;
+    ASSERT_EQ(this->robot.mass_matrix(theta, M), Status::kOk);
+    EXPECT_LT((M - M.transpose()).norm(), std::numeric_limits<TypeParam>::epsilon() * M.norm());
+    const Eigen::SelfAdjointEigenSolver<M3> eig(M);
+    // M ≥ Ī I₃ because (m_p + m_b) JᵀJ is positive semidefinite.
+    EXPECT_GE(eig.eigenvalues().minCoeff(),
+              this->robot.nominal_inertia() * (1 - 100 * std::numeric_limits<TypeParam>::epsilon()));
+  }
+}
+
+TYPED_TEST(ModelTest, GravityTorqueHoldsTheRobotAtRest) {
+  using V3 = Vec3<TypeParam>;
+  for (int n = 0; n < 100; ++n) {
+    V3 theta, G, dd;
+    ASSERT_EQ(this->robot.ik(this->random_pose(), theta), Status::kOk);
+    ASSERT_EQ(this->robot.gravity(theta, G), Status::kOk);
+    ASSERT_EQ(this->robot.forward_dynamics(theta, V3::Zero(), G, dd), Status::kOk);
+    EXPECT_LT(dd.norm(), this->kRoundTrip * 1e3);
+    // Without the holding torque the robot falls: the model is not trivially zero.
+    ASSERT_EQ(this->robot.forward_dynamics(theta, V3::Zero(), V3::Zero(), dd), Status::kOk);
+    EXPECT_GT(dd.norm(), TypeParam(1));
+  }
+}
+
+TYPED_TEST(ModelTest, BadInputsReturnStatusAndLeaveOutputs) {
+  using V3 = Vec3<TypeParam>;
+  using M3 = Mat3<TypeParam>;
+  const TypeParam nan = std::numeric_limits<TypeParam>::quiet_NaN();
+  V3 out = V3::Constant(TypeParam(7));
+  EXPECT_EQ(this->robot.ik(V3(0, 0, TypeParam(0.1)), out), Status::kUnreachable);
+  EXPECT_EQ(this->robot.ik(V3(TypeParam(0.5), 0, TypeParam(-0.3)), out), Status::kUnreachable);
+  EXPECT_EQ(this->robot.ik(V3(0, nan, TypeParam(-0.4)), out), Status::kNonFiniteInput);
+  EXPECT_EQ(this->robot.fk(V3(0, nan, 0), out), Status::kNonFiniteInput);
+  EXPECT_EQ(out, V3::Constant(TypeParam(7)));
+  // Sphere centres nearly collinear: the three forearms cannot meet in one point.
+  EXPECT_EQ(this->robot.fk(V3(0, 0, TypeParam(3.0)), out), Status::kUnreachable);
+  // They meet, but only above the base: not the working branch.
+  EXPECT_EQ(this->robot.fk(V3(0, 0, TypeParam(2.8)), out), Status::kUnreachable);
+  EXPECT_EQ(out, V3::Constant(TypeParam(7)));
+  // Serial singularity: on the workspace boundary arm and forearm are aligned. Find the edge
+  // along x by bisection between a reachable and an unreachable pose.
+  TypeParam lo = 0, hi = TypeParam(0.5);
+  V3 theta;
+  for (int k = 0; k < 200; ++k) {
+    const TypeParam mid = (lo + hi) / 2;
+    (this->robot.ik(V3(mid, 0, TypeParam(-0.4)), theta) == Status::kOk ? lo : hi) = mid;
+  }
+  ASSERT_EQ(this->robot.ik(V3(lo, 0, TypeParam(-0.4)), theta), Status::kOk);
+  M3 J = M3::Constant(TypeParam(3));
+  EXPECT_EQ(this->robot.jacobian(theta, J), Status::kSingular);
+  EXPECT_EQ(J, M3::Constant(TypeParam(3)));
+}
+
+TEST(ModelParams, ValidationNamesTheBadValue) {
+  DeltaParams<double> p;
+  EXPECT_TRUE(p.validate().empty());
+  p.lb = -1;
+  EXPECT_NE(p.validate().find("'lb'"), std::string::npos);
+  EXPECT_THROW(DeltaRobot<double>{p}, std::invalid_argument);
+  DeltaParams<double> q;
+  q.r = 0.2;
+  EXPECT_NE(q.validate().find("f"), std::string::npos);
+  FrictionParams<double> f;
+  f.gamma5(1) = -2;
+  EXPECT_NE(f.validate().find("gamma5"), std::string::npos);
+  EXPECT_THROW(Friction<double>{f}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace deltaest
