@@ -7,10 +7,14 @@ namespace py = pybind11;
 
 namespace deltaest::python {
 void bind_model(py::module_& m);
+void bind_estimation(py::module_& m);
+void bind_simulation(py::module_& m);
 }  // namespace deltaest::python
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "deltaest C++ core: Delta robot model, disturbance estimators, closed-loop simulator";
   m.attr("__version__") = DELTAEST_VERSION;
   deltaest::python::bind_model(m);
+  deltaest::python::bind_estimation(m);
+  deltaest::python::bind_simulation(m);
 }

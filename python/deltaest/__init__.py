@@ -9,17 +9,36 @@ reference implementation it is tested against lives in :mod:`deltaest.reference`
 from __future__ import annotations
 
 from ._core import (
+    Akf,
+    AkfConfig,
+    AkfDecoupled,
+    Amb,
     DeltaParams,
     DeltaRobot,
     Friction,
     FrictionParams,
+    Lfdm,
+    PdController,
     __version__,
+    adaptive_gain,
 )
+from .scenario import Scenario
+from .simulation import SimulationResult, simulate
 
 __all__ = [
+    "Akf",
+    "AkfConfig",
+    "AkfDecoupled",
+    "Amb",
     "DeltaParams",
     "DeltaRobot",
     "Friction",
     "FrictionParams",
+    "Lfdm",
+    "PdController",
+    "Scenario",
+    "SimulationResult",
     "__version__",
+    "adaptive_gain",
+    "simulate",
 ]

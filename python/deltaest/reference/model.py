@@ -378,7 +378,10 @@ def forward_dynamics(
     tau = as_vector(tau, 3, "tau")
     tau_f = np.zeros(3) if friction is None else friction_torque(friction, dtheta)
     rhs = tau - _coriolis(params, kin, dtheta) @ dtheta - _gravity(params, kin) - tau_f
-    return cholesky_solve(_mass_matrix(params, kin), rhs)
+    ddtheta = cholesky_solve(_mass_matrix(params, kin), rhs)
+    if not np.all(np.isfinite(ddtheta)):
+        raise ValueError(f"forward_dynamics: non-finite acceleration at theta={kin.theta.tolist()}")
+    return ddtheta
 
 
 def energy(params: DeltaParams, theta: ArrayLike, dtheta: ArrayLike) -> float:

@@ -151,7 +151,7 @@ RESULT_KEYS = (
 def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     """Run the closed loop of docs/simulation.md and return the record.
 
-    ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (20), seed (1),
+    ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (100), seed (1),
     compensate ("none" | "akf" | "lfdm" | "amb" | "true"), robot ({DeltaParams fields}),
     friction ({FrictionParams fields}), controller ({kp, kd, n, e_m, k_t}),
     akf ({Akf arguments except dt/inertia, plus decoupled=False}), lfdm ({sigma}),
@@ -169,7 +169,7 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         raise ValueError(f"unknown config keys {sorted(unknown)}")
     duration = float(cfg.get("duration", 10.0))
     dt = float(cfg.get("dt", 1e-3))
-    substeps = int(cfg.get("substeps", 20))
+    substeps = int(cfg.get("substeps", 100))
     seed = int(cfg.get("seed", 1))
     compensate = cfg.get("compensate", "none")
     if not (math.isfinite(duration) and duration > 0.0):

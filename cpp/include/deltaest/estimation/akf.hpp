@@ -7,7 +7,6 @@
 // the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -18,6 +17,67 @@
 #include "deltaest/types.hpp"
 
 namespace deltaest {
+
+namespace detail {
+
+/// True when every coefficient of every argument is finite. Branch-free and vectorisable:
+/// x − x is exactly 0 for finite x and NaN for ±inf or NaN, so the sum is 0 iff all are finite.
+template <typename... Derived>
+bool all_finite(const Eigen::DenseBase<Derived>&... m) noexcept {
+  const auto probe = (... + (m.derived() - m.derived()).sum());
+  return probe == decltype(probe)(0);
+}
+
+/// Cholesky factorisation S = L Lᵀ in place (lower triangle of `a` becomes L; the strict upper
+/// triangle is not read), for the small fixed sizes of the filters. Returns false, with `a` then
+/// unspecified, when a pivot is not positive or not finite. `inv_diag` receives 1/L_ii.
+/// Real-time safe: no allocation, no exceptions, bounded time.
+template <typename Scalar, int N>
+bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
+                       Eigen::Matrix<Scalar, N, 1>& inv_diag) noexcept {
+  for (int j = 0; j < N; ++j) {
+    Scalar d = a(j, j);
+    for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    if (!(d > Scalar(0)) || !std::isfinite(d)) return false;
+    const Scalar l = std::sqrt(d);
+    a(j, j) = l;
+    inv_diag(j) = Scalar(1) / l;
+    for (int i = j + 1; i < N; ++i) {
+      Scalar s = a(i, j);
+      for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
+      a(i, j) = s * inv_diag(j);
+    }
+  }
+  return true;
+}
+
+/// Forward substitution b ← L⁻¹ b for L from cholesky_in_place.
+/// Real-time safe: no allocation, no exceptions, bounded time.
+template <typename Scalar, int N>
+void forward_substitute(const Eigen::Matrix<Scalar, N, N>& l,
+                        const Eigen::Matrix<Scalar, N, 1>& inv_diag,
+                        Eigen::Matrix<Scalar, N, 1>& b) noexcept {
+  for (int i = 0; i < N; ++i) {
+    Scalar s = b(i);
+    for (int k = 0; k < i; ++k) s -= l(i, k) * b(k);
+    b(i) = s * inv_diag(i);
+  }
+}
+
+/// B ← B L⁻ᵀ (the transpose of L⁻¹ Bᵀ) for L from cholesky_in_place, column by column so that
+/// each update runs over a contiguous column of B.
+/// Real-time safe: no allocation, no exceptions, bounded time.
+template <typename Scalar, int R, int N>
+void solve_right_lower_transpose(const Eigen::Matrix<Scalar, N, N>& l,
+                                 const Eigen::Matrix<Scalar, N, 1>& inv_diag,
+                                 Eigen::Matrix<Scalar, R, N>& b) noexcept {
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < i; ++k) b.col(i) -= l(i, k) * b.col(k);
+    b.col(i) *= inv_diag(i);
+  }
+}
+
+}  // namespace detail
 
 /// Tuning and initial values of the AKF. Defaults: paper Table 4, T = 1 ms, Ī of Table 2.
 /// Layouts follow the state x = [θ1..3, θ̇1..3, ζ1..3] and the measurement z = [θ1..3, θ̇1..3].
@@ -74,6 +134,32 @@ struct AkfConfig {
   }
 };
 
+namespace detail {
+
+/// Constants of the AKF equations derived once from a validated AkfConfig. Divisions by N_R,
+/// N_R − 1, N_Q, N_Q − 1 become multiplications by these reciprocals (a rounding-level change).
+template <typename Scalar>
+struct AkfCoefficients {
+  explicit AkfCoefficients(const AkfConfig<Scalar>& c)
+      : t(c.dt),
+        b(c.dt / c.inertia),
+        neg_b(-(c.dt / c.inertia)),
+        alpha1((c.n_r - 1) / c.n_r),
+        alpha2((c.n_q - 1) / c.n_q),
+        inv_nr(Scalar(1) / c.n_r),
+        inv_nr1(Scalar(1) / (c.n_r - 1)),
+        inv_nq(Scalar(1) / c.n_q),
+        inv_nq1(Scalar(1) / (c.n_q - 1)) {}
+  Scalar t;                ///< T [s]
+  Scalar b;                ///< T/Ī, the input entry of B_d (eq. 8)
+  Scalar neg_b;            ///< −T/Ī, the ζ → θ̇ entry of A_d (eq. 8)
+  Scalar alpha1, alpha2;   ///< eq. 12
+  Scalar inv_nr, inv_nr1;  ///< 1/N_R, 1/(N_R − 1)
+  Scalar inv_nq, inv_nq1;  ///< 1/N_Q, 1/(N_Q − 1)
+};
+
+}  // namespace detail
+
 /// The AKF of eqs. (8)–(25), H = [I₆ 0]. Measurements z = [θ; θ̇] in [rad, rad/s], input u = τ
 /// in [N·m]; the estimate is ζ̂ = x̂[6:9] in [N·m].
 ///
@@ -90,19 +176,14 @@ class Akf {
   using V3 = Vec3<Scalar>;
 
   /// Throws std::invalid_argument naming the bad field when `config` fails validation.
-  explicit Akf(const Config& config = Config()) : config_(config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
-    t_ = config.dt;
-    b_ = config.dt / config.inertia;
-    c_ = -b_;
-    alpha1_ = (config.n_r - 1) / config.n_r;
-    alpha2_ = (config.n_q - 1) / config.n_q;
+  explicit Akf(const Config& config = Config())
+      : config_(validated(config)), k_(config_) {
     reset();
   }
 
   /// One sample: prediction (eqs. 9–10), innovation (11), R update (12–15, if adaptive), gain
   /// (16), correction (17–18), Q update (19–22, if adaptive) and |diag| (23, 25).
-  /// `z` = [θ; θ̇] measured at t_k [rad, rad/s]; `u` = τ held over [t_{k−1}, t_k] [N·m].
+  /// `z` = [θ; θ̇] measured at t_k [rad, rad/s]; `u` = τ held over [k_.t{k−1}, t_k] [N·m].
   /// Returns kNonFiniteInput for NaN/inf inputs, kNumericalFailure when S is not positive
   /// definite or a result is not finite; the state is then unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
@@ -136,24 +217,28 @@ class Akf {
   void propagate_covariance(StateMat<Scalar>& Pm) const noexcept {
     constexpr int n = kJoints;
     Pm = P_;
-    Pm.template middleRows<n>(0) += t_ * Pm.template middleRows<n>(n);
-    Pm.template middleRows<n>(n) += c_ * Pm.template middleRows<n>(2 * n);
-    Pm.template middleCols<n>(0) += t_ * Pm.template middleCols<n>(n);
-    Pm.template middleCols<n>(n) += c_ * Pm.template middleCols<n>(2 * n);
+    Pm.template middleRows<n>(0) += k_.t * Pm.template middleRows<n>(n);
+    Pm.template middleRows<n>(n) += k_.neg_b * Pm.template middleRows<n>(2 * n);
+    Pm.template middleCols<n>(0) += k_.t * Pm.template middleCols<n>(n);
+    Pm.template middleCols<n>(n) += k_.neg_b * Pm.template middleCols<n>(2 * n);
     Pm.diagonal() += q_;
   }
   /// A_d x + B_d u (eq. 9).
   void propagate_state(const V3& u, StateVec<Scalar>& xm) const noexcept {
     constexpr int n = kJoints;
-    xm.template segment<n>(0) = x_.template segment<n>(0) + t_ * x_.template segment<n>(n);
+    xm.template segment<n>(0) = x_.template segment<n>(0) + k_.t * x_.template segment<n>(n);
     xm.template segment<n>(n) =
-        (x_.template segment<n>(n) + c_ * x_.template segment<n>(2 * n)) + b_ * u;
+        (x_.template segment<n>(n) + k_.neg_b * x_.template segment<n>(2 * n)) + k_.b * u;
     xm.template segment<n>(2 * n) = x_.template segment<n>(2 * n);
   }
 
+  static const Config& validated(const Config& config) {
+    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
+    return config;
+  }
+
   Config config_;
-  Scalar t_{}, b_{}, c_{};        // T, T/Ī, −T/Ī
-  Scalar alpha1_{}, alpha2_{};    // eq. 12
+  detail::AkfCoefficients<Scalar> k_;
   StateVec<Scalar> x_;
   StateMat<Scalar> P_;
   StateVec<Scalar> q_;
@@ -170,7 +255,7 @@ Status Akf<Scalar>::predict(const V3& u) noexcept {
   StateMat<Scalar> Pm;
   propagate_covariance(Pm);
   const StateMat<Scalar> Ps = (Pm + Pm.transpose()) / Scalar(2);
-  if (!xm.allFinite() || !Ps.allFinite()) return Status::kNumericalFailure;
+  if (!detail::all_finite(xm, Ps)) return Status::kNumericalFailure;
   x_ = xm;
   P_ = Ps;
   return Status::kOk;
@@ -180,7 +265,6 @@ template <typename Scalar>
 Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   constexpr int n = kJoints, m = kMeasurements;
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
-  const Scalar n_r = config_.n_r, n_q = config_.n_q;
 
   // Prediction, eqs. 9–10.
   StateVec<Scalar> xm;
@@ -193,24 +277,28 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   MeasVec<Scalar> e_bar = e_bar_;
   MeasMat<Scalar> R;
   if (config_.adaptive) {
-    e_bar = alpha1_ * e_bar_ + e / n_r;
+    e_bar = k_.alpha1 * e_bar_ + e * k_.inv_nr;
     const MeasVec<Scalar> d = e - e_bar;
-    R.noalias() = (d * d.transpose()) / (n_r - 1);
-    R.diagonal() += alpha1_ * r_;
-    R -= Pm.template topLeftCorner<m, m>() / n_r;
+    R.noalias() = (d * d.transpose()) * k_.inv_nr1;
+    R.diagonal() += k_.alpha1 * r_;
+    R -= Pm.template topLeftCorner<m, m>() * k_.inv_nr;
   } else {
     R = r_.asDiagonal();
   }
 
-  // Gain, eq. 16: K = P⁻Hᵀ S⁻¹, i.e. S Kᵀ = H P⁻ᵀ, with P⁻Hᵀ the left m columns of P⁻.
-  const MeasMat<Scalar> S = Pm.template topLeftCorner<m, m>() + R;
-  const Eigen::LLT<MeasMat<Scalar>> llt(S);
-  if (llt.info() != Eigen::Success) return Status::kNumericalFailure;
-  const Eigen::Matrix<Scalar, m, kStates> Kt = llt.solve(Pm.template leftCols<m>().transpose());
-
-  // Correction, eqs. 17–18: P = P⁻ − K (H P⁻), H P⁻ the top m rows of P⁻; then symmetrised.
-  const StateVec<Scalar> x_new = xm + Kt.transpose() * e;
-  const StateMat<Scalar> Pu = Pm - Kt.transpose().lazyProduct(Pm.template topRows<m>());
+  // Gain and correction, eqs. 16–18, without forming K: with S = L Lᵀ (Cholesky) and
+  // Wᵀ = P⁻Hᵀ L⁻ᵀ (P⁻Hᵀ = the left m columns of P⁻), K = Wᵀ L⁻¹, so
+  //   x = x⁻ + K e = x⁻ + Wᵀ (L⁻¹ e),   P = (I − K H) P⁻ = P⁻ − Wᵀ W,
+  // then symmetrised.
+  MeasMat<Scalar> L = Pm.template topLeftCorner<m, m>() + R;  // S, factorised in place
+  MeasVec<Scalar> inv_diag;
+  if (!detail::cholesky_in_place(L, inv_diag)) return Status::kNumericalFailure;
+  GainMat<Scalar> Wt = Pm.template leftCols<m>();
+  detail::solve_right_lower_transpose(L, inv_diag, Wt);
+  MeasVec<Scalar> v = e;
+  detail::forward_substitute(L, inv_diag, v);
+  const StateVec<Scalar> x_new = xm + Wt * v;
+  const StateMat<Scalar> Pu = Pm - Wt.lazyProduct(Wt.transpose());
   const StateMat<Scalar> P_new = (Pu + Pu.transpose()) / Scalar(2);
 
   // Q update, eqs. 19–23, diagonal only. With A_d = I + E:
@@ -220,20 +308,19 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   MeasVec<Scalar> r_new = r_;
   if (config_.adaptive) {
     const StateVec<Scalar> w = x_new - xm;
-    omega_bar = alpha2_ * omega_bar_ + w / n_q;
+    omega_bar = k_.alpha2 * omega_bar_ + w * k_.inv_nq;
     const StateVec<Scalar> dw = w - omega_bar;
     StateVec<Scalar> dP;
     for (int j = 0; j < n; ++j) {
-      dP(j) = -(t_ * (2 * P_new(j, n + j) + t_ * P_new(n + j, n + j)));
-      dP(n + j) = -(c_ * (2 * P_new(n + j, 2 * n + j) + c_ * P_new(2 * n + j, 2 * n + j)));
+      dP(j) = -(k_.t * (2 * P_new(j, n + j) + k_.t * P_new(n + j, n + j)));
+      dP(n + j) = -(k_.neg_b * (2 * P_new(n + j, 2 * n + j) + k_.neg_b * P_new(2 * n + j, 2 * n + j)));
       dP(2 * n + j) = Scalar(0);
     }
-    q_new = (alpha2_ * q_ + dP / n_q + dw.cwiseProduct(dw) / (n_q - 1)).cwiseAbs();
+    q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();
     r_new = R.diagonal().cwiseAbs();
   }
 
-  if (!x_new.allFinite() || !P_new.allFinite() || !q_new.allFinite() || !r_new.allFinite() ||
-      !e_bar.allFinite() || !omega_bar.allFinite()) {
+  if (!detail::all_finite(x_new, P_new, q_new, r_new, e_bar, omega_bar)) {
     return Status::kNumericalFailure;
   }
   x_ = x_new;

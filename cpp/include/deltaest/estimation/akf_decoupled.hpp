@@ -1,12 +1,13 @@
 // akf_decoupled.hpp — a fast approximation of the AKF (eqs. 8–25): three independent 3-state
 // filters, one per joint, with the state [θ_j, θ̇_j, ζ_j] and the measurements [θ_j, θ̇_j].
 //
-// Invariant: the configuration passed validation; each per-joint covariance is symmetric; the
-// full-layout views x(), P(), q_diag(), r_diag() always equal the per-joint state. A call that
-// returns anything but Status::kOk leaves every joint exactly as it was.
+// Invariant: the configuration passed validation; the per-joint covariances are symmetric by
+// construction (only their six distinct entries are stored) and positive definite; the P() view
+// always equals them. A call that returns anything but Status::kOk leaves the filter exactly as
+// it was.
 #pragma once
 
-#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <stdexcept>
 #include <string>
 
@@ -15,35 +16,34 @@
 namespace deltaest {
 
 /// Per-joint AKF, an approximation of deltaest::Akf with the same configuration, interface and
-/// state layout ([θ1..3, θ̇1..3, ζ1..3]; P() is the full 9×9 matrix with zero cross-joint blocks).
+/// state layout ([θ1..3, θ̇1..3, ζ1..3]; P() is the full 9×9 matrix with zero cross-joint
+/// entries, q_diag() and r_diag() as in Akf).
 ///
 /// A_d, B_d and H (eq. 8) act joint by joint, so the full filter couples the joints only through
 /// its adaptive R update: the cross-joint entries of (e − ē)(e − ē)ᵀ in eq. 14 enter S (eq. 16),
 /// hence K, and from there P and all later steps. This filter drops them and keeps, per joint,
-/// the 2×2 R_j (θ_j and θ̇_j, including their cross term) inside the step. The cross-joint
-/// entries of the ω̂ outer product (eq. 21) are dropped too, but eq. 23 discards them in the full
-/// filter as well. With `adaptive = false` the two filters are mathematically identical; with
-/// adaptation they differ by a small amount that tests/cpp/test_estimators.cpp quantifies.
+/// the 2×2 R_j (θ_j and θ̇_j, including their cross term) inside the step. It also drops the
+/// cross-joint entries of the ω̂ outer product (eq. 21), which the full filter discards as well
+/// (eq. 23 keeps only diag Q). With `adaptive = false` the two filters are mathematically
+/// identical; with adaptation they differ by a small amount that tests/cpp/test_estimators.cpp
+/// quantifies.
+///
+/// Layout: the three 3×3 per-joint covariances are stored "structure of arrays" — entry (a, b)
+/// of every joint's covariance in one 3-vector over the joints — so that each equation below runs
+/// for the three joints at once, element-wise, with the 2×2 Cholesky factorisation written out.
 template <typename Scalar>
 class AkfDecoupled {
  public:
   using Config = AkfConfig<Scalar>;
   using V3 = Vec3<Scalar>;
-  using V2 = Eigen::Matrix<Scalar, 2, 1>;
-  using M2 = Eigen::Matrix<Scalar, 2, 2>;
 
   /// Throws std::invalid_argument naming the bad field when `config` fails validation.
-  explicit AkfDecoupled(const Config& config = Config()) : config_(config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
-    t_ = config.dt;
-    b_ = config.dt / config.inertia;
-    c_ = -b_;
-    alpha1_ = (config.n_r - 1) / config.n_r;
-    alpha2_ = (config.n_q - 1) / config.n_q;
+  explicit AkfDecoupled(const Config& config = Config())
+      : config_(validated(config)), k_(config_) {
     reset();
   }
 
-  /// One sample of eqs. 9–25 for each joint (see Akf::step for the argument contract).
+  /// One sample of eqs. 9–25 for each joint; same contract as Akf::step.
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const MeasVec<Scalar>& z, const V3& u) noexcept;
 
@@ -52,7 +52,23 @@ class AkfDecoupled {
   Status predict(const V3& u) noexcept;
 
   /// Back to the configured initial values.
-  void reset() noexcept;
+  void reset() noexcept {
+    x_ = config_.x0;
+    q_ = config_.q0;
+    r_ = config_.r0;
+    e_bar_ = config_.e_bar0;
+    omega_bar_ = config_.omega_bar0;
+    Cov c;
+    c.p00 = config_.p0.template segment<kJoints>(0).array();
+    c.p11 = config_.p0.template segment<kJoints>(kJoints).array();
+    c.p22 = config_.p0.template segment<kJoints>(2 * kJoints).array();
+    c.p01.setZero();
+    c.p02.setZero();
+    c.p12.setZero();
+    cov_ = c;
+    P_.setZero();
+    scatter();
+  }
 
   const StateVec<Scalar>& x() const noexcept { return x_; }
   V3 estimate() const noexcept { return x_.template tail<kJoints>(); }
@@ -64,34 +80,53 @@ class AkfDecoupled {
   const Config& config() const noexcept { return config_; }
 
  private:
-  /// Filter state of one joint j: x_j = [θ_j, θ̇_j, ζ_j], measurements [θ_j, θ̇_j].
-  struct Joint {
-    V3 x;
-    Mat3<Scalar> P;
-    V3 q;
-    V2 r;
-    V2 e_bar;
-    V3 omega_bar;
+  using A3 = Eigen::Array<Scalar, kJoints, 1>;
+
+  /// The per-joint covariances over [θ_j, θ̇_j, ζ_j]: entry (a, b) of joint j is pab(j).
+  struct Cov {
+    A3 p00, p01, p02, p11, p12, p22;
   };
 
-  void propagate(const Joint& j, Scalar u, V3& xm, Mat3<Scalar>& Pm) const noexcept {
-    xm = V3(j.x(0) + t_ * j.x(1), (j.x(1) + c_ * j.x(2)) + b_ * u, j.x(2));
-    Pm = j.P;
-    Pm.row(0) += t_ * Pm.row(1);
-    Pm.row(1) += c_ * Pm.row(2);
-    Pm.col(0) += t_ * Pm.col(1);
-    Pm.col(1) += c_ * Pm.col(2);
-    Pm.diagonal() += j.q;
+  static const Config& validated(const Config& config) {
+    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
+    return config;
   }
-  Status step_joint(const Joint& j, Scalar z_theta, Scalar z_dtheta, Scalar u,
-                    Joint& out) const noexcept;
-  /// Copies the per-joint state into the full-layout views.
-  void scatter() noexcept;
+
+  /// Eqs. 9–10 for the three joints: x⁻ = A_d x + B_d u, P⁻ = A_d P A_dᵀ + diag(q) with
+  /// A_d = [[1, T, 0], [0, 1, c], [0, 0, 1]] per joint, c = −T/Ī.
+  void propagate(const A3& u, A3& xm0, A3& xm1, A3& xm2, Cov& m) const noexcept {
+    constexpr int n = kJoints;
+    const Scalar t = k_.t, c = k_.neg_b;
+    const A3 x0 = x_.template segment<n>(0).array(), x1 = x_.template segment<n>(n).array(),
+             x2 = x_.template segment<n>(2 * n).array();
+    xm0 = x0 + t * x1;
+    xm1 = (x1 + c * x2) + k_.b * u;
+    xm2 = x2;
+    const Cov& p = cov_;
+    m.p00 = (p.p00 + t * p.p01) + t * (p.p01 + t * p.p11) + q_.template segment<n>(0).array();
+    m.p01 = (p.p01 + t * p.p11) + c * (p.p02 + t * p.p12);
+    m.p02 = p.p02 + t * p.p12;
+    m.p11 = (p.p11 + c * p.p12) + c * (p.p12 + c * p.p22) + q_.template segment<n>(n).array();
+    m.p12 = p.p12 + c * p.p22;
+    m.p22 = p.p22 + q_.template segment<n>(2 * n).array();
+  }
+
+  /// Writes the per-joint covariances into the full-layout P_ (cross-joint entries stay 0).
+  void scatter() noexcept {
+    constexpr int n = kJoints;
+    const Cov& c = cov_;
+    const A3* entries[3][3] = {{&c.p00, &c.p01, &c.p02}, {&c.p01, &c.p11, &c.p12},
+                               {&c.p02, &c.p12, &c.p22}};
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) {
+        P_.template block<n, n>(a * n, b * n).diagonal() = entries[a][b]->matrix();
+      }
+    }
+  }
 
   Config config_;
-  Scalar t_{}, b_{}, c_{};
-  Scalar alpha1_{}, alpha2_{};
-  Joint joints_[kJoints];
+  detail::AkfCoefficients<Scalar> k_;
+  Cov cov_;
   StateVec<Scalar> x_;
   StateMat<Scalar> P_;
   StateVec<Scalar> q_;
@@ -101,119 +136,97 @@ class AkfDecoupled {
 };
 
 template <typename Scalar>
-void AkfDecoupled<Scalar>::reset() noexcept {
-  constexpr int n = kJoints;
-  for (int i = 0; i < n; ++i) {
-    Joint& j = joints_[i];
-    j.x = V3(config_.x0(i), config_.x0(n + i), config_.x0(2 * n + i));
-    j.P = V3(config_.p0(i), config_.p0(n + i), config_.p0(2 * n + i)).asDiagonal();
-    j.q = V3(config_.q0(i), config_.q0(n + i), config_.q0(2 * n + i));
-    j.r = V2(config_.r0(i), config_.r0(n + i));
-    j.e_bar = V2(config_.e_bar0(i), config_.e_bar0(n + i));
-    j.omega_bar = V3(config_.omega_bar0(i), config_.omega_bar0(n + i),
-                     config_.omega_bar0(2 * n + i));
-  }
-  P_.setZero();
-  scatter();
-}
-
-template <typename Scalar>
-void AkfDecoupled<Scalar>::scatter() noexcept {
-  constexpr int n = kJoints;
-  for (int i = 0; i < n; ++i) {
-    const Joint& j = joints_[i];
-    for (int a = 0; a < 3; ++a) {
-      x_(a * n + i) = j.x(a);
-      q_(a * n + i) = j.q(a);
-      omega_bar_(a * n + i) = j.omega_bar(a);
-      for (int b = 0; b < 3; ++b) P_(a * n + i, b * n + i) = j.P(a, b);
-    }
-    for (int a = 0; a < 2; ++a) {
-      r_(a * n + i) = j.r(a);
-      e_bar_(a * n + i) = j.e_bar(a);
-    }
-  }
-}
-
-template <typename Scalar>
-Status AkfDecoupled<Scalar>::step_joint(const Joint& j, Scalar z_theta, Scalar z_dtheta, Scalar u,
-                                        Joint& out) const noexcept {
-  const Scalar n_r = config_.n_r, n_q = config_.n_q;
-  V3 xm;
-  Mat3<Scalar> Pm;
-  propagate(j, u, xm, Pm);  // eqs. 9–10
-
-  const V2 e(z_theta - xm(0), z_dtheta - xm(1));  // eq. 11
-  V2 e_bar = j.e_bar;
-  M2 R;
-  if (config_.adaptive) {  // eqs. 13–15, per joint
-    e_bar = alpha1_ * j.e_bar + e / n_r;
-    const V2 d = e - e_bar;
-    R.noalias() = (d * d.transpose()) / (n_r - 1);
-    R.diagonal() += alpha1_ * j.r;
-    R -= Pm.template topLeftCorner<2, 2>() / n_r;
-  } else {
-    R = j.r.asDiagonal();
-  }
-
-  const M2 S = Pm.template topLeftCorner<2, 2>() + R;  // eq. 16
-  const Eigen::LLT<M2> llt(S);
-  if (llt.info() != Eigen::Success) return Status::kNumericalFailure;
-  const Eigen::Matrix<Scalar, 2, 3> Kt = llt.solve(Pm.template leftCols<2>().transpose());
-
-  out.x = xm + Kt.transpose() * e;  // eq. 17
-  const Mat3<Scalar> Pu = Pm - Kt.transpose() * Pm.template topRows<2>();  // eq. 18
-  out.P = (Pu + Pu.transpose()) / Scalar(2);
-  out.e_bar = e_bar;
-  out.q = j.q;
-  out.r = j.r;
-  out.omega_bar = j.omega_bar;
-  if (config_.adaptive) {  // eqs. 19–23, 25, diagonals only
-    const V3 w = out.x - xm;
-    out.omega_bar = alpha2_ * j.omega_bar + w / n_q;
-    const V3 dw = w - out.omega_bar;
-    const V3 dP(-(t_ * (2 * out.P(0, 1) + t_ * out.P(1, 1))),
-                -(c_ * (2 * out.P(1, 2) + c_ * out.P(2, 2))), Scalar(0));
-    out.q = (alpha2_ * j.q + dP / n_q + dw.cwiseProduct(dw) / (n_q - 1)).cwiseAbs();
-    out.r = R.diagonal().cwiseAbs();
-  }
-  if (!out.x.allFinite() || !out.P.allFinite() || !out.q.allFinite() || !out.r.allFinite() ||
-      !out.e_bar.allFinite() || !out.omega_bar.allFinite()) {
-    return Status::kNumericalFailure;
-  }
-  return Status::kOk;
-}
-
-template <typename Scalar>
 Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   constexpr int n = kJoints;
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
-  Joint next[n];
-  for (int i = 0; i < n; ++i) {
-    if (const Status s = step_joint(joints_[i], z(i), z(n + i), u(i), next[i]); s != Status::kOk) {
-      return s;
-    }
+
+  A3 xm0, xm1, xm2;  // x⁻ = [θ, θ̇, ζ]⁻ of every joint
+  Cov m;             // P⁻
+  propagate(u.array(), xm0, xm1, xm2, m);
+
+  // Innovation (eq. 11) and the 2×2 R_j (eqs. 13–15): [[r00, r01], [r01, r11]].
+  const A3 e0 = z.template segment<n>(0).array() - xm0;
+  const A3 e1 = z.template segment<n>(n).array() - xm1;
+  A3 eb0 = e_bar_.template segment<n>(0).array(), eb1 = e_bar_.template segment<n>(n).array();
+  const A3 r0 = r_.template segment<n>(0).array(), r1 = r_.template segment<n>(n).array();
+  A3 r00 = r0, r01 = A3::Zero(), r11 = r1;
+  if (config_.adaptive) {
+    eb0 = k_.alpha1 * eb0 + e0 * k_.inv_nr;
+    eb1 = k_.alpha1 * eb1 + e1 * k_.inv_nr;
+    const A3 d0 = e0 - eb0, d1 = e1 - eb1;
+    r00 = (d0 * d0 * k_.inv_nr1 + k_.alpha1 * r0) - m.p00 * k_.inv_nr;
+    r01 = d0 * d1 * k_.inv_nr1 - m.p01 * k_.inv_nr;
+    r11 = (d1 * d1 * k_.inv_nr1 + k_.alpha1 * r1) - m.p11 * k_.inv_nr;
   }
-  for (int i = 0; i < n; ++i) joints_[i] = next[i];
+
+  // Eq. 16 as in Akf::step: S = L Lᵀ written out for 2×2, Wᵀ = P⁻Hᵀ L⁻ᵀ (columns w0, w1).
+  const A3 s00 = m.p00 + r00, s01 = m.p01 + r01, s11 = m.p11 + r11;
+  if (!(s00 > Scalar(0)).all()) return Status::kNumericalFailure;
+  const A3 inv_l00 = s00.sqrt().inverse();
+  const A3 l10 = s01 * inv_l00;
+  const A3 pivot = s11 - l10 * l10;
+  if (!(pivot > Scalar(0)).all()) return Status::kNumericalFailure;
+  const A3 inv_l11 = pivot.sqrt().inverse();
+  const A3 w00 = m.p00 * inv_l00, w01 = m.p01 * inv_l00, w02 = m.p02 * inv_l00;
+  const A3 w10 = (m.p01 - l10 * w00) * inv_l11, w11 = (m.p11 - l10 * w01) * inv_l11,
+           w12 = (m.p12 - l10 * w02) * inv_l11;
+  const A3 v0 = e0 * inv_l00, v1 = (e1 - l10 * v0) * inv_l11;
+
+  // Correction, eqs. 17–18: x = x⁻ + Wᵀ L⁻¹ e, P = P⁻ − Wᵀ W.
+  const A3 x0 = xm0 + (w00 * v0 + w10 * v1);
+  const A3 x1 = xm1 + (w01 * v0 + w11 * v1);
+  const A3 x2 = xm2 + (w02 * v0 + w12 * v1);
+  Cov p;
+  p.p00 = m.p00 - (w00 * w00 + w10 * w10);
+  p.p01 = m.p01 - (w00 * w01 + w10 * w11);
+  p.p02 = m.p02 - (w00 * w02 + w10 * w12);
+  p.p11 = m.p11 - (w01 * w01 + w11 * w11);
+  p.p12 = m.p12 - (w01 * w02 + w11 * w12);
+  p.p22 = m.p22 - (w02 * w02 + w12 * w12);
+
+  StateVec<Scalar> x_new, xm;
+  x_new << x0, x1, x2;
+  xm << xm0, xm1, xm2;
+  StateVec<Scalar> q_new = q_, omega_bar = omega_bar_;
+  MeasVec<Scalar> r_new = r_, e_bar = e_bar_;
+  if (config_.adaptive) {  // eqs. 19–23, 25, diagonals only
+    const Scalar t = k_.t, c = k_.neg_b;
+    const StateVec<Scalar> w = x_new - xm;
+    omega_bar = k_.alpha2 * omega_bar_ + w * k_.inv_nq;
+    const StateVec<Scalar> dw = w - omega_bar;
+    StateVec<Scalar> dP;
+    dP << -(t * (2 * p.p01 + t * p.p11)), -(c * (2 * p.p12 + c * p.p22)), A3::Zero();
+    q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();
+    r_new << r00.abs(), r11.abs();
+    e_bar << eb0, eb1;
+  }
+  if (!detail::all_finite(x_new, q_new, r_new, e_bar, omega_bar, p.p00, p.p01, p.p02, p.p11,
+                          p.p12, p.p22)) {
+    return Status::kNumericalFailure;
+  }
+  x_ = x_new;
+  cov_ = p;
+  q_ = q_new;
+  r_ = r_new;
+  e_bar_ = e_bar;
+  omega_bar_ = omega_bar;
   scatter();
   return Status::kOk;
 }
 
 template <typename Scalar>
 Status AkfDecoupled<Scalar>::predict(const V3& u) noexcept {
-  constexpr int n = kJoints;
   if (!u.allFinite()) return Status::kNonFiniteInput;
-  V3 xm[n];
-  Mat3<Scalar> Pm[n];
-  for (int i = 0; i < n; ++i) {
-    propagate(joints_[i], u(i), xm[i], Pm[i]);
-    Pm[i] = ((Pm[i] + Pm[i].transpose()) / Scalar(2)).eval();
-    if (!xm[i].allFinite() || !Pm[i].allFinite()) return Status::kNumericalFailure;
+  A3 xm0, xm1, xm2;
+  Cov m;
+  propagate(u.array(), xm0, xm1, xm2, m);
+  StateVec<Scalar> x_new;
+  x_new << xm0, xm1, xm2;
+  if (!detail::all_finite(x_new, m.p00, m.p01, m.p02, m.p11, m.p12, m.p22)) {
+    return Status::kNumericalFailure;
   }
-  for (int i = 0; i < n; ++i) {
-    joints_[i].x = xm[i];
-    joints_[i].P = Pm[i];
-  }
+  x_ = x_new;
+  cov_ = m;
   scatter();
   return Status::kOk;
 }

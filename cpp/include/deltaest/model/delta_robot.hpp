@@ -147,7 +147,8 @@ Status DeltaRobot<Scalar>::fk(const V3& theta, V3& p) const noexcept {
   const V3 d2 = c2 - c1, d3 = c3 - c1;
   const V3 n = d2.cross(d3);
   const Scalar nn = n.squaredNorm();
-  if (!(n.norm() > Tolerance<Scalar>::kSingular * d2.norm() * d3.norm())) return Status::kSingular;
+  // |n| is an area: compare it with La², so nearly coincident centres count as singular too.
+  if (!(n.norm() > Tolerance<Scalar>::kSingular * params_.la * params_.la)) return Status::kSingular;
   // Points on the line p0 + t n satisfy 2 d_j·p = |c_j|² − |c_1|² (j = 2, 3).
   const Scalar h2 = (c2.squaredNorm() - c1.squaredNorm()) / 2;
   const Scalar h3 = (c3.squaredNorm() - c1.squaredNorm()) / 2;

@@ -1,0 +1,208 @@
+// bind_simulation.cpp — Python bindings of the closed-loop simulator and the controller pieces.
+// `simulate(config: dict)` reads the nested scenario dictionary of docs/simulation.md (the same
+// keys as deltaest.reference.simulation.simulate) and runs the whole loop in C++, GIL released.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "convert.hpp"
+#include "deltaest/control/adaptive_gain.hpp"
+#include "deltaest/control/pd_controller.hpp"
+#include "deltaest/simulation/simulator.hpp"
+
+namespace deltaest::python {
+
+namespace {
+
+py::dict section(const py::dict& cfg, const char* name) {
+  if (!cfg.contains(name) || cfg[name].is_none()) return py::dict();
+  if (!py::isinstance<py::dict>(cfg[name])) {
+    throw py::value_error(std::string("config section '") + name + "' must be a dict");
+  }
+  return cfg[name].cast<py::dict>();
+}
+
+void read(const py::dict& d, const char* key, double& out) {
+  if (d.contains(key)) {
+    try {
+      out = d[key].cast<double>();
+    } catch (const py::cast_error&) {
+      throw py::value_error(std::string(key) + " must be a number");
+    }
+  }
+}
+
+/// A per-joint value: a number (same for every joint) or three numbers.
+template <int N>
+void read_vec(const py::dict& d, const char* key, Eigen::Matrix<double, N, 1>& out) {
+  if (!d.contains(key)) return;
+  const py::object v = d[key];
+  if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
+    out.setConstant(v.cast<double>());
+  } else {
+    out = to_vector<N>(v, key);
+  }
+}
+
+SimulationConfig<double> parse(const py::dict& cfg) {
+  SimulationConfig<double> c;
+  read(cfg, "duration", c.duration);
+  read(cfg, "dt", c.dt);
+  if (cfg.contains("substeps")) c.substeps = cfg["substeps"].cast<int>();
+  if (cfg.contains("seed")) c.seed = cfg["seed"].cast<std::uint64_t>();
+  const std::string comp = cfg.contains("compensate") ? cfg["compensate"].cast<std::string>() : "none";
+  if (comp == "none") c.control.compensation = Compensation::kNone;
+  else if (comp == "akf") c.control.compensation = Compensation::kAkf;
+  else if (comp == "lfdm") c.control.compensation = Compensation::kLfdm;
+  else if (comp == "amb") c.control.compensation = Compensation::kAmb;
+  else if (comp == "true") c.compensate_true = true;
+  else throw py::value_error("compensate must be one of none, akf, lfdm, amb, true; got '" + comp + "'");
+
+  const py::dict robot = section(cfg, "robot");
+  auto& rp = c.robot;
+  for (auto [k, v] : {std::pair<const char*, double*>{"f", &rp.f}, {"r", &rp.r}, {"la", &rp.la},
+                      {"lb", &rp.lb}, {"mp", &rp.mp}, {"me", &rp.me}, {"mb", &rp.mb},
+                      {"ma", &rp.ma}, {"im", &rp.im}, {"kg", &rp.kg}, {"g", &rp.g}}) {
+    read(robot, k, *v);
+  }
+  const py::dict fr = section(cfg, "friction");
+  auto& fp = c.friction;
+  read_vec<3>(fr, "gamma1", fp.gamma1);
+  read_vec<3>(fr, "gamma2", fp.gamma2);
+  read_vec<3>(fr, "gamma3", fp.gamma3);
+  read_vec<3>(fr, "gamma4", fp.gamma4);
+  read_vec<3>(fr, "gamma5", fp.gamma5);
+  read_vec<3>(fr, "gamma6", fp.gamma6);
+
+  const py::dict ctrl = section(cfg, "controller");
+  read_vec<3>(ctrl, "kp", c.control.pd.kp);
+  read_vec<3>(ctrl, "kd", c.control.pd.kd);
+  read(ctrl, "n", c.control.pd.n);
+  read_vec<3>(ctrl, "e_m", c.control.gain.e_m);
+  read_vec<3>(ctrl, "k_t", c.control.gain.k_t);
+
+  const py::dict akf = section(cfg, "akf");
+  auto& ak = c.control.akf;
+  read_vec<6>(akf, "r0", ak.r0);
+  read_vec<9>(akf, "q0", ak.q0);
+  read_vec<9>(akf, "p0", ak.p0);
+  read_vec<9>(akf, "x0", ak.x0);
+  read_vec<6>(akf, "e_bar0", ak.e_bar0);
+  read_vec<9>(akf, "omega_bar0", ak.omega_bar0);
+  read(akf, "n_r", ak.n_r);
+  read(akf, "n_q", ak.n_q);
+  if (akf.contains("adaptive")) ak.adaptive = akf["adaptive"].cast<bool>();
+  if (akf.contains("decoupled")) c.control.akf_decoupled = akf["decoupled"].cast<bool>();
+
+  read_vec<3>(section(cfg, "lfdm"), "sigma", c.control.lfdm.sigma);
+
+  const py::dict sens = section(cfg, "sensors");
+  read(sens, "velocity_noise_var", c.sensors.velocity_noise_var);
+  read(sens, "accel_noise_var", c.sensors.accel_noise_var);
+  if (sens.contains("encoder_counts")) c.sensors.encoder_counts = sens["encoder_counts"].cast<int>();
+  read_vec<3>(sens, "accel_bias", c.sensors.accel_bias);
+
+  const py::dict tr = section(cfg, "trajectory");
+  const std::string kind = tr.contains("kind") ? tr["kind"].cast<std::string>() : "paper";
+  TrajectoryKind k;
+  if (kind == "paper") k = TrajectoryKind::kPaper;
+  else if (kind == "circle") k = TrajectoryKind::kCircle;
+  else if (kind == "adept") k = TrajectoryKind::kAdept;
+  else throw py::value_error("trajectory kind must be one of adept, circle, paper; got '" + kind + "'");
+  auto& t = c.trajectory = TrajectoryConfig<double>::defaults(k);
+  read_vec<3>(tr, "center", t.center);
+  for (auto [key, v] : {std::pair<const char*, double*>{"radius", &t.radius}, {"height", &t.height},
+                        {"period", &t.period}, {"scale", &t.scale}, {"z_low", &t.z_low},
+                        {"move_time", &t.move_time}, {"dwell", &t.dwell}}) {
+    read(tr, key, *v);
+  }
+  if (tr.contains("start")) {
+    const std::string start = tr["start"].cast<std::string>();
+    if (start != "home" && start != "trajectory") {
+      throw py::value_error("trajectory start must be 'home' or 'trajectory', got '" + start + "'");
+    }
+    t.start_home = start == "home";
+  }
+  return c;
+}
+
+py::array_t<double> channel(const SimulationResult::Channel& c) {
+  py::array_t<double> out({static_cast<py::ssize_t>(c.rows()), py::ssize_t(3)});
+  std::copy(c.data(), c.data() + c.size(), out.mutable_data());
+  return out;
+}
+
+}  // namespace
+
+void bind_simulation(py::module_& m) {
+  m.def(
+      "_simulate",
+      [](const py::dict& cfg) {
+        const SimulationConfig<double> c = parse(cfg);
+        SimulationResult r;
+        {
+          py::gil_scoped_release release;
+          r = simulate(c);
+        }
+        py::dict out;
+        py::array_t<double> t(static_cast<py::ssize_t>(r.t.size()));
+        std::copy(r.t.data(), r.t.data() + r.t.size(), t.mutable_data());
+        out["t"] = t;
+        out["theta"] = channel(r.theta);
+        out["theta_d"] = channel(r.theta_d);
+        out["dtheta"] = channel(r.dtheta);
+        out["tau"] = channel(r.tau);
+        out["zeta"] = channel(r.zeta);
+        out["zeta_hat_akf"] = channel(r.zeta_hat_akf);
+        out["zeta_hat_lfdm"] = channel(r.zeta_hat_lfdm);
+        out["zeta_hat_amb"] = channel(r.zeta_hat_amb);
+        out["lam"] = channel(r.lam);
+        out["p"] = channel(r.p);
+        out["p_d"] = channel(r.p_d);
+        return out;
+      },
+      py::arg("config"),
+      "Run one closed-loop experiment in C++ from a scenario dict; returns a dict of arrays. "
+      "Use deltaest.simulate, which also validates the keys.");
+
+  py::class_<PdController<double>>(m, "PdController",
+                                   "PD with filtered derivative, eq. (37), step-invariant at dt.")
+      .def(py::init([](py::object kp, py::object kd, double n, double dt) {
+             PdConfig<double> c;
+             py::dict d;
+             d["kp"] = kp;
+             d["kd"] = kd;
+             read_vec<3>(d, "kp", c.kp);
+             read_vec<3>(d, "kd", c.kd);
+             c.n = n;
+             c.dt = dt;
+             return PdController<double>(c);
+           }),
+           py::kw_only(), py::arg("kp") = 25.0, py::arg("kd") = 1.0, py::arg("n") = 100.0,
+           py::arg("dt") = 1e-3)
+      .def(
+          "step",
+          [](PdController<double>& pd, py::object e) {
+            Vec3<double> tau;
+            check(pd.step(to_vec3(e, "e"), tau), "PdController.step");
+            return to_numpy(tau);
+          },
+          py::arg("e"), "One sample: tracking error e = theta_d - theta [rad] -> torque [N m].")
+      .def("reset", &PdController<double>::reset);
+
+  m.def(
+      "adaptive_gain",
+      [](py::object e, py::object e_m, py::object k_t) {
+        AdaptiveGainConfig<double> c;
+        py::dict d;
+        d["e_m"] = e_m;
+        d["k_t"] = k_t;
+        read_vec<3>(d, "e_m", c.e_m);
+        read_vec<3>(d, "k_t", c.k_t);
+        if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
+        return to_numpy(adaptive_gain(c, to_vec3(e, "e")));
+      },
+      py::arg("e"), py::arg("e_m") = 1.0, py::arg("k_t") = 0.3,
+      "Adaptive tuning gain lambda of eq. (35), within [k_t, 1].");
+}
+
+}  // namespace deltaest::python

@@ -1,0 +1,70 @@
+// simulator.hpp — the closed-loop experiment of docs/simulation.md run entirely in C++: plant,
+// sensors, the three estimators side by side, the PD controller and the adaptive compensation.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "deltaest/control/control_loop.hpp"
+#include "deltaest/simulation/noise.hpp"
+#include "deltaest/simulation/plant.hpp"
+#include "deltaest/simulation/trajectory.hpp"
+
+namespace deltaest {
+
+/// Sensor models of paper §6: encoder, backward-difference velocity, platform accelerometer.
+template <typename Scalar>
+struct SensorConfig {
+  Scalar velocity_noise_var = Scalar(0.001);  ///< variance of the θ̇ pseudo-measurement noise
+  Scalar accel_noise_var = Scalar(0.001);     ///< variance of the accelerometer noise per axis
+  int encoder_counts = 0;                     ///< counts per revolution; 0 = exact angles
+  Vec3<Scalar> accel_bias = Vec3<Scalar>::Zero();  ///< constant accelerometer bias [m/s²]
+
+  std::string validate() const {
+    if (!(std::isfinite(velocity_noise_var) && velocity_noise_var >= 0)) {
+      return "sensors.velocity_noise_var must be finite and >= 0";
+    }
+    if (!(std::isfinite(accel_noise_var) && accel_noise_var >= 0)) {
+      return "sensors.accel_noise_var must be finite and >= 0";
+    }
+    if (encoder_counts < 0) return "sensors.encoder_counts must be >= 0";
+    if (!accel_bias.allFinite()) return "sensors.accel_bias must be finite";
+    return {};
+  }
+};
+
+/// Everything one experiment needs. The sample time `dt` and the robot's nominal inertia
+/// override those inside the estimator and controller configurations.
+template <typename Scalar>
+struct SimulationConfig {
+  DeltaParams<Scalar> robot;
+  FrictionParams<Scalar> friction;
+  ControlLoopConfig<Scalar> control;
+  bool compensate_true = false;  ///< feed the true ζ (the ideal estimator) instead
+  SensorConfig<Scalar> sensors;
+  TrajectoryConfig<Scalar> trajectory;
+  Scalar duration = Scalar(10);  ///< [s]
+  Scalar dt = Scalar(1e-3);      ///< sample time T [s]
+  int substeps = 100;            ///< RK4 steps per sample (h = 10 µs at T = 1 ms)
+  std::uint64_t seed = 1;
+};
+
+/// The record of a run: n = round(duration/dt) samples, t_k = k·dt; every (n×3) array row k
+/// holds sample k (see docs/simulation.md for what each channel is).
+struct SimulationResult {
+  using Channel = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  Eigen::VectorXd t;
+  Channel theta, theta_d, dtheta, tau, zeta, zeta_hat_akf, zeta_hat_lfdm, zeta_hat_amb, lam, p, p_d;
+};
+
+/// Runs the experiment. Throws std::invalid_argument for an invalid configuration or a
+/// trajectory that leaves the workspace (checked at every sample before the run, naming the
+/// first time and pose that fail), and std::runtime_error if the model fails during the run.
+template <typename Scalar>
+SimulationResult simulate(const SimulationConfig<Scalar>& config);
+
+extern template SimulationResult simulate<double>(const SimulationConfig<double>&);
+extern template SimulationResult simulate<float>(const SimulationConfig<float>&);
+
+}  // namespace deltaest

@@ -1,0 +1,139 @@
+// simulation.cpp — the closed-loop simulator of docs/simulation.md.
+#include "deltaest/simulation/simulator.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace deltaest {
+
+namespace {
+
+template <typename Scalar>
+Vec3<Scalar> encoder(const Vec3<Scalar>& theta, int counts) noexcept {
+  if (counts == 0) return theta;
+  const Scalar q = Scalar(2 * M_PI) / Scalar(counts);
+  return (q * (theta / q).array().round()).matrix();  // round half away from zero
+}
+
+template <typename Derived>
+std::string format(const Eigen::MatrixBase<Derived>& v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "[" << v(0) << ", " << v(1) << ", " << v(2) << "]";
+  return os.str();
+}
+
+template <typename Scalar>
+void require(const std::string& why) {
+  if (!why.empty()) throw std::invalid_argument(why);
+}
+
+}  // namespace
+
+template <typename Scalar>
+SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
+  using V3 = Vec3<Scalar>;
+  if (!(std::isfinite(cfg.duration) && cfg.duration > 0)) {
+    throw std::invalid_argument("duration must be finite and positive");
+  }
+  if (!(std::isfinite(cfg.dt) && cfg.dt > 0)) throw std::invalid_argument("dt must be positive");
+  require<Scalar>(cfg.sensors.validate());
+
+  const DeltaRobot<Scalar> robot(cfg.robot);
+  const Friction<Scalar> friction(cfg.friction);
+  const Trajectory<Scalar> trajectory(robot, cfg.trajectory);
+  ControlLoopConfig<Scalar> control = cfg.control;
+  control.akf.dt = control.lfdm.dt = control.pd.dt = cfg.dt;
+  control.akf.inertia = control.lfdm.inertia = robot.nominal_inertia();
+  if (cfg.compensate_true) control.compensation = Compensation::kExternal;
+  ControlLoop<Scalar> loop(robot, control);
+  Plant<Scalar> plant(robot, friction, cfg.dt, cfg.substeps);
+
+  const Eigen::Index n = static_cast<Eigen::Index>(std::llround(double(cfg.duration / cfg.dt)));
+  if (n < 1) throw std::invalid_argument("duration is shorter than one sample");
+
+  // The whole desired motion first: an unreachable trajectory is refused before the run.
+  std::vector<TrajectoryPoint<Scalar>> reference(static_cast<std::size_t>(n));
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Scalar t = Scalar(k) * cfg.dt;
+    if (const Status s = trajectory.evaluate(t, reference[std::size_t(k)]); s != Status::kOk) {
+      V3 p, dp, ddp;
+      trajectory.task(t, p, dp, ddp);
+      throw std::invalid_argument("trajectory leaves the workspace at t = " +
+                                  std::to_string(double(t)) + " s, p = " + format(p) + " m: " +
+                                  to_string(s));
+    }
+  }
+  V3 theta0;
+  if (const Status s = trajectory.initial_theta(theta0); s != Status::kOk) {
+    throw std::invalid_argument(std::string("initial pose: ") + to_string(s));
+  }
+  if (const Status s = plant.set_state(theta0, V3::Zero()); s != Status::kOk) {
+    throw std::invalid_argument(std::string("initial pose: ") + to_string(s));
+  }
+
+  SimulationResult r;
+  r.t = Eigen::VectorXd::LinSpaced(n, 0.0, double(n - 1)) * double(cfg.dt);
+  for (auto* c : {&r.theta, &r.theta_d, &r.dtheta, &r.tau, &r.zeta, &r.zeta_hat_akf,
+                  &r.zeta_hat_lfdm, &r.zeta_hat_amb, &r.lam, &r.p, &r.p_d}) {
+    c->setZero(n, 3);
+  }
+
+  SplitMix64 rng(cfg.seed);
+  const Scalar sigma_v = std::sqrt(cfg.sensors.velocity_noise_var);
+  const Scalar sigma_a = std::sqrt(cfg.sensors.accel_noise_var);
+  const int counts = cfg.sensors.encoder_counts;
+  const Scalar inertia = robot.nominal_inertia();
+  V3 theta_m_prev = encoder(plant.theta(), counts);
+
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Scalar t = Scalar(k) * cfg.dt;
+    const V3 tau_prev = loop.applied_torque();
+    auto fail = [&](const char* what, Status s) {
+      throw std::runtime_error(std::string(what) + " failed at t = " + std::to_string(double(t)) +
+                               " s, theta = " + format(plant.theta()) + ": " + to_string(s));
+    };
+    if (k > 0) {
+      if (const Status s = plant.step(tau_prev); s != Status::kOk) fail("plant integration", s);
+    }
+    V3 ddtheta;
+    KinematicsData<Scalar> kin;
+    if (const Status s = plant.acceleration(tau_prev, ddtheta, kin); s != Status::kOk) {
+      fail("plant dynamics", s);
+    }
+    const V3 zeta = tau_prev - inertia * ddtheta;  // true ζ, eq. (2)
+
+    V3 nv, na;
+    for (int i = 0; i < 3; ++i) nv(i) = Scalar(rng.normal());
+    for (int i = 0; i < 3; ++i) na(i) = Scalar(rng.normal());
+    ControlInput<Scalar> in;
+    in.theta = encoder(plant.theta(), counts);
+    in.dtheta = (in.theta - theta_m_prev) / cfg.dt + sigma_v * nv;
+    in.accel = kin.J * ddtheta + kin.Jdot * plant.dtheta() + cfg.sensors.accel_bias + sigma_a * na;
+    const TrajectoryPoint<Scalar>& ref = reference[std::size_t(k)];
+    in.theta_d = ref.theta;
+    in.zeta_external = zeta;
+    V3 tau;
+    if (const Status s = loop.step(in, tau); s != Status::kOk) fail("control step", s);
+
+    r.theta.row(k) = plant.theta().template cast<double>().transpose();
+    r.theta_d.row(k) = ref.theta.template cast<double>().transpose();
+    r.dtheta.row(k) = plant.dtheta().template cast<double>().transpose();
+    r.tau.row(k) = tau.template cast<double>().transpose();
+    r.zeta.row(k) = zeta.template cast<double>().transpose();
+    r.zeta_hat_akf.row(k) = loop.akf_estimate().template cast<double>().transpose();
+    r.zeta_hat_lfdm.row(k) = loop.lfdm_estimate().template cast<double>().transpose();
+    r.zeta_hat_amb.row(k) = loop.amb_estimate().template cast<double>().transpose();
+    r.lam.row(k) = loop.lambda().template cast<double>().transpose();
+    r.p.row(k) = kin.p.template cast<double>().transpose();
+    r.p_d.row(k) = ref.p.template cast<double>().transpose();
+    theta_m_prev = in.theta;
+  }
+  return r;
+}
+
+template SimulationResult simulate<double>(const SimulationConfig<double>&);
+template SimulationResult simulate<float>(const SimulationConfig<float>&);
+
+}  // namespace deltaest

@@ -1,0 +1,85 @@
+"""Closed-loop simulation: ``simulate(scenario)`` runs the experiment in the C++ core."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .scenario import Scenario
+
+ESTIMATORS = ("akf", "lfdm", "amb")
+CHANNELS = (
+    "theta", "theta_d", "dtheta", "tau", "zeta", "zeta_hat_akf", "zeta_hat_lfdm",
+    "zeta_hat_amb", "lam", "p", "p_d",
+)
+
+
+class SimulationResult:
+    """The record of one run: ``t`` (n,) and (n, 3) float64 arrays, one row per sample.
+
+    theta, dtheta: true joint state; theta_d: desired angles; tau: torque applied from t_k;
+    zeta: true disturbance τ − Īθ̈ (eq. 2); zeta_hat_akf / _lfdm / _amb: the three estimates,
+    which all observe the same run; lam: λ of eq. (35); p, p_d: actual and desired platform
+    position.
+    """
+
+    def __init__(self, arrays: Mapping[str, np.ndarray], scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.t: np.ndarray = np.asarray(arrays["t"], dtype=np.float64)
+        for name in CHANNELS:
+            setattr(self, name, np.asarray(arrays[name], dtype=np.float64))
+
+    def mse(self) -> dict[str, np.ndarray]:
+        """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator (eq. 38)."""
+        return {
+            name: np.mean((self.zeta - getattr(self, f"zeta_hat_{name}")) ** 2, axis=0)
+            for name in ESTIMATORS
+        }
+
+    def tracking_error(self) -> np.ndarray:
+        """e = θ_d − θ (n, 3) [rad]."""
+        return self.theta_d - self.theta
+
+    def tracking_rms(self, after: float = 0.0) -> np.ndarray:
+        """RMS of θ_d − θ per joint over samples with t ≥ ``after`` [rad]."""
+        e = self.tracking_error()[self.t >= after]
+        return np.sqrt(np.mean(e**2, axis=0))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"t": self.t, **{name: getattr(self, name) for name in CHANNELS}}
+
+    def save_npz(self, path: str | Path) -> None:
+        np.savez_compressed(path, **self.arrays())
+
+    def __repr__(self) -> str:
+        return (
+            f"SimulationResult(n={self.t.size}, duration={self.t[-1] + self.t[1] - self.t[0]:.3g} s,"
+            f" compensate={self.scenario.get('compensate', 'none')!r})"
+            if self.t.size > 1
+            else f"SimulationResult(n={self.t.size})"
+        )
+
+
+def simulate(scenario: Scenario | Mapping[str, Any] | str | Path | None = None) -> SimulationResult:
+    """Run one closed-loop experiment entirely in C++ (the loop never crosses into Python).
+
+    ``scenario`` is a :class:`Scenario`, a dict of the same form, or the path of a TOML/JSON
+    scenario file; ``None`` runs the paper's default experiment (PD alone, 10 s).
+    Raises ``ValueError`` for an invalid scenario or a trajectory that leaves the workspace
+    (naming the first time and pose that fail).
+    """
+    if scenario is None:
+        scenario = Scenario()
+    elif isinstance(scenario, (str, Path)):
+        scenario = Scenario.from_file(scenario)
+    elif not isinstance(scenario, Scenario):
+        scenario = Scenario(scenario)
+    try:
+        arrays = _core._simulate(scenario.to_dict())
+    except RuntimeError as exc:  # a model failure during the run
+        raise ValueError(str(exc)) from exc
+    return SimulationResult(arrays, scenario)
