@@ -98,7 +98,7 @@ def test_unreachable_trajectory_is_refused_before_the_run() -> None:
     with pytest.raises(ValueError, match=r"t = 0\.\d+ s, p = \[.*out of reach"):
         de.simulate({"trajectory": {"kind": "circle", "radius": 0.4}})
     with pytest.raises(ValueError, match="out of reach"):
-        de.simulate({"trajectory": {"kind": "adept", "scale": 2.0}})
+        de.simulate({"trajectory": {"kind": "adept", "scale": 3.0}})
 
 
 @pytest.mark.parametrize(

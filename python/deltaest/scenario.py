@@ -64,13 +64,18 @@ class Scenario:
     def from_file(cls, path: str | Path) -> Scenario:
         """Load a ``.toml`` or ``.json`` scenario file."""
         path = Path(path)
-        text = path.read_bytes()
-        if path.suffix.lower() == ".toml":
-            data = tomllib.loads(text.decode())
-        elif path.suffix.lower() == ".json":
-            data = json.loads(text)
-        else:
+        suffix = path.suffix.lower()
+        if suffix not in (".toml", ".json"):
             raise ValueError(f"scenario file must end in .toml or .json, got {path.name!r}")
+        try:
+            text = path.read_text()
+            data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+        except OSError as exc:
+            raise ValueError(f"cannot read scenario file {path}: {exc.strerror}") from exc
+        except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+            raise ValueError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from exc
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: a scenario must be a table/object at the top level")
         try:
             return cls(data)
         except ValueError as exc:
