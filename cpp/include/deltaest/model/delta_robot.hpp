@@ -93,20 +93,25 @@ class DeltaRobot {
                           KinematicsData<Scalar>& kin) const noexcept;
 
  private:
-  /// Sphere centre c_i(θ_i) = (R + La cos θ_i) u_i − La sin θ_i e_z and its two θ-derivatives.
-  V3 centre(int i, Scalar theta) const noexcept {
-    return (params_.f - params_.r + params_.la * std::cos(theta)) * u_[i] -
-           params_.la * std::sin(theta) * V3::UnitZ();
+  /// Sphere centre c_i(θ_i) = (R + La cos θ_i) u_i − La sin θ_i e_z and its first two
+  /// θ-derivatives c_i' and c_i'', from one sine/cosine evaluation per joint.
+  struct Centres {
+    V3 c[kJoints], d1[kJoints], d2[kJoints];
+  };
+  void centres(const V3& theta, Centres& out) const noexcept {
+    const Scalar R = params_.f - params_.r, la = params_.la;
+    for (int i = 0; i < kJoints; ++i) {
+      const Scalar co = std::cos(theta(i)), si = std::sin(theta(i));
+      out.c[i] = (R + la * co) * u_[i] - la * si * V3::UnitZ();
+      out.d1[i] = la * (-si * u_[i] - co * V3::UnitZ());
+      out.d2[i] = la * (-co * u_[i] + si * V3::UnitZ());
+    }
   }
-  V3 centre_d1(int i, Scalar theta) const noexcept {
-    return params_.la * (-std::sin(theta) * u_[i] - std::cos(theta) * V3::UnitZ());
-  }
-  V3 centre_d2(int i, Scalar theta) const noexcept {
-    return params_.la * (-std::cos(theta) * u_[i] + std::sin(theta) * V3::UnitZ());
-  }
+  /// Sphere intersection of the forward kinematics from precomputed centres.
+  Status fk_from_centres(const Centres& k, V3& p) const noexcept;
   /// Builds the constraint Jacobians A (rows a_iᵀ) and B = diag(b_i) at (θ, p); reports
   /// parallel and serial singularities.
-  Status constraint_jacobians(const V3& theta, const V3& p, M3& A, V3& b) const noexcept;
+  Status constraint_jacobians(const Centres& k, const V3& p, M3& A, V3& b) const noexcept;
 
   Params params_;
   V3 u_[kJoints];
@@ -143,7 +148,14 @@ Status DeltaRobot<Scalar>::ik(const V3& p, V3& theta) const noexcept {
 template <typename Scalar>
 Status DeltaRobot<Scalar>::fk(const V3& theta, V3& p) const noexcept {
   if (!theta.allFinite()) return Status::kNonFiniteInput;
-  const V3 c1 = centre(0, theta(0)), c2 = centre(1, theta(1)), c3 = centre(2, theta(2));
+  Centres k;
+  centres(theta, k);
+  return fk_from_centres(k, p);
+}
+
+template <typename Scalar>
+Status DeltaRobot<Scalar>::fk_from_centres(const Centres& k, V3& p) const noexcept {
+  const V3 &c1 = k.c[0], &c2 = k.c[1], &c3 = k.c[2];
   const V3 d2 = c2 - c1, d3 = c3 - c1;
   const V3 n = d2.cross(d3);
   const Scalar nn = n.squaredNorm();
@@ -168,14 +180,14 @@ Status DeltaRobot<Scalar>::fk(const V3& theta, V3& p) const noexcept {
 }
 
 template <typename Scalar>
-Status DeltaRobot<Scalar>::constraint_jacobians(const V3& theta, const V3& p, M3& A,
+Status DeltaRobot<Scalar>::constraint_jacobians(const Centres& k, const V3& p, M3& A,
                                                 V3& b) const noexcept {
   const Scalar eps = Tolerance<Scalar>::kSingular;
   Scalar row_norms = Scalar(1);
   for (int i = 0; i < kJoints; ++i) {
-    const V3 a = p - centre(i, theta(i));
+    const V3 a = p - k.c[i];
     A.row(i) = a.transpose();
-    b(i) = a.dot(centre_d1(i, theta(i)));
+    b(i) = a.dot(k.d1[i]);
     const Scalar an = a.norm();
     if (!(std::abs(b(i)) > eps * an * params_.la)) return Status::kSingular;  // serial
     row_norms *= an;
@@ -187,22 +199,23 @@ Status DeltaRobot<Scalar>::constraint_jacobians(const V3& theta, const V3& p, M3
 template <typename Scalar>
 Status DeltaRobot<Scalar>::kinematics(const V3& theta, const V3& dtheta,
                                       KinematicsData<Scalar>& out) const noexcept {
-  if (!dtheta.allFinite()) return Status::kNonFiniteInput;
+  if (!theta.allFinite() || !dtheta.allFinite()) return Status::kNonFiniteInput;
+  Centres c;
+  centres(theta, c);
   V3 p;
-  if (const Status s = fk(theta, p); s != Status::kOk) return s;
+  if (const Status s = fk_from_centres(c, p); s != Status::kOk) return s;
   M3 A;
   V3 b;
-  if (const Status s = constraint_jacobians(theta, p, A, b); s != Status::kOk) return s;
+  if (const Status s = constraint_jacobians(c, p, A, b); s != Status::kOk) return s;
   const Eigen::PartialPivLU<M3> lu(A);
   const M3 J = lu.solve(M3(b.asDiagonal()));
   const V3 dp = J * dtheta;
   M3 Adot;
   V3 bdot;
   for (int i = 0; i < kJoints; ++i) {
-    const V3 c1 = centre_d1(i, theta(i));
-    const V3 da = dp - c1 * dtheta(i);
+    const V3 da = dp - c.d1[i] * dtheta(i);
     Adot.row(i) = da.transpose();
-    bdot(i) = da.dot(c1) + (p - centre(i, theta(i))).dot(centre_d2(i, theta(i))) * dtheta(i);
+    bdot(i) = da.dot(c.d1[i]) + A.row(i).dot(c.d2[i]) * dtheta(i);
   }
   const M3 Jdot = lu.solve(M3(bdot.asDiagonal()) - Adot * J);
   if (!J.allFinite() || !Jdot.allFinite()) return Status::kNumericalFailure;
