@@ -1,13 +1,17 @@
-// bind_estimation.cpp — Python bindings of the disturbance estimators: AKF (full and decoupled),
-// LFDM and AMB. Inputs are checked (shape, finiteness) and a non-kOk status raises ValueError;
-// either way the estimator's state is left as it was.
+// bind_estimation.cpp — Python bindings (double) of the disturbance estimators: AkfConfig, Akf,
+// AkfDecoupled, Lfdm and Amb. Inputs pass through convert.hpp, so a wrong shape or a non-finite
+// value raises ValueError naming the argument; a step whose status is not kOk raises ValueError
+// with the reason. Either way the estimator's state is left as it was.
 #include <pybind11/pybind11.h>
+
+#include <string>
 
 #include "convert.hpp"
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
 #include "deltaest/estimation/lfdm.hpp"
+#include "deltaest/model/delta_robot.hpp"
 
 namespace deltaest::python {
 
@@ -15,7 +19,7 @@ namespace {
 
 using AkfCfg = AkfConfig<double>;
 
-/// A vector field given as one number (broadcast) or N numbers.
+/// A vector given as one number (used for every entry) or as an array-like of N numbers.
 template <int N>
 Eigen::Matrix<double, N, 1> per_entry(const py::handle& v, const char* name) {
   if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
@@ -24,140 +28,244 @@ Eigen::Matrix<double, N, 1> per_entry(const py::handle& v, const char* name) {
   return to_vector<N>(v, name);
 }
 
+std::string float_repr(double v) { return py::repr(py::float_(v)); }
+
+/// "0.1" when every entry is equal, else "[a, b, ...]".
+template <typename Derived>
+std::string vector_repr(const Eigen::MatrixBase<Derived>& v) {
+  if ((v.array() == v(0)).all()) return float_repr(v(0));
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + float_repr(v(i));
+  return s + "]";
+}
+
+/// A read/write NumPy property for a fixed-size vector member of AkfConfig.
+template <int N>
+void def_vector(py::class_<AkfCfg>& cls, const char* name,
+                Eigen::Matrix<double, N, 1> AkfCfg::*member, const char* doc) {
+  cls.def_property(
+      name, [member](const AkfCfg& c) { return to_numpy(c.*member); },
+      [member, name](AkfCfg& c, const py::object& v) { c.*member = per_entry<N>(v, name); },
+      doc);
+}
+
 template <typename Filter>
 void bind_akf_like(py::module_& m, const char* name, const char* doc) {
+  const std::string step_what = std::string(name) + ".step";
+  const std::string predict_what = std::string(name) + ".predict";
   py::class_<Filter>(m, name, doc)
-      .def(py::init<const AkfCfg&>(), py::arg("config") = AkfCfg())
+      .def(py::init<const AkfCfg&>(), py::arg("config") = AkfCfg(),
+           "Builds the filter at the configuration's initial values. Raises ValueError naming "
+           "the bad field when the configuration is invalid.")
       .def(
           "step",
-          [](Filter& f, py::object z, py::object u) {
+          [step_what](Filter& f, const py::object& z, const py::object& u) {
             const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");
-            check(f.step(zv, to_vec3(u, "u")), "AKF step");
+            const Vec3<double> uv = to_vec3(u, "u");
+            check(f.step(zv, uv), step_what);
             return to_numpy(f.estimate());
           },
           py::arg("z"), py::arg("u"),
-          "One sample (eqs. 9-25): z = [theta, dtheta] (6,) measured, u = torque applied over the "
-          "last interval (3,). Returns the disturbance estimate zeta_hat (3,) [N m].")
+          "One sample, eqs. (9)-(25). z = [theta, dtheta] measured at t_k, shape (6,) "
+          "[rad, rad/s]; u = the torque held over [t_(k-1), t_k], shape (3,) [N m]. Returns the "
+          "disturbance estimate zeta_hat, shape (3,) [N m]. Raises ValueError (state unchanged) "
+          "for a wrong shape, a non-finite input, or a failed factorisation of S.")
       .def(
           "predict",
-          [](Filter& f, py::object u) {
-            check(f.predict(to_vec3(u, "u")), "AKF predict");
+          [predict_what](Filter& f, const py::object& u) {
+            check(f.predict(to_vec3(u, "u")), predict_what);
             return to_numpy(f.estimate());
           },
-          py::arg("u"), "A dropped sample: prediction only (eqs. 9-10).")
-      .def("reset", &Filter::reset, "Back to the configured initial values.")
-      .def_property_readonly("x", [](const Filter& f) { return to_numpy(f.x()); },
-                             "State estimate [theta, dtheta, zeta] (9,).")
-      .def_property_readonly("P", [](const Filter& f) { return to_numpy(f.P()); },
-                             "Estimation error covariance (9, 9).")
+          py::arg("u"),
+          "A dropped sample: prediction only, eqs. (9)-(10); Q, R and the running means are "
+          "unchanged. u = the torque held over the last interval, shape (3,) [N m]. Returns "
+          "zeta_hat, shape (3,) [N m].")
+      .def("reset", &Filter::reset, "Back to the configuration's initial values.")
       .def_property_readonly(
-          "Q", [](const Filter& f) { return to_numpy(StateMat<double>(f.q_diag().asDiagonal())); },
-          "Process noise covariance |diag Q(k)| (9, 9), eq. (23).")
+          "x", [](const Filter& f) { return to_numpy(f.x()); },
+          "State estimate [theta (rad), dtheta (rad/s), zeta (N m)], shape (9,).")
       .def_property_readonly(
-          "R", [](const Filter& f) { return to_numpy(MeasMat<double>(f.r_diag().asDiagonal())); },
-          "Measurement noise covariance |diag R(k)| (6, 6), eq. (25).")
-      .def_property_readonly("estimate", [](const Filter& f) { return to_numpy(f.estimate()); },
-                             "Current disturbance estimate zeta_hat (3,) [N m].")
-      .def_property_readonly("config", &Filter::config)
+          "P", [](const Filter& f) { return to_numpy(f.P()); },
+          "Estimation error covariance, shape (9, 9), symmetric.")
+      .def_property_readonly(
+          "Q",
+          [](const Filter& f) { return to_numpy(StateMat<double>(f.q_diag().asDiagonal())); },
+          "Process noise covariance carried to the next sample, |diag Q(k)| of eq. (23), as a "
+          "diagonal matrix, shape (9, 9).")
+      .def_property_readonly(
+          "R",
+          [](const Filter& f) { return to_numpy(MeasMat<double>(f.r_diag().asDiagonal())); },
+          "Measurement noise covariance carried to the next sample, |diag R(k)| of eq. (25), as "
+          "a diagonal matrix, shape (6, 6).")
+      .def_property_readonly(
+          "estimate", [](const Filter& f) { return to_numpy(f.estimate()); },
+          "Current disturbance estimate zeta_hat = x[6:9], shape (3,) [N m].")
+      .def_property_readonly(
+          "config", [](const Filter& f) { return f.config(); },
+          "A copy of the configuration the filter was built with.")
       .def("__repr__", [name](const Filter& f) {
-        return std::string(name) + "(adaptive=" + (f.config().adaptive ? "True" : "False") + ")";
+        const AkfCfg& c = f.config();
+        return std::string(name) + "(adaptive=" + (c.adaptive ? "True" : "False") +
+               ", n_r=" + float_repr(c.n_r) + ", n_q=" + float_repr(c.n_q) +
+               ", estimate=" + vector_repr(f.estimate()) + ")";
       });
 }
 
 }  // namespace
 
 void bind_estimation(py::module_& m) {
-  py::class_<AkfCfg>(m, "AkfConfig",
-                     "AKF parameters and initial values (Table 4). Vectors are the diagonals of "
-                     "R(0), Q(0), P(0); a single number is broadcast.")
-      .def(py::init([](double dt, py::object inertia, py::object r0, py::object q0, py::object p0,
-                       py::object x0, py::object e_bar0, py::object omega_bar0, double n_r,
-                       double n_q, bool adaptive) {
-             AkfCfg c;
-             c.dt = dt;
-             if (!inertia.is_none()) c.inertia = inertia.cast<double>();
-             c.r0 = per_entry<kMeasurements>(r0, "r0");
-             c.q0 = per_entry<kStates>(q0, "q0");
-             c.p0 = per_entry<kStates>(p0, "p0");
-             c.x0 = per_entry<kStates>(x0, "x0");
-             c.e_bar0 = per_entry<kMeasurements>(e_bar0, "e_bar0");
-             c.omega_bar0 = per_entry<kStates>(omega_bar0, "omega_bar0");
-             c.n_r = n_r;
-             c.n_q = n_q;
-             c.adaptive = adaptive;
-             if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
-             return c;
-           }),
-           py::kw_only(), py::arg("dt") = 1e-3, py::arg("inertia") = py::none(),
-           py::arg("r0") = 0.1, py::arg("q0") = 0.001, py::arg("p0") = 100.0,
-           py::arg("x0") = 0.0, py::arg("e_bar0") = 0.0, py::arg("omega_bar0") = 0.0,
-           py::arg("n_r") = 1e6, py::arg("n_q") = 1e6, py::arg("adaptive") = true)
-      .def_readonly("dt", &AkfCfg::dt, "sample time T [s]")
-      .def_readonly("inertia", &AkfCfg::inertia, "nominal inertia I of eq. (2) [kg m^2]")
-      .def_property_readonly("r0", [](const AkfCfg& c) { return to_numpy(c.r0); })
-      .def_property_readonly("q0", [](const AkfCfg& c) { return to_numpy(c.q0); })
-      .def_property_readonly("p0", [](const AkfCfg& c) { return to_numpy(c.p0); })
-      .def_property_readonly("x0", [](const AkfCfg& c) { return to_numpy(c.x0); })
-      .def_property_readonly("e_bar0", [](const AkfCfg& c) { return to_numpy(c.e_bar0); })
-      .def_property_readonly("omega_bar0", [](const AkfCfg& c) { return to_numpy(c.omega_bar0); })
-      .def_readonly("n_r", &AkfCfg::n_r, "R window N_R")
-      .def_readonly("n_q", &AkfCfg::n_q, "Q window N_Q")
-      .def_readonly("adaptive", &AkfCfg::adaptive, "adapt Q and R (eqs. 12-25)")
-      .def("__repr__", [](const AkfCfg& c) {
-        return "AkfConfig(dt=" + std::to_string(c.dt) + ", n_r=" + std::to_string(c.n_r) +
-               ", n_q=" + std::to_string(c.n_q) + ", adaptive=" + (c.adaptive ? "True" : "False") +
-               ")";
-      });
+  // ---- AkfConfig ----------------------------------------------------------------------------
+  py::class_<AkfCfg> cfg(
+      m, "AkfConfig",
+      "Tuning and initial values of the AKF (defaults: paper Table 4, T = 1 ms, the nominal "
+      "inertia of the Table 2 robot). r0, q0, p0 are the diagonals of R(0), Q(0), P(0); every "
+      "vector may be given as one number, used for all its entries. The fields are validated "
+      "here and again when a filter is built from them.");
+  cfg.def(py::init([](double dt, const py::object& inertia, const py::object& r0,
+                      const py::object& q0, const py::object& p0, const py::object& x0,
+                      const py::object& e_bar0, const py::object& omega_bar0, double n_r,
+                      double n_q, bool adaptive) {
+            AkfCfg c;
+            c.dt = dt;
+            if (!inertia.is_none()) c.inertia = inertia.cast<double>();
+            c.r0 = per_entry<kMeasurements>(r0, "r0");
+            c.q0 = per_entry<kStates>(q0, "q0");
+            c.p0 = per_entry<kStates>(p0, "p0");
+            c.x0 = per_entry<kStates>(x0, "x0");
+            c.e_bar0 = per_entry<kMeasurements>(e_bar0, "e_bar0");
+            c.omega_bar0 = per_entry<kStates>(omega_bar0, "omega_bar0");
+            c.n_r = n_r;
+            c.n_q = n_q;
+            c.adaptive = adaptive;
+            if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
+            return c;
+          }),
+          py::kw_only(), py::arg("dt") = 1e-3, py::arg("inertia") = py::none(),
+          py::arg("r0") = 0.1, py::arg("q0") = 0.001, py::arg("p0") = 100.0,
+          py::arg("x0") = 0.0, py::arg("e_bar0") = 0.0, py::arg("omega_bar0") = 0.0,
+          py::arg("n_r") = 1e6, py::arg("n_q") = 1e6, py::arg("adaptive") = true,
+          "All arguments are keyword-only. inertia=None takes the nominal inertia of the "
+          "default robot (4.0258e-3 kg m^2). Raises ValueError naming a bad field.")
+      .def_readwrite("dt", &AkfCfg::dt, "Sampling time T [s].")
+      .def_readwrite("inertia", &AkfCfg::inertia, "Nominal inertia I of eq. (2) [kg m^2].")
+      .def_readwrite("n_r", &AkfCfg::n_r, "N_R, memory of the R update, eqs. (12)-(15); > 1.")
+      .def_readwrite("n_q", &AkfCfg::n_q, "N_Q, memory of the Q update, eqs. (12), (20)-(22); > 1.")
+      .def_readwrite("adaptive", &AkfCfg::adaptive,
+                     "Adapt Q and R (eqs. 12-25); False gives a plain Kalman filter.")
+      .def("validate", &AkfCfg::validate,
+           "Empty string when the fields are usable, otherwise a message naming the bad one.");
+  def_vector<kMeasurements>(cfg, "r0", &AkfCfg::r0,
+                            "diag R(0), shape (6,) [rad^2 x3, (rad/s)^2 x3]; > 0.");
+  def_vector<kStates>(cfg, "q0", &AkfCfg::q0,
+                      "diag Q(0), shape (9,) [rad^2, (rad/s)^2, (N m)^2, 3 each]; > 0.");
+  def_vector<kStates>(cfg, "p0", &AkfCfg::p0, "diag P(0), shape (9,), units as q0; > 0.");
+  def_vector<kStates>(cfg, "x0", &AkfCfg::x0,
+                      "Initial state [theta, dtheta, zeta], shape (9,).");
+  def_vector<kMeasurements>(cfg, "e_bar0", &AkfCfg::e_bar0,
+                            "Initial mean innovation e_bar(0) of eq. (13), shape (6,).");
+  def_vector<kStates>(cfg, "omega_bar0", &AkfCfg::omega_bar0,
+                      "Initial mean state error omega_bar(0) of eq. (20), shape (9,).");
+  cfg.def("__repr__", [](const AkfCfg& c) {
+    return "AkfConfig(dt=" + float_repr(c.dt) + ", inertia=" + float_repr(c.inertia) +
+           ", r0=" + vector_repr(c.r0) + ", q0=" + vector_repr(c.q0) + ", p0=" +
+           vector_repr(c.p0) + ", x0=" + vector_repr(c.x0) + ", e_bar0=" + vector_repr(c.e_bar0) +
+           ", omega_bar0=" + vector_repr(c.omega_bar0) + ", n_r=" + float_repr(c.n_r) +
+           ", n_q=" + float_repr(c.n_q) + ", adaptive=" + (c.adaptive ? "True" : "False") + ")";
+  });
 
-  bind_akf_like<Akf<double>>(m, "Akf",
-                             "Adaptive Kalman filter on the 9-state model [theta, dtheta, zeta], "
-                             "eqs. (6)-(25).");
+  // ---- Akf, AkfDecoupled --------------------------------------------------------------------
+  bind_akf_like<Akf<double>>(
+      m, "Akf",
+      "Adaptive Kalman filter of eqs. (6)-(25) on the extended state [theta, dtheta, zeta]; "
+      "measurements z = [theta, dtheta], input u = tau.");
   bind_akf_like<AkfDecoupled<double>>(
       m, "AkfDecoupled",
-      "Per-joint AKF (three 3-state filters): an approximation of Akf that drops the cross-joint "
-      "terms of the innovation outer products.");
+      "Per-joint AKF: three independent 3-state filters with the same configuration, interface "
+      "and state layout as Akf. An approximation: it drops the cross-joint entries of the "
+      "innovation outer product of eq. (14), the only terms that couple the joints in Akf; with "
+      "adaptive=False the two filters agree to rounding.");
 
-  py::class_<Lfdm<double>>(m, "Lfdm",
-                           "Low-pass filtered dynamic model, eqs. (24)-(31) with the corrected "
-                           "sign: zeta_f = Z[tau] - sigma I dtheta + sigma I Z[dtheta].")
-      .def(py::init([](py::object sigma, double dt, py::object inertia) {
+  // ---- Lfdm ---------------------------------------------------------------------------------
+  using LfdmD = Lfdm<double>;
+  py::class_<LfdmD>(m, "Lfdm",
+                    "Low-pass filtered dynamic model, eqs. (24)-(31): the filtered disturbance "
+                    "zeta_f = Z[tau] - sigma I dtheta + sigma I Z[dtheta], Z(s) = sigma/(s + "
+                    "sigma), discretised exactly (zero-order hold for tau, first-order hold for "
+                    "dtheta). Needs no acceleration.")
+      .def(py::init([](const py::object& sigma, double dt, const py::object& inertia) {
              LfdmConfig<double> c;
              c.sigma = per_entry<kJoints>(sigma, "sigma");
              c.dt = dt;
              if (!inertia.is_none()) c.inertia = inertia.cast<double>();
              if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
-             return Lfdm<double>(c);
+             return LfdmD(c);
            }),
-           py::arg("sigma") = 5.0, py::arg("dt") = 1e-3, py::arg("inertia") = py::none())
+           py::arg("sigma") = 5.0, py::arg("dt") = 1e-3, py::arg("inertia") = py::none(),
+           "sigma: filter constant(s) [1/s], one number or shape (3,); dt: sampling time T [s]; "
+           "inertia: nominal inertia I [kg m^2], None for the default robot's. Raises ValueError "
+           "naming a bad value.")
       .def(
           "step",
-          [](Lfdm<double>& f, py::object dtheta, py::object tau) {
-            check(f.step(to_vec3(dtheta, "dtheta"), to_vec3(tau, "tau")), "LFDM step");
+          [](LfdmD& f, const py::object& dtheta, const py::object& tau) {
+            const Vec3<double> v = to_vec3(dtheta, "dtheta");
+            const Vec3<double> t = to_vec3(tau, "tau");
+            check(f.step(v, t), "Lfdm.step");
             return to_numpy(f.estimate());
           },
           py::arg("dtheta"), py::arg("tau"),
-          "One sample: measured joint velocity and the torque applied over the last interval. "
-          "Returns the filtered disturbance Z[zeta] (3,) [N m].")
-      .def("reset", &Lfdm<double>::reset)
-      .def_property_readonly("estimate", [](const Lfdm<double>& f) { return to_numpy(f.estimate()); });
+          "One sample: dtheta = joint velocity at t_k, shape (3,) [rad/s]; tau = the torque held "
+          "over [t_(k-1), t_k], shape (3,) [N m]. Returns zeta_f = Z[zeta], shape (3,) [N m].")
+      .def("reset", &LfdmD::reset, "Back to rest: filter states and previous velocity zero.")
+      .def_property_readonly(
+          "estimate", [](const LfdmD& f) { return to_numpy(f.estimate()); },
+          "Filtered disturbance after the last step, shape (3,) [N m].")
+      .def_property_readonly(
+          "sigma", [](const LfdmD& f) { return to_numpy(f.config().sigma); },
+          "Filter constants sigma, shape (3,) [1/s].")
+      .def_property_readonly(
+          "dt", [](const LfdmD& f) { return f.config().dt; }, "Sampling time T [s].")
+      .def_property_readonly(
+          "inertia", [](const LfdmD& f) { return f.config().inertia; },
+          "Nominal inertia I [kg m^2].")
+      .def("__repr__", [](const LfdmD& f) {
+        return "Lfdm(sigma=" + vector_repr(f.config().sigma) + ", dt=" + float_repr(f.config().dt) +
+               ", inertia=" + float_repr(f.config().inertia) + ")";
+      });
 
-  py::class_<Amb<double>>(m, "Amb",
-                          "Acceleration-measurement-based estimate, eq. (33): "
-                          "zeta = tau - I J^-1 (a - Jdot dtheta).")
-      .def(py::init<const DeltaRobot<double>&>(), py::arg("robot"))
+  // ---- Amb ----------------------------------------------------------------------------------
+  using AmbD = Amb<double>;
+  py::class_<AmbD>(m, "Amb",
+                   "Acceleration-measurement-based estimate, eq. (33): zeta_hat = tau - I "
+                   "J^-1 (a - Jdot dtheta), with a the measured platform acceleration and J, "
+                   "Jdot from the robot model.")
+      .def(py::init<const DeltaRobot<double>&>(), py::arg("robot"),
+           "Keeps a copy of robot; I is robot.nominal_inertia.")
       .def(
           "step",
-          [](Amb<double>& f, py::object theta, py::object dtheta, py::object accel, py::object tau) {
-            check(f.step(to_vec3(theta, "theta"), to_vec3(dtheta, "dtheta"),
-                         to_vec3(accel, "accel"), to_vec3(tau, "tau")),
-                  "AMB step");
+          [](AmbD& f, const py::object& theta, const py::object& dtheta, const py::object& accel,
+             const py::object& tau) {
+            const Vec3<double> th = to_vec3(theta, "theta");
+            const Vec3<double> w = to_vec3(dtheta, "dtheta");
+            const Vec3<double> a = to_vec3(accel, "accel");
+            const Vec3<double> t = to_vec3(tau, "tau");
+            check(f.step(th, w, a, t), "Amb.step");
             return to_numpy(f.estimate());
           },
           py::arg("theta"), py::arg("dtheta"), py::arg("accel"), py::arg("tau"),
-          "One sample: joint angles, velocities, platform acceleration (base frame, gravity "
-          "removed) and the applied torque. Returns zeta_hat (3,) [N m].")
-      .def("reset", &Amb<double>::reset)
-      .def_property_readonly("estimate", [](const Amb<double>& f) { return to_numpy(f.estimate()); });
+          "One sample: joint angles [rad], joint velocities [rad/s], platform acceleration "
+          "p_ddot in the base frame [m/s^2] and the torque [N m], each shape (3,). Returns "
+          "zeta_hat, shape (3,) [N m]. Raises ValueError (estimate unchanged) at a singular or "
+          "unreachable configuration.")
+      .def("reset", &AmbD::reset, "Sets the estimate back to zero.")
+      .def_property_readonly(
+          "estimate", [](const AmbD& f) { return to_numpy(f.estimate()); },
+          "Estimate after the last successful step, shape (3,) [N m].")
+      .def_property_readonly(
+          "robot", [](const AmbD& f) { return f.robot(); },
+          "A copy of the robot model the estimator uses.")
+      .def("__repr__", [](const AmbD& f) {
+        return "Amb(estimate=" + vector_repr(f.estimate()) + ")";
+      });
 }
 
 }  // namespace deltaest::python

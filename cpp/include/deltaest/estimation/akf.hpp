@@ -167,8 +167,9 @@ struct AkfCoefficients {
 /// A_d = I + (off-diagonal T and −T/Ī blocks), so A_d P A_dᵀ is four block row/column updates
 /// (O(n²)); H P⁻ Hᵀ and P⁻ Hᵀ are blocks of P⁻; and since eqs. 23 and 25 keep only diagonals, only
 /// diag(P − A_d P A_dᵀ) and the diagonal of the ω̂ outer product are computed. The full R(k) is
-/// formed only inside S = H P⁻ Hᵀ + R(k). The gain is K = P⁻Hᵀ S⁻¹ by a Cholesky solve.
-/// bench/akf_naive.hpp is the plain transcription it is tested against.
+/// formed only inside S = H P⁻ Hᵀ + R(k). The gain K = P⁻Hᵀ S⁻¹ of eq. 16 is applied through a
+/// Cholesky factorisation S = L Lᵀ without forming K or any inverse (see step()). Results equal
+/// the plain transcription bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
 template <typename Scalar>
 class Akf {
  public:
@@ -183,7 +184,7 @@ class Akf {
 
   /// One sample: prediction (eqs. 9–10), innovation (11), R update (12–15, if adaptive), gain
   /// (16), correction (17–18), Q update (19–22, if adaptive) and |diag| (23, 25).
-  /// `z` = [θ; θ̇] measured at t_k [rad, rad/s]; `u` = τ held over [k_.t{k−1}, t_k] [N·m].
+  /// `z` = [θ; θ̇] measured at t_k [rad, rad/s]; `u` = τ held over [t_{k−1}, t_k] [N·m].
   /// Returns kNonFiniteInput for NaN/inf inputs, kNumericalFailure when S is not positive
   /// definite or a result is not finite; the state is then unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
@@ -301,8 +302,8 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   const StateMat<Scalar> Pu = Pm - Wt.lazyProduct(Wt.transpose());
   const StateMat<Scalar> P_new = (Pu + Pu.transpose()) / Scalar(2);
 
-  // Q update, eqs. 19–23, diagonal only. With A_d = I + E:
-  // diag(P − A P Aᵀ) = −T(2 P_θθ̇ + T P_θ̇θ̇) for θ, −c(2 P_θ̇ζ + c P_ζζ) for θ̇ (c = −T/Ī), 0 for ζ.
+  // Q update, eqs. 19–23, diagonal only. With c = −T/Ī, diag(P − A_d P A_dᵀ) is
+  // −T(2 P_θθ̇ + T P_θ̇θ̇) for θ, −c(2 P_θ̇ζ + c P_ζζ) for θ̇ and 0 for ζ.
   StateVec<Scalar> q_new = q_;
   StateVec<Scalar> omega_bar = omega_bar_;
   MeasVec<Scalar> r_new = r_;
@@ -313,7 +314,8 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
     StateVec<Scalar> dP;
     for (int j = 0; j < n; ++j) {
       dP(j) = -(k_.t * (2 * P_new(j, n + j) + k_.t * P_new(n + j, n + j)));
-      dP(n + j) = -(k_.neg_b * (2 * P_new(n + j, 2 * n + j) + k_.neg_b * P_new(2 * n + j, 2 * n + j)));
+      dP(n + j) = -(k_.neg_b *
+                    (2 * P_new(n + j, 2 * n + j) + k_.neg_b * P_new(2 * n + j, 2 * n + j)));
       dP(2 * n + j) = Scalar(0);
     }
     q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();

@@ -111,6 +111,15 @@ class AkfDecoupled {
     m.p22 = p.p22 + q_.template segment<n>(2 * n).array();
   }
 
+  /// [a; b; c] as one vector (fixed-size segment writes; no comma initialiser, whose
+  /// dynamic-size blocks trip GCC's -Warray-bounds for 3-float packets).
+  template <int N>
+  static Eigen::Matrix<Scalar, N * kJoints, 1> stack(const A3 (&parts)[N]) noexcept {
+    Eigen::Matrix<Scalar, N * kJoints, 1> out;
+    for (int i = 0; i < N; ++i) out.template segment<kJoints>(i * kJoints) = parts[i].matrix();
+    return out;
+  }
+
   /// Writes the per-joint covariances into the full-layout P_ (cross-joint entries stay 0).
   void scatter() noexcept {
     constexpr int n = kJoints;
@@ -161,11 +170,12 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
 
   // Eq. 16 as in Akf::step: S = L Lᵀ written out for 2×2, Wᵀ = P⁻Hᵀ L⁻ᵀ (columns w0, w1).
   const A3 s00 = m.p00 + r00, s01 = m.p01 + r01, s11 = m.p11 + r11;
-  if (!(s00 > Scalar(0)).all()) return Status::kNumericalFailure;
+  // Pivots must be positive and finite, as in detail::cholesky_in_place.
+  if (!((s00 > Scalar(0)) && s00.isFinite()).all()) return Status::kNumericalFailure;
   const A3 inv_l00 = s00.sqrt().inverse();
   const A3 l10 = s01 * inv_l00;
   const A3 pivot = s11 - l10 * l10;
-  if (!(pivot > Scalar(0)).all()) return Status::kNumericalFailure;
+  if (!((pivot > Scalar(0)) && pivot.isFinite()).all()) return Status::kNumericalFailure;
   const A3 inv_l11 = pivot.sqrt().inverse();
   const A3 w00 = m.p00 * inv_l00, w01 = m.p01 * inv_l00, w02 = m.p02 * inv_l00;
   const A3 w10 = (m.p01 - l10 * w00) * inv_l11, w11 = (m.p11 - l10 * w01) * inv_l11,
@@ -184,9 +194,8 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
   p.p12 = m.p12 - (w01 * w02 + w11 * w12);
   p.p22 = m.p22 - (w02 * w02 + w12 * w12);
 
-  StateVec<Scalar> x_new, xm;
-  x_new << x0, x1, x2;
-  xm << xm0, xm1, xm2;
+  const StateVec<Scalar> x_new = stack<3>({x0, x1, x2});
+  const StateVec<Scalar> xm = stack<3>({xm0, xm1, xm2});
   StateVec<Scalar> q_new = q_, omega_bar = omega_bar_;
   MeasVec<Scalar> r_new = r_, e_bar = e_bar_;
   if (config_.adaptive) {  // eqs. 19–23, 25, diagonals only
@@ -194,11 +203,11 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
     const StateVec<Scalar> w = x_new - xm;
     omega_bar = k_.alpha2 * omega_bar_ + w * k_.inv_nq;
     const StateVec<Scalar> dw = w - omega_bar;
-    StateVec<Scalar> dP;
-    dP << -(t * (2 * p.p01 + t * p.p11)), -(c * (2 * p.p12 + c * p.p22)), A3::Zero();
+    const StateVec<Scalar> dP = stack<3>(
+        {A3(-(t * (2 * p.p01 + t * p.p11))), A3(-(c * (2 * p.p12 + c * p.p22))), A3::Zero()});
     q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();
-    r_new << r00.abs(), r11.abs();
-    e_bar << eb0, eb1;
+    r_new = stack<2>({A3(r00.abs()), A3(r11.abs())});
+    e_bar = stack<2>({eb0, eb1});
   }
   if (!detail::all_finite(x_new, q_new, r_new, e_bar, omega_bar, p.p00, p.p01, p.p02, p.p11,
                           p.p12, p.p22)) {
@@ -220,8 +229,7 @@ Status AkfDecoupled<Scalar>::predict(const V3& u) noexcept {
   A3 xm0, xm1, xm2;
   Cov m;
   propagate(u.array(), xm0, xm1, xm2, m);
-  StateVec<Scalar> x_new;
-  x_new << xm0, xm1, xm2;
+  const StateVec<Scalar> x_new = stack<3>({xm0, xm1, xm2});
   if (!detail::all_finite(x_new, m.p00, m.p01, m.p02, m.p11, m.p12, m.p22)) {
     return Status::kNumericalFailure;
   }
