@@ -38,8 +38,9 @@ def test_pd_has_no_derivative_kick_on_the_first_sample() -> None:
 def test_adaptive_gain_closed_form_and_bounds(rng) -> None:
     for e in rng.uniform(-2, 2, (500, 3)):
         lam = de.adaptive_gain(e, e_m=[1.0, 0.5, 2.0], k_t=[0.3, 0.5, 0.1])
-        expected = np.clip(1 - (1 - np.array([0.3, 0.5, 0.1])) * np.abs(e) / [1.0, 0.5, 2.0],
-                           [0.3, 0.5, 0.1], 1.0)
+        expected = np.clip(
+            1 - (1 - np.array([0.3, 0.5, 0.1])) * np.abs(e) / [1.0, 0.5, 2.0], [0.3, 0.5, 0.1], 1.0
+        )
         np.testing.assert_allclose(lam, expected, rtol=1e-15)
         np.testing.assert_allclose(lam, ref.adaptive_gain(e, [1.0, 0.5, 2.0], [0.3, 0.5, 0.1]))
     np.testing.assert_array_equal(de.adaptive_gain([0.0, 0.0, 0.0]), [1.0, 1.0, 1.0])
@@ -48,9 +49,13 @@ def test_adaptive_gain_closed_form_and_bounds(rng) -> None:
 
 @pytest.mark.parametrize(
     "call",
-    [lambda: de.adaptive_gain([0, 0, 0], k_t=0.0), lambda: de.adaptive_gain([0, 0, 0], e_m=-1),
-     lambda: de.PdController(n=-1.0), lambda: de.PdController().step([0, np.nan, 0]),
-     lambda: de.adaptive_gain([0, 0])],
+    [
+        lambda: de.adaptive_gain([0, 0, 0], k_t=0.0),
+        lambda: de.adaptive_gain([0, 0, 0], e_m=-1),
+        lambda: de.PdController(n=-1.0),
+        lambda: de.PdController().step([0, np.nan, 0]),
+        lambda: de.adaptive_gain([0, 0]),
+    ],
 )
 def test_bad_controller_input(call) -> None:
     with pytest.raises(ValueError):

@@ -28,8 +28,10 @@ def loop_data() -> dict[str, np.ndarray]:
     tau_prev = np.vstack([np.zeros(3), run.tau[:-1]])
     ddtheta = (tau_prev - run.zeta) / INERTIA
     accel = np.array(
-        [robot.jacobian(t) @ a + robot.jacobian_dot(t, w) @ w for t, w, a in
-         zip(theta, run.dtheta, ddtheta)]
+        [
+            robot.jacobian(t) @ a + robot.jacobian_dot(t, w) @ w
+            for t, w, a in zip(theta, run.dtheta, ddtheta)
+        ]
     ) + rng.normal(0.0, np.sqrt(1e-3), theta.shape)
     return {"theta": theta, "dtheta": dtheta_m, "tau": tau_prev, "accel": accel, "zeta": run.zeta}
 
@@ -88,7 +90,9 @@ def test_fixed_akf_is_a_textbook_kalman_filter(loop_data) -> None:
     B = np.zeros((9, 3))
     B[3:6] = b * np.eye(3)
     H = np.hstack([np.eye(6), np.zeros((6, 3))])
-    kf = ref.TextbookKalman(F, B, H, 1e-3 * np.eye(9), 0.1 * np.eye(6), np.zeros(9), 100 * np.eye(9))
+    kf = ref.TextbookKalman(
+        F, B, H, 1e-3 * np.eye(9), 0.1 * np.eye(6), np.zeros(9), 100 * np.eye(9)
+    )
     z = np.hstack([loop_data["theta"], loop_data["dtheta"]])
     for zk, uk in zip(z[:3000], loop_data["tau"][:3000]):
         cpp.step(zk, uk)
@@ -102,8 +106,11 @@ def test_decoupled_departure_from_full_filter_is_small(loop_data) -> None:
     """The decoupled AKF drops the cross-joint terms of the innovation outer products; with
     adaptation off nothing couples the joints and the two filters agree to rounding."""
     z = np.hstack([loop_data["theta"], loop_data["dtheta"]])
-    for kw, low, high in (({"adaptive": False}, 0.0, 1e-12), ({}, 1e-12, 1e-5),
-                          ({"n_r": 2e4, "n_q": 5e3}, 1e-10, 1e-2)):
+    for kw, low, high in (
+        ({"adaptive": False}, 0.0, 1e-12),
+        ({}, 1e-12, 1e-5),
+        ({"n_r": 2e4, "n_q": 5e3}, 1e-10, 1e-2),
+    ):
         full, dec = de.Akf(de.AkfConfig(**kw)), de.AkfDecoupled(de.AkfConfig(**kw))
         a = np.array([full.step(zk, uk) for zk, uk in zip(z, loop_data["tau"])])
         b = np.array([dec.step(zk, uk) for zk, uk in zip(z, loop_data["tau"])])
@@ -113,13 +120,15 @@ def test_decoupled_departure_from_full_filter_is_small(loop_data) -> None:
 
 def test_lfdm_and_amb_equal_reference(loop_data) -> None:
     robot = de.DeltaRobot()
-    lfdm, lfdm_ref = de.Lfdm(sigma=[5.0, 3.0, 8.0], dt=DT, inertia=INERTIA), ref.Lfdm(
-        sigma=[5.0, 3.0, 8.0], dt=DT, inertia=INERTIA
+    lfdm, lfdm_ref = (
+        de.Lfdm(sigma=[5.0, 3.0, 8.0], dt=DT, inertia=INERTIA),
+        ref.Lfdm(sigma=[5.0, 3.0, 8.0], dt=DT, inertia=INERTIA),
     )
     amb, amb_ref = de.Amb(robot), ref.Amb(ref.DeltaParams())
     a, b, c, d = [], [], [], []
-    for th, w, acc, u in zip(loop_data["theta"], loop_data["dtheta"], loop_data["accel"],
-                             loop_data["tau"]):
+    for th, w, acc, u in zip(
+        loop_data["theta"], loop_data["dtheta"], loop_data["accel"], loop_data["tau"]
+    ):
         a.append(lfdm.step(w, u))
         b.append(lfdm_ref.step(w, u))
         c.append(amb.step(th, w, acc, u))
@@ -226,7 +235,12 @@ def snapshot(est) -> list[np.ndarray]:
 
 @pytest.mark.parametrize(
     "make",
-    [lambda: de.Akf(), lambda: de.AkfDecoupled(), lambda: de.Lfdm(), lambda: de.Amb(de.DeltaRobot())],
+    [
+        lambda: de.Akf(),
+        lambda: de.AkfDecoupled(),
+        lambda: de.Lfdm(),
+        lambda: de.Amb(de.DeltaRobot()),
+    ],
     ids=["akf", "akf-decoupled", "lfdm", "amb"],
 )
 def test_bad_input_leaves_state_unchanged(make) -> None:
@@ -234,14 +248,26 @@ def test_bad_input_leaves_state_unchanged(make) -> None:
     robot = de.DeltaRobot()
     theta = robot.ik([0.02, 0.01, -0.42])
     good = {
-        "Akf": ((np.hstack([theta, [0.1, 0.2, 0.3]]), [0.1, 0.2, 0.3]), (np.full(6, np.nan), [0, 0, 0]),
-                (np.zeros(5), [0, 0, 0])),
-        "AkfDecoupled": ((np.hstack([theta, [0.1, 0.2, 0.3]]), [0.1, 0.2, 0.3]),
-                         (np.zeros(6), [0, np.inf, 0]), (np.zeros(6), [0, 0])),
-        "Lfdm": (([0.1, 0.2, 0.3], [0.1, 0.2, 0.3]), ([0, np.nan, 0], [0, 0, 0]), ([0, 0], [0, 0, 0])),
-        "Amb": ((theta, [0.1, 0.2, 0.3], [0.1, 0.0, 0.2], [0.1, 0.2, 0.3]),
-                (theta, [0, 0, 0], [np.nan, 0, 0], [0, 0, 0]),
-                ([0.0, 0.0, 3.0], [0, 0, 0], [0, 0, 0], [0, 0, 0])),
+        "Akf": (
+            (np.hstack([theta, [0.1, 0.2, 0.3]]), [0.1, 0.2, 0.3]),
+            (np.full(6, np.nan), [0, 0, 0]),
+            (np.zeros(5), [0, 0, 0]),
+        ),
+        "AkfDecoupled": (
+            (np.hstack([theta, [0.1, 0.2, 0.3]]), [0.1, 0.2, 0.3]),
+            (np.zeros(6), [0, np.inf, 0]),
+            (np.zeros(6), [0, 0]),
+        ),
+        "Lfdm": (
+            ([0.1, 0.2, 0.3], [0.1, 0.2, 0.3]),
+            ([0, np.nan, 0], [0, 0, 0]),
+            ([0, 0], [0, 0, 0]),
+        ),
+        "Amb": (
+            (theta, [0.1, 0.2, 0.3], [0.1, 0.0, 0.2], [0.1, 0.2, 0.3]),
+            (theta, [0, 0, 0], [np.nan, 0, 0], [0, 0, 0]),
+            ([0.0, 0.0, 3.0], [0, 0, 0], [0, 0, 0], [0, 0, 0]),
+        ),
     }[type(est).__name__]
     ok, *bad = good
     for _ in range(5):

@@ -67,14 +67,31 @@ def test_model_equals_reference(configurations) -> None:
 
 
 def test_non_default_parameters_equal_reference(rng) -> None:
-    kw = dict(f=0.12, r=0.04, la=0.2, lb=0.5, mp=0.3, me=0.03, mb=0.06, ma=0.2, im=0.05, kg=0.02)
+    kw = {
+        "f": 0.12,
+        "r": 0.04,
+        "la": 0.2,
+        "lb": 0.5,
+        "mp": 0.3,
+        "me": 0.03,
+        "mb": 0.06,
+        "ma": 0.2,
+        "im": 0.05,
+        "kg": 0.02,
+    }
     robot, params = de.DeltaRobot(de.DeltaParams(**kw)), ref.DeltaParams(**kw)
     theta = np.array([0.3, 0.1, 0.5])
     assert_rel(robot.fk(theta), ref.fk(params, theta))
     assert_rel(robot.mass_matrix(theta), ref.mass_matrix(params, theta))
     assert_rel(robot.gravity(theta), ref.gravity(params, theta))
-    g = dict(gamma1=[0.2, 0.3, 0.4], gamma2=[20, 5, 10], gamma3=[3, 4, 5], gamma4=0.1,
-             gamma5=[1, 2, 3], gamma6=[0.1, 0.2, 0.3])
+    g = {
+        "gamma1": [0.2, 0.3, 0.4],
+        "gamma2": [20, 5, 10],
+        "gamma3": [3, 4, 5],
+        "gamma4": 0.1,
+        "gamma5": [1, 2, 3],
+        "gamma6": [0.1, 0.2, 0.3],
+    }
     dtheta = rng.uniform(-2, 2, 3)
     friction = de.Friction(de.FrictionParams(**{k: np.broadcast_to(v, 3) for k, v in g.items()}))
     assert_rel(friction.torque(dtheta), ref.friction_torque(ref.FrictionParams(**g), dtheta))

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+
 from deltaest import reference as ref
 from deltaest.reference import estimators as est
 from deltaest.reference import model

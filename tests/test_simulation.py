@@ -34,7 +34,9 @@ def test_cpp_loop_equals_reference_loop(config) -> None:
     theirs = ref.simulate(cfg)
     for name in ("t", *CHANNELS):
         scale = max(1.0, float(np.max(np.abs(theirs[name]))))
-        np.testing.assert_allclose(ours[name], theirs[name], rtol=0, atol=1e-9 * scale, err_msg=name)
+        np.testing.assert_allclose(
+            ours[name], theirs[name], rtol=0, atol=1e-9 * scale, err_msg=name
+        )
 
 
 @pytest.fixture(scope="module")
@@ -106,6 +108,7 @@ def test_unreachable_trajectory_is_refused_before_the_run() -> None:
     [
         ({"compensate": "kalman"}, "compensate"),
         ({"trajectory": {"kind": "spiral"}}, "kind"),
+        ({"trajectory": {"kind": "circle", "height": 0.1}}, "do not apply"),
         ({"akf": {"n_rr": 3}}, "n_rr"),
         ({"durration": 3}, "durration"),
         ({"robot": {"la": -0.1}}, "la"),
@@ -127,8 +130,17 @@ def test_scenario_files_load(tmp_path) -> None:
         "[akf]\nn_r = 1e5\n"
     )
     js = tmp_path / "s.json"
-    js.write_text(json.dumps({"duration": 0.3, "compensate": "akf", "substeps": 5,
-                              "trajectory": {"kind": "circle"}, "akf": {"n_r": 1e5}}))
+    js.write_text(
+        json.dumps(
+            {
+                "duration": 0.3,
+                "compensate": "akf",
+                "substeps": 5,
+                "trajectory": {"kind": "circle"},
+                "akf": {"n_r": 1e5},
+            }
+        )
+    )
     a, b = de.simulate(toml), de.simulate(js)
     np.testing.assert_array_equal(a.theta, b.theta)
     assert a.scenario["trajectory"]["kind"] == "circle"

@@ -1,13 +1,13 @@
 """Type stubs of the deltaest C++ extension module."""
 
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
 
-Array = NDArray[np.float64]
+Array: TypeAlias = NDArray[np.float64]
 
 class DeltaParams:
     f: float
@@ -22,9 +22,19 @@ class DeltaParams:
     kg: float
     g: float
     def __init__(
-        self, *, f: float = 0.1, r: float = 0.055, la: float = 0.18, lb: float = 0.435,
-        mp: float = 0.196, me: float = 0.024, mb: float = 0.055, ma: float = 0.190,
-        im: float = 81.6e-3, kg: float = 0.01, g: float = 9.8,
+        self,
+        *,
+        f: float = 0.1,
+        r: float = 0.055,
+        la: float = 0.18,
+        lb: float = 0.435,
+        mp: float = 0.196,
+        me: float = 0.024,
+        mb: float = 0.055,
+        ma: float = 0.190,
+        im: float = 81.6e-3,
+        kg: float = 0.01,
+        g: float = 9.8,
     ) -> None: ...
     def validate(self) -> str: ...
 
@@ -36,9 +46,14 @@ class FrictionParams:
     gamma5: Array
     gamma6: Array
     def __init__(
-        self, *, gamma1: ArrayLike | None = None, gamma2: ArrayLike | None = None,
-        gamma3: ArrayLike | None = None, gamma4: ArrayLike | None = None,
-        gamma5: ArrayLike | None = None, gamma6: ArrayLike | None = None,
+        self,
+        *,
+        gamma1: ArrayLike | None = None,
+        gamma2: ArrayLike | None = None,
+        gamma3: ArrayLike | None = None,
+        gamma4: ArrayLike | None = None,
+        gamma5: ArrayLike | None = None,
+        gamma6: ArrayLike | None = None,
     ) -> None: ...
     def validate(self) -> str: ...
 
@@ -78,10 +93,19 @@ class AkfConfig:
     n_q: float
     adaptive: bool
     def __init__(
-        self, *, dt: float = 1e-3, inertia: float | None = None, r0: ArrayLike = 0.1,
-        q0: ArrayLike = 0.001, p0: ArrayLike = 100.0, x0: ArrayLike = 0.0,
-        e_bar0: ArrayLike = 0.0, omega_bar0: ArrayLike = 0.0, n_r: float = 1e6,
-        n_q: float = 1e6, adaptive: bool = True,
+        self,
+        *,
+        dt: float = 1e-3,
+        inertia: float | None = None,
+        r0: ArrayLike = 0.1,
+        q0: ArrayLike = 0.001,
+        p0: ArrayLike = 100.0,
+        x0: ArrayLike = 0.0,
+        e_bar0: ArrayLike = 0.0,
+        omega_bar0: ArrayLike = 0.0,
+        n_r: float = 1e6,
+        n_q: float = 1e6,
+        adaptive: bool = True,
     ) -> None: ...
 
 class Akf:
@@ -115,7 +139,9 @@ class Lfdm:
 
 class Amb:
     def __init__(self, robot: DeltaRobot) -> None: ...
-    def step(self, theta: ArrayLike, dtheta: ArrayLike, accel: ArrayLike, tau: ArrayLike) -> Array: ...
+    def step(
+        self, theta: ArrayLike, dtheta: ArrayLike, accel: ArrayLike, tau: ArrayLike
+    ) -> Array: ...
     def reset(self) -> None: ...
     @property
     def estimate(self) -> Array: ...

@@ -39,9 +39,25 @@ SECTIONS: dict[str, frozenset[str]] = {
     "lfdm": frozenset({"sigma"}),
     "sensors": frozenset({"velocity_noise_var", "accel_noise_var", "encoder_counts", "accel_bias"}),
     "trajectory": frozenset(
-        {"kind", "center", "radius", "height", "period", "scale", "z_low", "move_time", "dwell",
-         "start"}
+        {
+            "kind",
+            "center",
+            "radius",
+            "height",
+            "period",
+            "scale",
+            "z_low",
+            "move_time",
+            "dwell",
+            "start",
+        }
     ),
+}
+#: The trajectory keys each kind understands (docs/simulation.md, "Reference trajectories").
+TRAJECTORY_KEYS: dict[str, frozenset[str]] = {
+    "paper": frozenset({"kind", "center", "radius", "height", "period", "start"}),
+    "circle": frozenset({"kind", "center", "radius", "period", "start"}),
+    "adept": frozenset({"kind", "scale", "z_low", "move_time", "dwell", "start"}),
 }
 TOP_LEVEL: frozenset[str] = frozenset({"duration", "dt", "substeps", "seed", "compensate"})
 COMPENSATIONS = ("none", "akf", "lfdm", "amb", "true")
@@ -75,7 +91,8 @@ class Scenario:
         except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
             raise ValueError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from exc
         if not isinstance(data, dict):
-            raise ValueError(f"{path}: a scenario must be a table/object at the top level")
+            # Bad file content is a bad value, reported as ValueError like every other input.
+            raise ValueError(f"{path}: a scenario must be a table/object at the top level")  # noqa: TRY004
         try:
             return cls(data)
         except ValueError as exc:
@@ -123,6 +140,13 @@ def validate(config: Mapping[str, Any]) -> None:
         raise ValueError(
             f"compensate must be one of {COMPENSATIONS}, got {config.get('compensate')!r}"
         )
-    kind = config.get("trajectory", {}).get("kind", "paper")
+    trajectory = config.get("trajectory", {})
+    kind = trajectory.get("kind", "paper")
     if kind not in TRAJECTORIES:
         raise ValueError(f"trajectory kind must be one of {TRAJECTORIES}, got {kind!r}")
+    foreign = set(trajectory) - TRAJECTORY_KEYS[kind]
+    if foreign:
+        raise ValueError(
+            f"key(s) {sorted(foreign)} do not apply to the {kind!r} trajectory; "
+            f"it takes {sorted(TRAJECTORY_KEYS[kind] - {'kind'})}"
+        )

@@ -13,8 +13,17 @@ from .scenario import Scenario
 
 ESTIMATORS = ("akf", "lfdm", "amb")
 CHANNELS = (
-    "theta", "theta_d", "dtheta", "tau", "zeta", "zeta_hat_akf", "zeta_hat_lfdm",
-    "zeta_hat_amb", "lam", "p", "p_d",
+    "theta",
+    "theta_d",
+    "dtheta",
+    "tau",
+    "zeta",
+    "zeta_hat_akf",
+    "zeta_hat_lfdm",
+    "zeta_hat_amb",
+    "lam",
+    "p",
+    "p_d",
 )
 
 
@@ -27,9 +36,22 @@ class SimulationResult:
     position.
     """
 
+    t: np.ndarray
+    theta: np.ndarray
+    theta_d: np.ndarray
+    dtheta: np.ndarray
+    tau: np.ndarray
+    zeta: np.ndarray
+    zeta_hat_akf: np.ndarray
+    zeta_hat_lfdm: np.ndarray
+    zeta_hat_amb: np.ndarray
+    lam: np.ndarray
+    p: np.ndarray
+    p_d: np.ndarray
+
     def __init__(self, arrays: Mapping[str, np.ndarray], scenario: Scenario) -> None:
         self.scenario = scenario
-        self.t: np.ndarray = np.asarray(arrays["t"], dtype=np.float64)
+        self.t = np.asarray(arrays["t"], dtype=np.float64)
         for name in CHANNELS:
             setattr(self, name, np.asarray(arrays[name], dtype=np.float64))
 

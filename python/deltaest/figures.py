@@ -1,0 +1,352 @@
+"""Figures of one run or of the paper's set (matplotlib's Agg renderer: no screen needed).
+
+Every function writes one PNG at 150 dpi and returns its path. Titles name the paper figure a
+plot corresponds to; axes carry units (rad, N·m, s). Figures are built with
+``matplotlib.figure.Figure`` directly, not pyplot: no global state and no GUI backend.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .simulation import SimulationResult
+
+DPI = 150
+JOINTS = (1, 2, 3)
+ESTIMATOR_STYLE: dict[str, dict[str, Any]] = {
+    "akf": {"color": "tab:blue", "label": "AKF"},
+    "lfdm": {"color": "tab:green", "label": "LFDM"},
+    "amb": {"color": "tab:red", "label": "AMB"},
+}
+JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
+#: Steady-state view of the tracking plots starts here (s), when the run is long enough.
+STEADY_VIEW = 1.0
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    path = Path(path)
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def _steady_view(t: np.ndarray) -> float:
+    return STEADY_VIEW if t[-1] > 2.0 * STEADY_VIEW else 0.5 * float(t[-1])
+
+
+def _fit_ylim(ax: Axes, t: np.ndarray, curves: Sequence[np.ndarray], start: float) -> None:
+    """y-limits that fit the curves over t ≥ start, with a small margin."""
+    mask = t >= start
+    lo = min(float(np.min(c[mask])) for c in curves)
+    hi = max(float(np.max(c[mask])) for c in curves)
+    pad = 0.08 * (hi - lo) if hi > lo else 1e-6
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def tracking(
+    result: SimulationResult,
+    path: str | Path,
+    title: str,
+    reference: SimulationResult | None = None,
+    reference_label: str = "PD alone",
+    label: str = "this run",
+) -> Path:
+    """Tracking error θ_d − θ per joint (rows) over the whole run and after the start transient.
+
+    The last row shows the platform position error |p_d − p|. ``reference`` (e.g. the PD-alone
+    run) is drawn in grey for comparison.
+    """
+    t = result.t
+    start = _steady_view(t)
+    fig = Figure(figsize=(11, 9), layout="constrained")
+    axes = fig.subplots(4, 2, sharex="col")
+    err = result.tracking_error()
+    ref_err = None if reference is None else reference.tracking_error()
+    for j in range(3):
+        for col, x0 in enumerate((0.0, start)):
+            ax = axes[j, col]
+            curves = [err[:, j]]
+            if ref_err is not None:
+                ax.plot(t, ref_err[:, j], color="0.6", lw=1.0, label=reference_label)
+                curves.append(ref_err[:, j])
+            ax.plot(t, err[:, j], color=JOINT_COLORS[j], lw=1.0, label=label)
+            ax.axhline(0.0, color="k", lw=0.5)
+            ax.set_xlim(x0, t[-1])
+            _fit_ylim(ax, t, curves, x0)
+            ax.set_ylabel(f"$e_{j + 1}$ [rad]")
+            ax.grid(alpha=0.3)
+    pos = 1e3 * np.linalg.norm(result.p_d - result.p, axis=1)
+    for col, x0 in enumerate((0.0, start)):
+        ax = axes[3, col]
+        curves = [pos]
+        if reference is not None:
+            ref_pos = 1e3 * np.linalg.norm(reference.p_d - reference.p, axis=1)
+            ax.plot(t, ref_pos, color="0.6", lw=1.0, label=reference_label)
+            curves.append(ref_pos)
+        ax.plot(t, pos, color="k", lw=1.0, label=label)
+        ax.set_xlim(x0, t[-1])
+        _fit_ylim(ax, t, curves, x0)
+        ax.set_ylabel(r"$|p_d - p|$ [mm]")
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title("whole run")
+    axes[0, 1].set_title(f"after the start transient (t ≥ {start:g} s)")
+    axes[0, 1].legend(loc="upper right", fontsize=8)
+    fig.suptitle(title + r"   ($e = \theta_d - \theta$)")
+    return _save(fig, path)
+
+
+def estimates(
+    result: SimulationResult, path: str | Path, title: str, zoom: tuple[float, float] = (0.0, 0.5)
+) -> Path:
+    """ζ and the three estimates per joint: panels a–f, whole run left and zoom right."""
+    t = result.t
+    zoom = (zoom[0], min(zoom[1], float(t[-1])))
+    fig = Figure(figsize=(12, 9), layout="constrained")
+    axes = fig.subplots(3, 2)
+    letters = "abcdef"
+    for j in range(3):
+        for col in range(2):
+            ax = axes[j, col]
+            ax.plot(t, result.zeta[:, j], color="k", lw=2.0, label=r"true $\zeta$")
+            for name, style in ESTIMATOR_STYLE.items():
+                ax.plot(t, getattr(result, f"zeta_hat_{name}")[:, j], lw=0.9, **style)
+            ax.set_ylabel(rf"$\zeta_{j + 1}$ [N·m]")
+            ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+            kind = "zoomed" if col else "whole run"
+            ax.set_title(
+                f"{letters[2 * j + col]}) " + rf"$\hat\zeta_{j + 1}$, {kind}",
+                loc="left",
+                fontsize=10,
+            )
+            if col:
+                ax.set_xlim(*zoom)
+                mask = (t >= zoom[0]) & (t <= zoom[1])
+                lo, hi = result.zeta[mask, j].min(), result.zeta[mask, j].max()
+                pad = 0.6 * (hi - lo) + 0.05
+                ax.set_ylim(lo - pad, hi + pad)
+            else:
+                ax.set_xlim(0.0, t[-1])
+    axes[0, 1].legend(loc="upper right", fontsize=8, ncol=2)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def lambda_trace(
+    result: SimulationResult,
+    path: str | Path,
+    title: str,
+    window: float = 0.5,
+    paper_values: Sequence[float | None] = (None, None, None),
+    paper_any_joint: float | None = None,
+) -> Path:
+    """λ of eq. (35) per joint: the whole run and the first second, start values marked.
+
+    ``paper_values`` (per joint) and ``paper_any_joint`` (quoted without a joint) are drawn as
+    dashed lines.
+    """
+    t = result.t
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2)
+    end = min(1.0, float(t[-1]))
+    first = t < window
+    for ax, x1 in zip(axes, (float(t[-1]), end), strict=True):
+        for j in range(3):
+            ax.plot(t, result.lam[:, j], color=JOINT_COLORS[j], lw=1.0, label=f"joint {j + 1}")
+            start = result.lam[first, j].min()
+            ax.plot(
+                [t[first][result.lam[first, j].argmin()]], [start], "o", color=JOINT_COLORS[j], ms=5
+            )
+            if paper_values[j] is not None:
+                ax.axhline(
+                    paper_values[j],
+                    color=JOINT_COLORS[j],
+                    ls="--",
+                    lw=0.8,
+                    label=f"paper, joint {j + 1}: {paper_values[j]:g}",
+                )
+        if paper_any_joint is not None:
+            ax.axhline(
+                paper_any_joint,
+                color="0.4",
+                ls="--",
+                lw=0.8,
+                label=f"paper, joint not stated: {paper_any_joint:g}",
+            )
+        ax.set_xlim(0.0, x1)
+        ax.set_ylim(0.0, 1.05)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(r"$\lambda$ [–]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("whole run")
+    axes[1].set_title(f"first {end:g} s (dots: start value, min over t < {window:g} s)")
+    axes[1].legend(loc="lower right", fontsize=8)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def _mean_mse(points: Sequence[Mapping[str, Any]], name: str, key: str = "mse") -> list[float]:
+    return [float(np.mean(p[key][name])) if key in p else np.nan for p in points]
+
+
+def _shade_paper(ax: Axes, names: Sequence[str], paper_mse: Mapping[str, Sequence[float]]) -> None:
+    for name in names:
+        ax.axhspan(
+            min(paper_mse[name]),
+            max(paper_mse[name]),
+            color=ESTIMATOR_STYLE[name]["color"],
+            alpha=0.12,
+            lw=0,
+        )
+
+
+def _sweep_panel(
+    ax: Axes,
+    table: Mapping[str, Any],
+    names: Sequence[str],
+    paper_mse: Mapping[str, Sequence[float]],
+    xlabel: str,
+    title: str,
+) -> None:
+    """MSE (mean over joints) against a numeric swept value, log-log: whole run (solid) and
+    after the start transient (dashed); the paper's Table 5 range shaded."""
+    points = table["points"]
+    x = [float(p["value"]) for p in points]
+    for name in names:
+        style = ESTIMATOR_STYLE[name]
+        ax.plot(
+            x,
+            _mean_mse(points, name),
+            "o-",
+            color=style["color"],
+            label=f"{style['label']}, whole run",
+        )
+        ax.plot(
+            x,
+            _mean_mse(points, name, "mse_after_transient"),
+            "s--",
+            mfc="none",
+            color=style["color"],
+            label=f"{style['label']}, after transient",
+        )
+    _shade_paper(ax, names, paper_mse)
+    for xv, p in zip(x, points, strict=True):
+        if "error" in p:
+            ax.axvline(xv, color="0.5", ls=":", lw=1.0)
+            ax.annotate(
+                "filter fails",
+                (xv, 0.5),
+                xycoords=("data", "axes fraction"),
+                fontsize=8,
+                rotation=90,
+                ha="right",
+                va="center",
+                color="0.4",
+            )
+    ax.axvline(float(table["paper_value"]), color="k", ls="--", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.minorticks_off()  # decades are enough, and minor log ticks cost most of the drawing
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(r"MSE, mean over joints [(N·m)$^2$]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title, fontsize=10)
+
+
+def _category_panel(
+    ax: Axes, tables: Sequence[Mapping[str, Any]], paper_mse: Mapping[str, Sequence[float]]
+) -> None:
+    """Bars of the whole-run MSE (mean over joints) for the non-numeric variants; black ticks
+    mark the MSE after the start transient."""
+    names = {
+        "no Coulomb (gamma4 = 0)": "no Coulomb\nfriction",
+        "no friction (gamma4 = gamma6 = 0)": "no friction",
+        "trajectory": "start on\ntrajectory",
+        "fixed Q, R": "AKF with\nfixed Q, R",
+    }
+    labels: list[str] = []
+    rows: list[Mapping[str, Any]] = []
+    for table in tables:
+        for p in table["points"]:
+            if p["value"] == table["paper_value"]:
+                if labels:
+                    continue  # the base run appears once
+                labels.append("paper\nsettings")
+            else:
+                labels.append(names.get(str(p["value"]), str(p["value"])))
+            rows.append(p)
+    x = np.arange(len(rows))
+    width = 0.27
+    for k, (name, style) in enumerate(ESTIMATOR_STYLE.items()):
+        xs = x + (k - 1) * width
+        ax.bar(xs, _mean_mse(rows, name), width, color=style["color"], label=style["label"])
+        ax.plot(xs, _mean_mse(rows, name, "mse_after_transient"), "_", color="k", ms=9, mew=2)
+    _shade_paper(ax, list(ESTIMATOR_STYLE), paper_mse)
+    ax.plot([], [], "_", color="k", ms=9, mew=2, label="after transient")
+    ax.set_yscale("log")
+    ax.minorticks_off()
+    ax.set_xticks(x, labels, fontsize=8)
+    ax.set_ylabel(r"MSE, mean over joints [(N·m)$^2$]")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("friction, start pose, AKF adaptation off", fontsize=10)
+
+
+def evidence(
+    ev: Mapping[str, Any], paper_mse: Mapping[str, Sequence[float]], path: str | Path
+) -> Path:
+    """The sensitivity sweeps: one panel per suspected cause (not a paper figure)."""
+    fig = Figure(figsize=(15, 9), layout="constrained")
+    axes = fig.subplots(2, 3)
+    panels = (
+        (
+            "accel_noise",
+            ("amb",),
+            r"accelerometer noise variance [m$^2$/s$^4$]",
+            "a) AMB vs accelerometer noise",
+        ),
+        (
+            "velocity_noise",
+            ("akf", "lfdm", "amb"),
+            r"velocity noise variance [rad$^2$/s$^2$]",
+            "b) all three vs velocity noise",
+        ),
+        (
+            "akf_window",
+            ("akf",),
+            r"AKF windows $N_R = N_Q$ [samples]",
+            r"c) AKF vs adaptation windows $N_R = N_Q$",
+        ),
+        (
+            "lfdm_sigma",
+            ("lfdm",),
+            r"LFDM filter constant $\sigma$ [rad/s]",
+            r"d) LFDM vs filter constant $\sigma$",
+        ),
+        (
+            "trajectory_period",
+            ("akf", "lfdm"),
+            "trajectory period [s]",
+            "e) AKF and LFDM vs trajectory speed",
+        ),
+    )
+    for ax, (name, names, xlabel, title) in zip(axes.flat, panels, strict=False):
+        _sweep_panel(ax, ev[name], names, paper_mse, xlabel, title)
+    period_ax = axes.flat[4]
+    values = [float(p["value"]) for p in ev["trajectory_period"]["points"]]
+    period_ax.set_xticks(values, [f"{v:g}" for v in values])
+    period_ax.minorticks_off()
+    _category_panel(axes.flat[5], [ev["friction"], ev["start"], ev["akf_adaptation"]], paper_mse)
+    fig.suptitle(
+        "Evidence (not a paper figure): estimation runs varying one cause at a time; "
+        "dashed vertical line: the paper's setting; shaded: the paper's Table 5 range "
+        "over the joints"
+    )
+    return _save(fig, path)

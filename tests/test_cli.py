@@ -1,0 +1,451 @@
+"""The ``deltaest`` command: reproduce, simulate, errors, and the files and numbers it promises."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import deltaest as de
+from deltaest import cli, experiments, paper
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
+
+FIGURES = (
+    "fig04_tracking_error_no_compensation.png",
+    "fig05_estimated_disturbance.png",
+    "fig06_tracking_akf_compensation.png",
+    "fig07_lambda_akf_compensation.png",
+    "fig08_tracking_lfdm_compensation.png",
+    "fig09_lambda_lfdm_compensation.png",
+    "fig10_tracking_amb_compensation.png",
+    "fig11_lambda_amb_compensation.png",
+)
+NPZ = {
+    "pd": "run_estimation.npz",
+    "akf": "run_compensation_akf.npz",
+    "lfdm": "run_compensation_lfdm.npz",
+    "amb": "run_compensation_amb.npz",
+}
+SWEEPS = (
+    "accel_noise",
+    "velocity_noise",
+    "akf_window",
+    "akf_adaptation",
+    "lfdm_sigma",
+    "trajectory_period",
+    "friction",
+    "start",
+    "seed",
+)
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """Width and height from a PNG's IHDR chunk (fails on anything that is not a PNG)."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path.name} is not a PNG"
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def load(path: Path) -> dict[str, Any]:
+    return json.loads(path.read_text())
+
+
+def per_joint(value: Any) -> None:
+    """A list of three finite floats."""
+    assert isinstance(value, list) and len(value) == 3, value
+    assert all(isinstance(v, float) and math.isfinite(v) for v in value), value
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str, str]:
+    """``deltaest reproduce`` on 1 s runs, in process; (out dir, stdout, stderr).
+
+    Module-scoped, so captured by hand rather than with the function-scoped ``capsys``.
+    """
+    out = tmp_path_factory.mktemp("reproduce")
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        status = cli.main(["reproduce", "--out", str(out), "--duration", "1.0", "--seed", "3"])
+    assert status == 0, stderr.getvalue()
+    return out, stdout.getvalue(), stderr.getvalue()
+
+
+# ---------------------------------------------------------------------------------------------
+# reproduce
+# ---------------------------------------------------------------------------------------------
+
+
+def test_reproduce_writes_every_promised_file(reproduced: tuple[Path, str, str]) -> None:
+    out, _, _ = reproduced
+    for name in FIGURES:
+        width, height = png_size(out / name)
+        assert width >= 1200 and height >= 600, (name, width, height)
+    # 150 dpi: the 11 in x 4.2 in lambda figure is 1650 x 630 pixels.
+    assert png_size(out / "fig07_lambda_akf_compensation.png") == (1650, 630)
+    png_size(out / "evidence_sensitivity.png")
+    for name in NPZ.values():
+        with np.load(out / name) as z:
+            assert set(z.files) == {"t", *de.simulation.CHANNELS}
+            assert z["t"].shape == (1000,) and z["theta"].shape == (1000, 3)
+    results = load(out / "results.json")
+    assert results["files"]["npz"] == NPZ
+    assert sorted(results["files"]["figures"]) == sorted([*FIGURES, "evidence_sensitivity.png"])
+    assert {p.name for p in out.iterdir()} == {
+        *FIGURES,
+        "evidence_sensitivity.png",
+        *NPZ.values(),
+        "results.json",
+    }
+
+
+def test_reproduce_json_keys_and_shapes(reproduced: tuple[Path, str, str]) -> None:
+    results = load(reproduced[0] / "results.json")
+    assert results["deltaest_version"] == de.__version__
+    for key in ("mse", "paper_mse", "mse_transient", "mse_after_transient"):
+        assert set(results[key]) == {"akf", "lfdm", "amb"}
+        for value in results[key].values():
+            per_joint(value)
+    for key in ("tracking_rms", "tracking_rms_steady"):
+        assert set(results[key]) == {"pd", "akf", "lfdm", "amb"}
+        for value in results[key].values():
+            per_joint(value)
+    assert set(results["lambda_start"]) == {"akf", "lfdm", "amb"}
+    for value in results["lambda_start"].values():
+        per_joint(value)
+        assert all(0.3 <= v <= 1.0 for v in value)  # k_t <= lambda <= 1 (eq. 35)
+    for key in (
+        "mse",
+        "tracking_rms",
+        "lambda_start",
+        "lambda_start_window",
+        "transient_end",
+        "steady_after",
+    ):
+        assert key in results["definitions"]
+    assert "minimum of lambda" in results["definitions"]["lambda_start"]
+    assert results["scenario"]["seed"] == 3 and results["scenario"]["duration"] == 1.0
+    de.Scenario(results["scenario"])  # the stored scenario is a valid scenario
+    assert [f["topic"] for f in results["findings"]] == [
+        "mse_ranking",
+        "amb_mse",
+        "akf_mse",
+        "lfdm_mse",
+        "estimation_transient",
+        "lambda_start",
+        "compensation_ranking",
+        "lfdm_steady_state_error",
+    ]
+    assert all(isinstance(f["agrees"], bool) and f["text"] for f in results["findings"])
+
+
+def test_reproduce_evidence_structure(reproduced: tuple[Path, str, str]) -> None:
+    ev = load(reproduced[0] / "results.json")["evidence"]
+    for name in SWEEPS:
+        table = ev[name]
+        assert table["points"] and {"parameter", "question", "paper_value"} <= set(table)
+        for point in table["points"]:
+            assert "mse" in point or "error" in point
+            if "mse" in point:
+                for value in point["mse"].values():
+                    per_joint(value)
+    # N_R = N_Q = 100 makes the filter fail; that is reported, not hidden or fatal.
+    assert "error" in ev["akf_window"]["points"][-1]
+    # The coarser integration of the evidence runs must not move the MSE.
+    assert ev["substeps_check"]["max_relative_mse_difference"] < 1e-3
+    assert ev["amb_noise_fit"]["c1"] > 0.0
+    for key in ("lfdm_lag_only", "amb_torque_one_sample_late", "true_compensation"):
+        assert key in ev
+
+
+def test_reproduce_mse_matches_the_saved_arrays(reproduced: tuple[Path, str, str]) -> None:
+    out = reproduced[0]
+    results = load(out / "results.json")
+    with np.load(out / NPZ["pd"]) as z:
+        for name in ("akf", "lfdm", "amb"):
+            mse = np.mean((z["zeta"] - z[f"zeta_hat_{name}"]) ** 2, axis=0)
+            np.testing.assert_allclose(results["mse"][name], mse, rtol=1e-12)
+    window = results["definitions"]["lambda_start_window"]
+    for method, file_name in NPZ.items():
+        with np.load(out / file_name) as z:
+            rms = np.sqrt(np.mean((z["theta_d"] - z["theta"]) ** 2, axis=0))
+            np.testing.assert_allclose(results["tracking_rms"][method], rms, rtol=1e-12)
+            if method != "pd":
+                start = z["lam"][z["t"] < window].min(axis=0)
+                np.testing.assert_allclose(results["lambda_start"][method], start, rtol=1e-12)
+
+
+def test_reproduce_paper_values(reproduced: tuple[Path, str, str]) -> None:
+    results = load(reproduced[0] / "results.json")
+    table5 = {
+        "akf": [0.0003, 0.0028, 0.0011],
+        "lfdm": [0.0004, 0.0042, 0.0034],
+        "amb": [0.0028, 0.0042, 0.0027],
+    }
+    assert results["paper_mse"] == table5
+    assert results["paper_mse"] == {k: list(v) for k, v in paper.PAPER_MSE.items()}
+    assert results["paper_lambda_start"]["akf"][:2] == [0.87, 0.38]
+    assert results["paper_lambda_start_any_joint"] == {"lfdm": 0.35}
+
+
+def test_reproduce_prints_summary_and_progress(reproduced: tuple[Path, str, str]) -> None:
+    _, stdout, stderr = reproduced
+    assert "Table 5" in stdout and "ratio = ours/paper" in stdout
+    for row in ("AKF", "LFDM", "AMB", "PD alone", "PD + AKF"):
+        assert row in stdout
+    assert "DIFFERS" in stdout or "AGREES" in stdout
+    lines = stderr.strip().splitlines()
+    total = len(experiments.MAIN_RUNS) + len(
+        experiments._sweep_specs(experiments.sweeps(experiments.paper_scenario()))
+    )
+    assert len(lines) == total
+    assert lines[-1].startswith(f"[{total}/{total}] ")
+    assert any("compensation: akf ..." in line for line in lines)
+
+
+def test_reproduce_default_duration(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The paper's 10 s set (without the sensitivity runs and figures, which the 1 s set above
+    checks): the arrays and results.json as promised."""
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--no-evidence", "--no-figures"]) == 0
+    results = load(tmp_path / "results.json")
+    assert results["scenario"]["duration"] == 10.0 and results["scenario"]["seed"] == 1
+    assert "evidence" not in results
+    with np.load(tmp_path / NPZ["pd"]) as z:
+        assert z["t"].shape == (10_000,)
+        for name in ("akf", "lfdm", "amb"):
+            mse = np.mean((z["zeta"] - z[f"zeta_hat_{name}"]) ** 2, axis=0)
+            np.testing.assert_allclose(results["mse"][name], mse, rtol=1e-12)
+    # lambda starts where eq. (35) puts it for the initial error (the error only decreases).
+    e0 = np.asarray(results["runs"]["akf"]["initial_abs_error"])
+    for name in ("akf", "lfdm", "amb"):
+        np.testing.assert_allclose(results["lambda_start"][name], 1.0 - 0.7 * e0, rtol=1e-12)
+    assert {p.name for p in tmp_path.iterdir()} == {*NPZ.values(), "results.json"}
+    assert results["files"]["figures"] == []
+    assert "Table 5" in capsys.readouterr().out
+
+
+def test_paper_scenario_is_the_default_scenario() -> None:
+    """Every value written out in paper_scenario() is the simulator's default."""
+    explicit = de.simulate(experiments.paper_scenario(duration=0.2))
+    implicit = de.simulate({"duration": 0.2})
+    for name, value in explicit.arrays().items():
+        np.testing.assert_array_equal(value, implicit.arrays()[name], err_msg=name)
+
+
+def test_first_order_lag_of_a_step() -> None:
+    """Z[1] sampled with zero-order hold is 1 − a^(k+1), a = e^(−σT)."""
+    y = experiments.first_order_lag(np.ones((50, 3)), 5.0, 1e-3)
+    a = math.exp(-5e-3)
+    np.testing.assert_allclose(y[:, 1], 1.0 - a ** np.arange(1, 51), rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# simulate
+# ---------------------------------------------------------------------------------------------
+
+
+def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    status = cli.main(argv)
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_simulate_with_a_scenario_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run_cli(
+        [
+            "simulate",
+            "--scenario",
+            str(EXAMPLES / "circle_akf.toml"),
+            "--duration",
+            "0.4",
+            "--out",
+            str(tmp_path),
+        ],
+        capsys,
+    )
+    assert status == 0, err
+    assert {p.name for p in tmp_path.iterdir()} == {
+        "run.npz",
+        "results.json",
+        "tracking.png",
+        "estimates.png",
+        "lambda.png",
+    }
+    results = load(tmp_path / "results.json")
+    assert results["scenario"]["compensate"] == "akf"
+    assert results["scenario"]["trajectory"]["kind"] == "circle"
+    assert results["scenario"]["duration"] == 0.4
+    with np.load(tmp_path / "run.npz") as z:
+        assert z["t"].shape == (400,)
+        for name in ("akf", "lfdm", "amb"):
+            mse = np.mean((z["zeta"] - z[f"zeta_hat_{name}"]) ** 2, axis=0)
+            np.testing.assert_allclose(results["mse"][name], mse, rtol=1e-12)
+        rms = np.sqrt(np.mean((z["theta_d"] - z["theta"]) ** 2, axis=0))
+        np.testing.assert_allclose(results["tracking_rms"], rms, rtol=1e-12)
+    assert "MSE" in out and "[1/1] simulate" in err
+
+
+def test_simulate_set_overrides_reach_the_simulator(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [
+        "simulate",
+        "--duration",
+        "0.3",
+        "--compensate",
+        "lfdm",
+        "--seed",
+        "7",
+        "--velocity-noise-var",
+        "0.01",
+        "--set",
+        "akf.n_r=1e4",
+        "--set",
+        "robot.mp=0.3",
+        "--set",
+        "lfdm.sigma=2,5,5",
+        "--set",
+        "substeps=10",
+        "--out",
+        str(tmp_path),
+        "--no-figures",
+    ]
+    status, _, err = run_cli(argv, capsys)
+    assert status == 0, err
+    expected = {
+        "duration": 0.3,
+        "compensate": "lfdm",
+        "seed": 7,
+        "substeps": 10,
+        "sensors": {"velocity_noise_var": 0.01},
+        "akf": {"n_r": 1e4},
+        "robot": {"mp": 0.3},
+        "lfdm": {"sigma": [2.0, 5.0, 5.0]},
+    }
+    results = load(tmp_path / "results.json")
+    assert results["scenario"] == expected
+    assert {p.name for p in tmp_path.iterdir()} == {"run.npz", "results.json"}
+    direct = de.simulate(expected)
+    with np.load(tmp_path / "run.npz") as z:
+        for name, value in direct.arrays().items():
+            np.testing.assert_array_equal(z[name], value, err_msg=name)
+    default = de.simulate({"duration": 0.3, "compensate": "lfdm", "seed": 7, "substeps": 10})
+    assert not np.allclose(default.zeta_hat_lfdm, direct.zeta_hat_lfdm)
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("1e4", 1e4),
+        ("3", 3),
+        ("[1, 2, 3]", [1, 2, 3]),
+        ("2,5,5", [2.0, 5.0, 5.0]),
+        ("true", True),
+        ("circle", "circle"),
+        ('"home"', "home"),
+    ],
+)
+def test_parse_value(text: str, value: object) -> None:
+    assert cli.parse_value(text) == value
+
+
+# ---------------------------------------------------------------------------------------------
+# Errors: one line naming the problem, status 2, no traceback
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["simulate", "--bogus"], "--bogus"),
+        (["simulate", "--compensate", "kalman"], "kalman"),
+        (["simulate", "--trajectory", "square"], "square"),
+        (["simulate", "--duration", "-1"], "--duration"),
+        (["simulate", "--set", "nosuch.key=1"], "nosuch"),
+        (["simulate", "--set", "akf.nr=3"], "nr"),
+        (["simulate", "--set", "akf"], "SECTION.KEY=VALUE"),
+        (["simulate", "--set", "akf.n_r=abc", "--duration", "0.1"], "n_r"),
+        (["simulate", "--set", "robot.mp=-1", "--duration", "0.1"], "mp"),
+        (["simulate", "--set", "trajectory.center=[0,0,-0.1]", "--duration", "0.1"], "workspace"),
+        (["simulate", "--scenario", "/nonexistent/scenario.toml"], "nonexistent"),
+        (["reproduce", "--seed", "one"], "--seed"),
+        (["reproduce", "--jobs", "0"], "--jobs"),
+        (["frobnicate"], "frobnicate"),
+        ([], "no command"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(
+    argv: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status, out, err = run_cli(
+        [*argv, "--out", str(tmp_path)] if argv and argv[0] in ("simulate", "reproduce") else argv,
+        capsys,
+    )
+    assert status == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("deltaest: error: ") and needle in lines[0], lines[0]
+    assert "Traceback" not in err and out == ""
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ("duration = 1.0\nwrong_key = 3\n", "wrong_key"),
+        ("[akf]\nn_rr = 3\n", "n_rr"),
+        ('compensate = "kalman"\n', "kalman"),
+        ("duration = = 1\n", "scenario.toml"),
+    ],
+)
+def test_bad_scenario_file_exits_2(
+    content: str, needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "scenario.toml"
+    path.write_text(content)
+    status, _, err = run_cli(["simulate", "--scenario", str(path), "--out", str(tmp_path)], capsys)
+    assert status == 2
+    assert len(err.strip().splitlines()) == 1 and needle in err, err
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run_cli(["--version"], capsys)
+    assert status == 0 and out.strip() == f"deltaest {de.__version__}"
+
+
+def test_python_dash_m(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "deltaest", "--version"],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0 and done.stdout.strip() == f"deltaest {de.__version__}"
+    done = subprocess.run(
+        [sys.executable, "-m", "deltaest", "simulate", "--set", "x"],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 2 and done.stderr.startswith("deltaest: error:")
+
+
+@pytest.mark.parametrize("name", ["paper_default.toml", "circle_akf.toml", "adept_cycle.toml"])
+def test_example_scenarios_load(name: str) -> None:
+    scenario = de.Scenario.from_file(EXAMPLES / name)
+    result = de.simulate(scenario.with_overrides(duration=0.2, substeps=10))
+    assert np.all(np.isfinite(result.theta))
+
+
+def test_paper_default_example_is_paper_scenario() -> None:
+    from_file = de.Scenario.from_file(EXAMPLES / "paper_default.toml").to_dict()
+    assert from_file == experiments.paper_scenario().to_dict()
