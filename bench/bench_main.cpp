@@ -1,0 +1,311 @@
+// bench_main.cpp — per-step latency of deltaest's real-time functions (Google Benchmark), each
+// reported as mean and worst case.
+//
+//   BM_AkfStep           Akf<double>::step, the structured full 9-state filter
+//   BM_AkfDecoupledStep  AkfDecoupled<double>::step, three per-joint 3-state filters
+//   BM_AkfNaive          bench::AkfNaive<double>::step, the literal dense transcription
+//   BM_LfdmStep          Lfdm<double>::step
+//   BM_AmbStep           Amb<double>::step (kinematics + a 3×3 LU solve)
+//   BM_ControlStep       ControlLoop<double>::step: one full 1 kHz sample (AKF + LFDM + AMB
+//                        observing, PD, λ, AKF compensation), 10^6 samples, with p99.9
+//   BM_PlantStep         Plant<double>::step: one T = 1 ms of RK4 integration (the experiments'
+//                        default substeps, 100: 400 model evaluations)
+//   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
+//
+// Inputs are realistic: one closed-loop run of docs/simulation.md (the paper trajectory, AKF
+// compensating, default sensor noise) is recorded once, 4000 samples, and every benchmark cycles
+// through it. Each iteration is bracketed by two std::chrono::steady_clock reads (manual timing,
+// so the benchmark's own time is the bracketed time), and the counters are
+//   mean_ns, max_ns (and p99_9_ns, p50_ns for BM_ControlStep): the bracketed times minus
+//   clock_ns, the median cost of an empty bracket measured at start-up.
+// Run:  deltaest_bench --benchmark_format=json  (--benchmark_filter=BM_AkfStep, ...).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "akf_naive.hpp"
+#include "deltaest/deltaest.hpp"
+
+namespace {
+
+using namespace deltaest;
+using V3 = Vec3<double>;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kDt = 1e-3;
+constexpr int kSamples = 4000;  // two periods of the paper trajectory at 1 kHz
+// RK4 steps per sample: the experiments' default (docs/simulation.md, 100 → 400 model evaluations).
+const int kSubsteps = SimulationConfig<double>().substeps;
+
+// ---- the recorded closed-loop run ----------------------------------------------------------
+
+struct Sample {
+  V3 theta, dtheta;  // true joint state at t_k
+  MeasVec<double> z;  // [θ_m; θ̇_m]
+  V3 accel;           // measured platform acceleration
+  V3 tau_prev;        // torque held over [t_{k−1}, t_k]
+  V3 theta_d;         // desired angles
+  ControlInput<double> in;
+};
+
+std::vector<Sample> record() {
+  const DeltaRobot<double> robot;
+  const Friction<double> friction;
+  const Trajectory<double> trajectory(robot,
+                                      TrajectoryConfig<double>::defaults(TrajectoryKind::kPaper));
+  Plant<double> plant(robot, friction, kDt, kSubsteps);
+  ControlLoopConfig<double> cc;
+  cc.compensation = Compensation::kAkf;
+  ControlLoop<double> loop(robot, cc);
+  SplitMix64 rng(1);
+  const double sigma_v = std::sqrt(0.001), sigma_a = std::sqrt(0.001);
+  V3 theta0;
+  if (trajectory.initial_theta(theta0) != Status::kOk ||
+      plant.set_state(theta0, V3::Zero()) != Status::kOk) {
+    throw std::runtime_error("bench: bad initial pose");
+  }
+  std::vector<Sample> out(kSamples);
+  V3 theta_m_prev = plant.theta();
+  for (int k = 0; k < kSamples; ++k) {
+    Sample& s = out[std::size_t(k)];
+    s.tau_prev = loop.applied_torque();
+    if (k > 0 && plant.step(s.tau_prev) != Status::kOk) throw std::runtime_error("bench: plant");
+    V3 dd;
+    KinematicsData<double> kin;
+    TrajectoryPoint<double> ref;
+    if (plant.acceleration(s.tau_prev, dd, kin) != Status::kOk ||
+        trajectory.evaluate(k * kDt, ref) != Status::kOk) {
+      throw std::runtime_error("bench: model");
+    }
+    V3 nv, na;
+    for (int i = 0; i < 3; ++i) nv(i) = rng.normal();
+    for (int i = 0; i < 3; ++i) na(i) = rng.normal();
+    s.theta = plant.theta();
+    s.dtheta = plant.dtheta();
+    const V3 dtheta_m = (s.theta - theta_m_prev) / kDt + sigma_v * nv;
+    s.z << s.theta, dtheta_m;
+    s.accel = kin.J * dd + kin.Jdot * s.dtheta + sigma_a * na;
+    s.theta_d = ref.theta;
+    s.in.theta = s.theta;
+    s.in.dtheta = dtheta_m;
+    s.in.accel = s.accel;
+    s.in.theta_d = s.theta_d;
+    V3 tau;
+    if (loop.step(s.in, tau) != Status::kOk) throw std::runtime_error("bench: control");
+    theta_m_prev = s.theta;
+  }
+  return out;
+}
+
+const std::vector<Sample>& data() {
+  static const std::vector<Sample> d = record();
+  return d;
+}
+
+// ---- timing --------------------------------------------------------------------------------
+
+/// Median cost [ns] of an empty bracket `t0 = now(); t1 = now();`.
+double clock_overhead_ns() {
+  static const double overhead = [] {
+    std::vector<std::int64_t> d(200000);
+    for (auto& x : d) {
+      const auto t0 = Clock::now();
+      const auto t1 = Clock::now();
+      x = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+    }
+    std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
+    return double(d[d.size() / 2]);
+  }();
+  return overhead;
+}
+
+/// Runs `body(k)` once per benchmark iteration, k cycling through the recording, timing each call
+/// alone; `after(k)` runs outside the bracket. Sets the counters described at the top.
+template <typename Body, typename After>
+void run_timed(benchmark::State& state, Body&& body, After&& after, bool percentiles) {
+  const double overhead = clock_overhead_ns();
+  std::vector<float> times;
+  if (percentiles) times.reserve(std::size_t(state.max_iterations));
+  const std::size_t n = data().size();
+  std::size_t k = 0;
+  double sum = 0, worst = 0;
+  std::int64_t count = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    body(k);
+    const auto t1 = Clock::now();
+    const double ns = double(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
+    state.SetIterationTime(ns * 1e-9);
+    sum += ns;
+    worst = std::max(worst, ns);
+    ++count;
+    if (percentiles) times.push_back(float(ns));
+    after(k);
+    if (++k == n) k = 0;
+  }
+  if (count == 0) return;
+  const auto net = [&](double ns) { return std::max(0.0, ns - overhead); };
+  state.counters["mean_ns"] = net(sum / double(count));
+  state.counters["max_ns"] = net(worst);
+  state.counters["clock_ns"] = overhead;
+  if (percentiles && !times.empty()) {
+    const auto quantile = [&](double q) {
+      const std::size_t i = std::min(times.size() - 1, std::size_t(q * double(times.size())));
+      std::nth_element(times.begin(), times.begin() + std::ptrdiff_t(i), times.end());
+      return double(times[i]);
+    };
+    state.counters["p50_ns"] = net(quantile(0.5));
+    state.counters["p99_9_ns"] = net(quantile(0.999));
+  }
+}
+
+template <typename Body>
+void run_timed(benchmark::State& state, Body&& body, bool percentiles = false) {
+  run_timed(state, std::forward<Body>(body), [](std::size_t) {}, percentiles);
+}
+
+// ---- the benchmarks ------------------------------------------------------------------------
+
+void BM_AkfStep(benchmark::State& state) {
+  const auto& d = data();
+  Akf<double> akf;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = akf.step(d[k].z, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(akf.x().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_AkfStep)->UseManualTime();
+
+void BM_AkfDecoupledStep(benchmark::State& state) {
+  const auto& d = data();
+  AkfDecoupled<double> akf;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = akf.step(d[k].z, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(akf.x().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_AkfDecoupledStep)->UseManualTime();
+
+void BM_AkfNaive(benchmark::State& state) {
+  const auto& d = data();
+  bench::AkfNaive<double> akf;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = akf.step(d[k].z, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(akf.x().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_AkfNaive)->UseManualTime();
+
+void BM_LfdmStep(benchmark::State& state) {
+  const auto& d = data();
+  Lfdm<double> lfdm;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = lfdm.step(d[k].in.dtheta, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(lfdm.estimate().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_LfdmStep)->UseManualTime();
+
+void BM_AmbStep(benchmark::State& state) {
+  const auto& d = data();
+  const DeltaRobot<double> robot;
+  Amb<double> amb(robot);
+  run_timed(state, [&](std::size_t k) {
+    const Status s = amb.step(d[k].in.theta, d[k].in.dtheta, d[k].accel, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(amb.estimate().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_AmbStep)->UseManualTime();
+
+void BM_ControlStep(benchmark::State& state) {
+  const auto& d = data();
+  const DeltaRobot<double> robot;
+  ControlLoopConfig<double> cc;
+  cc.compensation = Compensation::kAkf;
+  ControlLoop<double> loop(robot, cc);
+  V3 tau = V3::Zero();
+  run_timed(
+      state,
+      [&](std::size_t k) {
+        const Status s = loop.step(d[k].in, tau);
+        benchmark::DoNotOptimize(s);
+        benchmark::DoNotOptimize(tau.data());
+        benchmark::ClobberMemory();
+      },
+      /*percentiles=*/true);
+}
+BENCHMARK(BM_ControlStep)->UseManualTime()->Iterations(1000000);
+
+void BM_PlantStep(benchmark::State& state) {
+  // The plant under PD control following the recorded reference; only plant.step is timed.
+  const auto& d = data();
+  const DeltaRobot<double> robot;
+  const Friction<double> friction;
+  Plant<double> plant(robot, friction, kDt, kSubsteps);
+  if (plant.set_state(d[0].theta, d[0].dtheta) != Status::kOk) {
+    state.SkipWithError("set_state failed");
+    return;
+  }
+  PdController<double> pd;
+  V3 tau = d[0].tau_prev;
+  run_timed(
+      state,
+      [&](std::size_t) {
+        const Status s = plant.step(tau);
+        benchmark::DoNotOptimize(s);
+        benchmark::ClobberMemory();
+      },
+      [&](std::size_t k) { pd.step(d[(k + 1) % d.size()].theta_d - plant.theta(), tau); },
+      false);
+}
+BENCHMARK(BM_PlantStep)->UseManualTime();
+
+void BM_Kinematics(benchmark::State& state) {
+  const auto& d = data();
+  const DeltaRobot<double> robot;
+  KinematicsData<double> kin;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = robot.kinematics(d[k].theta, d[k].dtheta, kin);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(kin.Jdot.data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_Kinematics)->UseManualTime();
+
+}  // namespace
+
+#ifndef DELTAEST_BENCH_BUILD_TYPE
+#define DELTAEST_BENCH_BUILD_TYPE "unknown"
+#endif
+
+int main(int argc, char** argv) {
+  data();  // record before any timing
+  benchmark::AddCustomContext("deltaest_version", DELTAEST_VERSION);
+  benchmark::AddCustomContext("deltaest_build_type", DELTAEST_BENCH_BUILD_TYPE);
+#if defined(__VERSION__)
+  benchmark::AddCustomContext("deltaest_compiler", __VERSION__);
+#endif
+  benchmark::AddCustomContext("deltaest_clock_overhead_ns", std::to_string(clock_overhead_ns()));
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

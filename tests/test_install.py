@@ -1,0 +1,147 @@
+"""The C++ package as a consumer sees it: install, find_package, build, run — and a wheel that does
+not scatter the C++ install into site-packages.
+
+test_cpp_consumer_builds_against_the_installed_package configures the top-level project (no
+Python module) into a temporary build tree, installs it into a temporary prefix, checks the
+installed layout, then configures examples/cpp — a project that knows deltaest only through
+find_package(deltaest CONFIG REQUIRED) — with CMAKE_PREFIX_PATH=<prefix> and nothing else, builds
+it, runs the 1 kHz control-loop program and checks what it prints: AKF compensation must beat PD
+alone. About a minute on 2 cores (Ninja, -j2).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import re
+import shutil
+import subprocess
+import sysconfig
+from pathlib import Path, PurePosixPath
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+CMAKE = shutil.which("cmake")
+NINJA = shutil.which("ninja")
+
+
+def _run(cmd: list[str], cwd: Path | None = None, timeout: float = 600) -> str:
+    proc = subprocess.run(
+        cmd, check=False, cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
+    if proc.returncode != 0:
+        raise AssertionError(
+            f"command failed ({proc.returncode}): {' '.join(cmd)}\n"
+            f"--- stdout ---\n{proc.stdout[-4000:]}\n--- stderr ---\n{proc.stderr[-4000:]}"
+        )
+    return proc.stdout
+
+
+def _generator() -> list[str]:
+    return ["-G", "Ninja"] if NINJA else []
+
+
+@pytest.mark.skipif(CMAKE is None, reason="cmake is not installed")
+def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> None:
+    assert CMAKE is not None
+    build, prefix, app_build = tmp_path / "build", tmp_path / "prefix", tmp_path / "app"
+    jobs = ["-j", "2"]
+
+    # 1. Configure, build and install the library alone.
+    _run(
+        [
+            CMAKE,
+            "-S",
+            str(REPO),
+            "-B",
+            str(build),
+            *_generator(),
+            "-DCMAKE_BUILD_TYPE=Release",
+            "-DDELTAEST_BUILD_PYTHON=OFF",
+            "-DDELTAEST_BUILD_TESTS=OFF",
+            "-DDELTAEST_BUILD_BENCH=OFF",
+            "-DDELTAEST_BUILD_EXAMPLES=OFF",
+            "-DCMAKE_INSTALL_LIBDIR=lib",
+        ]
+    )
+    _run([CMAKE, "--build", str(build), *jobs])
+    _run([CMAKE, "--install", str(build), "--prefix", str(prefix)])
+
+    # 2. The installed layout.
+    for rel in (
+        "include/deltaest/deltaest.hpp",
+        "include/deltaest/version.hpp",
+        "include/deltaest/estimation/akf.hpp",
+        "lib/libdeltaest.a",
+        "lib/cmake/deltaest/deltaestConfig.cmake",
+        "lib/cmake/deltaest/deltaestConfigVersion.cmake",
+        "lib/cmake/deltaest/deltaestTargets.cmake",
+    ):
+        assert (prefix / rel).is_file(), f"{rel} missing from the install prefix"
+    # The benchmark baseline and the bindings are not part of the C++ package.
+    assert not list(prefix.rglob("akf_naive.hpp"))
+    assert not list(prefix.rglob("_core*"))
+
+    # 3. The consumer project, with the installed prefix as its only hint.
+    _run(
+        [
+            CMAKE,
+            "-S",
+            str(REPO / "examples" / "cpp"),
+            "-B",
+            str(app_build),
+            *_generator(),
+            f"-DCMAKE_PREFIX_PATH={prefix}",
+            "-DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF",
+        ]
+    )
+    cache = (app_build / "CMakeCache.txt").read_text()
+    found = re.search(r"^deltaest_DIR:PATH=(.*)$", cache, re.MULTILINE)
+    assert found is not None, "find_package(deltaest) did not record deltaest_DIR"
+    assert Path(found.group(1)).resolve() == (prefix / "lib" / "cmake" / "deltaest").resolve()
+    _run([CMAKE, "--build", str(app_build), *jobs])
+
+    # 4. Run it: 3 s of the paper trajectory, PD alone and PD + AKF compensation.
+    exe = app_build / ("app.exe" if os.name == "nt" else "app")
+    out = _run([str(exe), "--duration", "3"], timeout=120)
+    m = re.search(r"^summary: rms_pd=(\S+) rms_akf=(\S+) worst_step_us=(\S+)$", out, re.MULTILINE)
+    assert m is not None, f"no summary line in the program's output:\n{out}"
+    rms_pd, rms_akf, worst_us = (float(g) for g in m.groups())
+    assert 0.0 < rms_akf < rms_pd, out
+    # The compensation is not a marginal effect: the paper's Figure 6 against Figure 4.
+    assert rms_akf < 0.5 * rms_pd, out
+    assert worst_us > 0.0, out
+
+
+def test_wheel_does_not_scatter_cpp_install_files() -> None:
+    try:
+        files = importlib.metadata.files("deltaest")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("deltaest is not installed as a distribution")
+    if files is None:
+        pytest.skip("the deltaest distribution lists no files (RECORD missing)")
+    site = Path(sysconfig.get_paths()["purelib"])
+    bad = []
+    for f in files:
+        parts = PurePosixPath(str(f)).parts
+        if not parts:
+            continue
+        # Relative to site-packages: nothing in an include/ or lib/ folder at its root (where
+        # cmake --install rules would land without the SKBUILD guard), nothing from the C++
+        # package anywhere (headers, the static library, the CMake package files).
+        if parts[0] in ("include", "lib", "lib64", "share") or (
+            parts[-1].endswith(".hpp")
+            or parts[-1].startswith("libdeltaest")
+            or parts[-1].startswith("deltaestConfig")
+            or parts[-1] == "deltaestTargets.cmake"
+        ):
+            bad.append(str(f))
+    assert not bad, f"the installed wheel put C++ install files into {site}: {bad}"
+    # The extension module is inside the package.
+    assert any(
+        PurePosixPath(str(f)).parts[:1] == ("deltaest",) and "_core" in str(f) for f in files
+    ), "deltaest/_core extension missing from the distribution"
+    # And on disk: site-packages has no include/deltaest or lib/cmake/deltaest.
+    for rel in ("include/deltaest", "lib/cmake/deltaest", "lib/libdeltaest.a"):
+        assert not (site / rel).exists(), f"{site / rel} exists"
