@@ -299,8 +299,16 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   MeasVec<Scalar> v = e;
   detail::forward_substitute(L, inv_diag, v);
   const StateVec<Scalar> x_new = xm + Wt * v;
-  const StateMat<Scalar> Pu = Pm - Wt.lazyProduct(Wt.transpose());
-  const StateMat<Scalar> P_new = (Pu + Pu.transpose()) / Scalar(2);
+  // P = P⁻ − Wᵀ W on the lower triangle only (the product is symmetric), from the symmetrised
+  // P⁻; the upper triangle is then mirrored, so P is exactly symmetric.
+  const Eigen::Matrix<Scalar, m, kStates> W = Wt.transpose();  // contiguous columns
+  StateMat<Scalar> P_new;
+  for (int j = 0; j < kStates; ++j) {
+    for (int i = j; i < kStates; ++i) {
+      P_new(i, j) = (Pm(i, j) + Pm(j, i)) / Scalar(2) - W.col(i).dot(W.col(j));
+    }
+  }
+  P_new.template triangularView<Eigen::StrictlyUpper>() = P_new.transpose();
 
   // Q update, eqs. 19–23, diagonal only. With c = −T/Ī, diag(P − A_d P A_dᵀ) is
   // −T(2 P_θθ̇ + T P_θ̇θ̇) for θ, −c(2 P_θ̇ζ + c P_ζζ) for θ̇ and 0 for ζ.

@@ -109,9 +109,10 @@ class DeltaRobot {
   }
   /// Sphere intersection of the forward kinematics from precomputed centres.
   Status fk_from_centres(const Centres& k, V3& p) const noexcept;
-  /// Builds the constraint Jacobians A (rows a_iᵀ) and B = diag(b_i) at (θ, p); reports
+  /// Builds the constraint Jacobians A (rows a_iᵀ), B = diag(b_i) and A⁻¹ at (θ, p); reports
   /// parallel and serial singularities.
-  Status constraint_jacobians(const Centres& k, const V3& p, M3& A, V3& b) const noexcept;
+  Status constraint_jacobians(const Centres& k, const V3& p, M3& A, V3& b,
+                              M3& A_inv) const noexcept;
 
   Params params_;
   V3 u_[kJoints];
@@ -180,8 +181,8 @@ Status DeltaRobot<Scalar>::fk_from_centres(const Centres& k, V3& p) const noexce
 }
 
 template <typename Scalar>
-Status DeltaRobot<Scalar>::constraint_jacobians(const Centres& k, const V3& p, M3& A,
-                                                V3& b) const noexcept {
+Status DeltaRobot<Scalar>::constraint_jacobians(const Centres& k, const V3& p, M3& A, V3& b,
+                                                M3& A_inv) const noexcept {
   const Scalar eps = Tolerance<Scalar>::kSingular;
   Scalar row_norms = Scalar(1);
   for (int i = 0; i < kJoints; ++i) {
@@ -192,7 +193,17 @@ Status DeltaRobot<Scalar>::constraint_jacobians(const Centres& k, const V3& p, M
     if (!(std::abs(b(i)) > eps * an * params_.la)) return Status::kSingular;  // serial
     row_norms *= an;
   }
-  if (!(std::abs(A.determinant()) > eps * row_norms)) return Status::kSingular;  // parallel
+  // A⁻¹ = [a₂×a₃, a₃×a₁, a₁×a₂]/det A (columns). Every row has length Lb, so once the parallel
+  // singularity test has passed this closed form is as accurate as a pivoted LU, at a third of
+  // the cost.
+  const V3 a1 = A.row(0).transpose(), a2 = A.row(1).transpose(), a3 = A.row(2).transpose();
+  M3 cof;
+  cof.col(0) = a2.cross(a3);
+  cof.col(1) = a3.cross(a1);
+  cof.col(2) = a1.cross(a2);
+  const Scalar det = a1.dot(cof.col(0));
+  if (!(std::abs(det) > eps * row_norms)) return Status::kSingular;  // parallel
+  A_inv = cof / det;
   return Status::kOk;
 }
 
@@ -204,11 +215,10 @@ Status DeltaRobot<Scalar>::kinematics(const V3& theta, const V3& dtheta,
   centres(theta, c);
   V3 p;
   if (const Status s = fk_from_centres(c, p); s != Status::kOk) return s;
-  M3 A;
+  M3 A, A_inv;
   V3 b;
-  if (const Status s = constraint_jacobians(c, p, A, b); s != Status::kOk) return s;
-  const Eigen::PartialPivLU<M3> lu(A);
-  const M3 J = lu.solve(M3(b.asDiagonal()));
+  if (const Status s = constraint_jacobians(c, p, A, b, A_inv); s != Status::kOk) return s;
+  const M3 J = A_inv * b.asDiagonal();
   const V3 dp = J * dtheta;
   M3 Adot;
   V3 bdot;
@@ -217,7 +227,7 @@ Status DeltaRobot<Scalar>::kinematics(const V3& theta, const V3& dtheta,
     Adot.row(i) = da.transpose();
     bdot(i) = da.dot(c.d1[i]) + A.row(i).dot(c.d2[i]) * dtheta(i);
   }
-  const M3 Jdot = lu.solve(M3(bdot.asDiagonal()) - Adot * J);
+  const M3 Jdot = A_inv * (M3(bdot.asDiagonal()) - Adot * J);
   if (!J.allFinite() || !Jdot.allFinite()) return Status::kNumericalFailure;
   out.p = p;
   out.J = J;

@@ -17,6 +17,9 @@ class Friction {
   /// Throws std::invalid_argument when `params` fail validation.
   explicit Friction(const Params& params = Params()) : params_(params) {
     if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
+    // With γ2 = γ3 (or γ1 = 0) the Stribeck term is exactly zero: skip its two tanh per joint.
+    stribeck_ = ((params.gamma1.array() != Scalar(0)) &&
+                 (params.gamma2.array() != params.gamma3.array())).any();
   }
 
   const Params& params() const noexcept { return params_; }
@@ -24,6 +27,11 @@ class Friction {
   /// Friction torque [N·m] at joint velocity `dtheta` [rad/s]. Real-time safe.
   Vec3<Scalar> torque(const Vec3<Scalar>& dtheta) const noexcept {
     const auto& p = params_;
+    if (!stribeck_) {
+      return (p.gamma4.array() * (p.gamma5.array() * dtheta.array()).tanh() +
+              p.gamma6.array() * dtheta.array())
+          .matrix();
+    }
     return (p.gamma1.array() * ((p.gamma2.array() * dtheta.array()).tanh() -
                                 (p.gamma3.array() * dtheta.array()).tanh()) +
             p.gamma4.array() * (p.gamma5.array() * dtheta.array()).tanh() +
@@ -33,6 +41,7 @@ class Friction {
 
  private:
   Params params_;
+  bool stribeck_ = true;
 };
 
 }  // namespace deltaest
