@@ -29,6 +29,7 @@
 #include "deltaest/estimation/amb.hpp"
 #include "deltaest/estimation/lfdm.hpp"
 #include "deltaest/model/delta_robot.hpp"
+#include "deltaest/simulation/noise.hpp"
 
 namespace {
 
@@ -661,3 +662,41 @@ TYPED_TEST(EstimatorTest, AmbReportsSingularityAndKeepsItsEstimate) {
 }
 
 }  // namespace
+
+namespace deltaest {
+namespace {
+
+/// 10⁶ steps (1000 s at 1 kHz) of noisy measurements of a moving joint under a varying torque:
+/// every estimate finite, P exactly symmetric at every step and positive definite (checked by
+/// Cholesky and eigenvalues every 10⁴ steps), for the full and the decoupled filter.
+template <typename F>
+void expect_million_steps_stay_spd() {
+  F f{AkfConfig<double>()};
+  SplitMix64 noise(2026);
+  for (int k = 0; k < 1'000'000; ++k) {
+    const double t = 1e-3 * k;
+    MeasVec<double> z;
+    Vec3<double> u;
+    for (int j = 0; j < kJoints; ++j) {
+      z(j) = 0.3 * std::sin(2 * M_PI * 0.5 * t + j) + 1e-4 * noise.normal();
+      z(kJoints + j) = 0.3 * M_PI * std::cos(2 * M_PI * 0.5 * t + j) + 0.0316 * noise.normal();
+      u(j) = 0.5 * std::sin(2 * M_PI * 1.3 * t + 2 * j);
+    }
+    ASSERT_EQ(f.step(z, u), Status::kOk) << "step " << k;
+    ASSERT_TRUE(f.x().allFinite()) << "step " << k;
+    ASSERT_TRUE(f.P() == f.P().transpose()) << "step " << k;
+    if (k % 10'000 == 0) {
+      ASSERT_EQ(Eigen::LLT<StateMat<double>>(f.P()).info(), Eigen::Success) << "step " << k;
+      const Eigen::SelfAdjointEigenSolver<StateMat<double>> eig(f.P());
+      ASSERT_GT(eig.eigenvalues().minCoeff(), 0.0) << "step " << k;
+    }
+  }
+}
+
+TEST(AkfLongRun, MillionNoisyStepsKeepCovarianceSymmetricPositiveDefinite) {
+  expect_million_steps_stay_spd<Akf<double>>();
+  expect_million_steps_stay_spd<AkfDecoupled<double>>();
+}
+
+}  // namespace
+}  // namespace deltaest
