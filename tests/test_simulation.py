@@ -146,3 +146,10 @@ def test_scenario_files_load(tmp_path) -> None:
     assert a.scenario["trajectory"]["kind"] == "circle"
     with pytest.raises(ValueError, match="must end in"):
         de.Scenario.from_file(tmp_path / "s.yaml")
+
+
+def test_failure_during_the_run_names_the_estimator() -> None:
+    """Short AKF windows make eq. (14) drive R negative (docs/estimators.md): the run stops with
+    a ValueError naming the estimator, the time and the pose, never with NaN in the record."""
+    with pytest.raises(ValueError, match=r"control step \(AKF\) failed at t = 0\.00\d+ s, theta"):
+        de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})

@@ -90,8 +90,8 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   for (Eigen::Index k = 0; k < n; ++k) {
     const Scalar t = Scalar(k) * cfg.dt;
     const V3 tau_prev = loop.applied_torque();
-    auto fail = [&](const char* what, Status s) {
-      throw std::runtime_error(std::string(what) + " failed at t = " + std::to_string(double(t)) +
+    auto fail = [&](const std::string& what, Status s) {
+      throw std::runtime_error(what + " failed at t = " + std::to_string(double(t)) +
                                " s, theta = " + format(plant.theta()) + ": " + to_string(s));
     };
     if (k > 0) {
@@ -115,7 +115,9 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     in.theta_d = ref.theta;
     in.zeta_external = zeta;
     V3 tau;
-    if (const Status s = loop.step(in, tau); s != Status::kOk) fail("control step", s);
+    if (const Status s = loop.step(in, tau); s != Status::kOk) {
+      fail(std::string("control step (") + loop.failed_stage() + ")", s);
+    }
 
     r.theta.row(k) = plant.theta().template cast<double>().transpose();
     r.theta_d.row(k) = ref.theta.template cast<double>().transpose();

@@ -70,13 +70,18 @@ class ControlLoop {
   Status step(const ControlInput<Scalar>& in, V3& tau) noexcept {
     MeasVec<Scalar> z;
     z << in.theta, in.dtheta;
+    failed_stage_ = "AKF";
     Status s = config_.akf_decoupled ? akf_decoupled_.step(z, tau_prev_) : akf_.step(z, tau_prev_);
     if (s != Status::kOk) return s;
+    failed_stage_ = "LFDM";
     if ((s = lfdm_.step(in.dtheta, tau_prev_)) != Status::kOk) return s;
+    failed_stage_ = "AMB";
     if ((s = amb_.step(in.theta, in.dtheta, in.accel, tau_prev_)) != Status::kOk) return s;
+    failed_stage_ = "PD controller";
     const V3 e = in.theta_d - in.theta;
     V3 tau_pd;
     if ((s = pd_.step(e, tau_pd)) != Status::kOk) return s;
+    failed_stage_ = "compensated torque";
     lambda_ = adaptive_gain(config_.gain, e);
     V3 zeta = V3::Zero();
     switch (config_.compensation) {
@@ -88,6 +93,7 @@ class ControlLoop {
     }
     const V3 out = tau_pd + lambda_.cwiseProduct(zeta);
     if (!out.allFinite()) return Status::kNumericalFailure;
+    failed_stage_ = "";
     tau = out;
     tau_prev_ = out;
     return Status::kOk;
@@ -109,6 +115,8 @@ class ControlLoop {
   const V3& lfdm_estimate() const noexcept { return lfdm_.estimate(); }
   const V3& amb_estimate() const noexcept { return amb_.estimate(); }
   const V3& lambda() const noexcept { return lambda_; }  ///< λ of the last sample (eq. 35)
+  /// The part of the last step() that failed ("AKF", "LFDM", "AMB", ...), "" after success.
+  const char* failed_stage() const noexcept { return failed_stage_; }
   const V3& applied_torque() const noexcept { return tau_prev_; }
   const Config& config() const noexcept { return config_; }
   const Akf<Scalar>& akf() const noexcept { return akf_; }
@@ -128,6 +136,7 @@ class ControlLoop {
   PdController<Scalar> pd_;
   V3 tau_prev_ = V3::Zero();
   V3 lambda_ = V3::Ones();
+  const char* failed_stage_ = "";
 };
 
 }  // namespace deltaest
