@@ -126,36 +126,32 @@ def _median_per_step(run_once: Any, steps: int, repeats: int) -> tuple[float, np
     return statistics.median(times), estimate
 
 
-def time_binding(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
-    import deltaest as de
-
+def _time_step_filter(
+    make: Any, z: np.ndarray, u: np.ndarray, repeats: int
+) -> tuple[float, np.ndarray]:
+    """Median per-step time of a fresh ``make()`` filter's ``step`` over all samples."""
     zs, us = list(z), list(u)
 
     def run_once() -> np.ndarray:
-        akf = de.Akf(de.AkfConfig())
-        step = akf.step
+        step = make().step
         est = None
         for zk, uk in zip(zs, us):
             est = step(zk, uk)
         return np.asarray(est, dtype=np.float64)
 
     return _median_per_step(run_once, len(zs), repeats)
+
+
+def time_binding(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
+    import deltaest as de
+
+    return _time_step_filter(lambda: de.Akf(de.AkfConfig()), z, u, repeats)
 
 
 def time_reference(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
     from deltaest import reference as ref
 
-    zs, us = list(z), list(u)
-
-    def run_once() -> np.ndarray:
-        akf = ref.Akf(dt=1e-3, inertia=ref.DEFAULT_INERTIA)
-        step = akf.step
-        est = None
-        for zk, uk in zip(zs, us):
-            est = step(zk, uk)
-        return np.asarray(est, dtype=np.float64)
-
-    return _median_per_step(run_once, len(zs), repeats)
+    return _time_step_filter(lambda: ref.Akf(dt=1e-3, inertia=ref.DEFAULT_INERTIA), z, u, repeats)
 
 
 def time_filterpy(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
