@@ -304,7 +304,7 @@ TYPED_TEST(EstimatorTest, DecoupledEqualsFullFilterWithoutAdaptation) {
 
 TYPED_TEST(EstimatorTest, DecoupledApproximatesFullFilterWithAdaptation) {
   using S = TypeParam;
-  // Observed over four seeds (double and float alike): with the paper's N = 1e6,
+  // Observed over four seeds: with the paper's N = 1e6,
   // max |Δζ̂| = 2.4e-6 … 4.2e-6 N·m and the MSE of ζ̂ (after the first second) is unchanged to
   // 1e-4; with N = 200 (fast adaptation), max |Δζ̂| = 5.1e-3 … 5.5e-3 N·m and the decoupled
   // filter's MSE is 13.5 … 14.4 % higher: the cross-joint R terms it drops do help then.
@@ -313,7 +313,13 @@ TYPED_TEST(EstimatorTest, DecoupledApproximatesFullFilterWithAdaptation) {
     double max_diff;               // bound on max_k |ζ̂_dec − ζ̂_full| [N·m]
     double ratio_lo, ratio_hi;     // bounds on MSE_dec / MSE_full
   };
-  const Case cases[] = {{AkfConfig<S>(), 1e-5, 0.999, 1.001},
+  // In float the first samples dominate max |Δζ̂|: with P(0) = 100 and R(0) = 0.1 the first
+  // correction cancels P 100 → 0.1, which amplifies the two filters' different rounding paths by
+  // p0/r0 = 10³ while |ζ̂| ≈ 1–4 N·m, so the bound adds 4 N·m · ε_float · 10³ ≈ 5e-4 (observed
+  // 3e-5, at k = 3). Still ten times below the fast-adaptation effect of the second case.
+  const double rounding =
+      std::is_same_v<S, float> ? 4.0 * double(std::numeric_limits<float>::epsilon()) * 1e3 : 0.0;
+  const Case cases[] = {{AkfConfig<S>(), 1e-5 + rounding, 0.999, 1.001},
                         {fast_adaptation<S>(), 1e-2, 1.05, 1.25}};
   for (const Case& c : cases) {
     Akf<S> full(c.config);

@@ -3,6 +3,15 @@
 
 #include <Eigen/Core>
 
+/// Placed before a loop with a small compile-time trip count, asks the compiler to unroll it
+/// completely, so that fixed-size kernels (e.g. the AKF's 6×6 factorisation) become straight-line
+/// code whose temporaries stay in registers. Only a hint: results do not depend on it.
+#if defined(__GNUC__) || defined(__clang__)
+#define DELTAEST_UNROLL _Pragma("GCC unroll 16")
+#else
+#define DELTAEST_UNROLL
+#endif
+
 namespace deltaest {
 
 /// Number of actuated joints of the 3-DoF Delta robot.

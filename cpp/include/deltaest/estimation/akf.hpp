@@ -20,12 +20,13 @@ namespace deltaest {
 
 namespace detail {
 
-/// True when every coefficient of every argument is finite. Branch-free and vectorisable:
-/// x − x is exactly 0 for finite x and NaN for ±inf or NaN, so the sum is 0 iff all are finite.
+/// True when every coefficient of every argument is finite. One vectorisable sum: a NaN or an
+/// infinity in any coefficient makes the sum NaN or infinite. (A sum that overflows although
+/// every term is finite, which needs coefficients near the largest Scalar, is reported as
+/// non-finite too: for a filter that is a numerical failure as well.)
 template <typename... Derived>
 bool all_finite(const Eigen::DenseBase<Derived>&... m) noexcept {
-  const auto probe = (... + (m.derived() - m.derived()).sum());
-  return probe == decltype(probe)(0);
+  return std::isfinite((... + m.derived().sum()));
 }
 
 /// Cholesky factorisation S = L Lᵀ in place (lower triangle of `a` becomes L; the strict upper
@@ -35,16 +36,16 @@ bool all_finite(const Eigen::DenseBase<Derived>&... m) noexcept {
 template <typename Scalar, int N>
 bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
                        Eigen::Matrix<Scalar, N, 1>& inv_diag) noexcept {
-  for (int j = 0; j < N; ++j) {
+  DELTAEST_UNROLL for (int j = 0; j < N; ++j) {
     Scalar d = a(j, j);
-    for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    DELTAEST_UNROLL for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
     if (!(d > Scalar(0)) || !std::isfinite(d)) return false;
     const Scalar l = std::sqrt(d);
     a(j, j) = l;
     inv_diag(j) = Scalar(1) / l;
-    for (int i = j + 1; i < N; ++i) {
+    DELTAEST_UNROLL for (int i = j + 1; i < N; ++i) {
       Scalar s = a(i, j);
-      for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
+      DELTAEST_UNROLL for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
       a(i, j) = s * inv_diag(j);
     }
   }
@@ -57,23 +58,10 @@ template <typename Scalar, int N>
 void forward_substitute(const Eigen::Matrix<Scalar, N, N>& l,
                         const Eigen::Matrix<Scalar, N, 1>& inv_diag,
                         Eigen::Matrix<Scalar, N, 1>& b) noexcept {
-  for (int i = 0; i < N; ++i) {
+  DELTAEST_UNROLL for (int i = 0; i < N; ++i) {
     Scalar s = b(i);
-    for (int k = 0; k < i; ++k) s -= l(i, k) * b(k);
+    DELTAEST_UNROLL for (int k = 0; k < i; ++k) s -= l(i, k) * b(k);
     b(i) = s * inv_diag(i);
-  }
-}
-
-/// B ← B L⁻ᵀ (the transpose of L⁻¹ Bᵀ) for L from cholesky_in_place, column by column so that
-/// each update runs over a contiguous column of B.
-/// Real-time safe: no allocation, no exceptions, bounded time.
-template <typename Scalar, int R, int N>
-void solve_right_lower_transpose(const Eigen::Matrix<Scalar, N, N>& l,
-                                 const Eigen::Matrix<Scalar, N, 1>& inv_diag,
-                                 Eigen::Matrix<Scalar, R, N>& b) noexcept {
-  for (int i = 0; i < N; ++i) {
-    for (int k = 0; k < i; ++k) b.col(i) -= l(i, k) * b.col(k);
-    b.col(i) *= inv_diag(i);
   }
 }
 
@@ -164,12 +152,14 @@ struct AkfCoefficients {
 /// in [N·m]; the estimate is ζ̂ = x̂[6:9] in [N·m].
 ///
 /// Each step runs eqs. 9–25 in the paper's order, but never forms A_d or H as matrices:
-/// A_d = I + (off-diagonal T and −T/Ī blocks), so A_d P A_dᵀ is four block row/column updates
-/// (O(n²)); H P⁻ Hᵀ and P⁻ Hᵀ are blocks of P⁻; and since eqs. 23 and 25 keep only diagonals, only
-/// diag(P − A_d P A_dᵀ) and the diagonal of the ω̂ outer product are computed. The full R(k) is
-/// formed only inside S = H P⁻ Hᵀ + R(k). The gain K = P⁻Hᵀ S⁻¹ of eq. 16 is applied through a
-/// Cholesky factorisation S = L Lᵀ without forming K or any inverse (see step()). Results equal
-/// the plain transcription bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
+/// A_d = I + (off-diagonal T and −T/Ī blocks), so A_d P A_dᵀ is six 3×3 block sums on the lower
+/// triangle (O(n²)); H P⁻ Hᵀ and P⁻ Hᵀ are blocks of P⁻; and since eqs. 23 and 25 keep only
+/// diagonals, only diag(P − A_d P A_dᵀ) and the diagonal of the ω̂ outer product are computed.
+/// The full R(k) is formed only inside S = H P⁻ Hᵀ + R(k), on its lower triangle. The gain
+/// K = P⁻Hᵀ S⁻¹ of eq. 16 is applied through a Cholesky factorisation S = L Lᵀ without forming K
+/// or any inverse (see step()). P⁻ and P are exactly symmetric (lower triangle computed, then
+/// mirrored). The small fixed-size loops are unrolled (DELTAEST_UNROLL). Results equal the plain
+/// transcription bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
 template <typename Scalar>
 class Akf {
  public:
@@ -190,7 +180,7 @@ class Akf {
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const MeasVec<Scalar>& z, const V3& u) noexcept;
 
-  /// A dropped sample: prediction only (eqs. 9–10; P⁻ symmetrised). Q, R, ē and ω̄ stay as
+  /// A dropped sample: prediction only (eqs. 9–10; P⁻ exactly symmetric). Q, R, ē and ω̄ stay as
   /// they are. Real-time safe: no allocation, no exceptions, bounded time.
   Status predict(const V3& u) noexcept;
 
@@ -214,15 +204,24 @@ class Akf {
   const Config& config() const noexcept { return config_; }
 
  private:
-  /// A_d P A_dᵀ + diag(q) (eq. 10) by block row then column updates.
+  /// A_d P A_dᵀ + diag(q) (eq. 10), exactly symmetric. With A_d = I + (T blocks θ ← θ̇, c = −T/Ī
+  /// blocks θ̇ ← ζ), the 3×3 blocks P_ab (a, b = θ, θ̇, ζ) of the lower triangle are
+  ///   (00) P00 + T P01 + T (P10 + T P11)     (10) P10 + T P11 + c (P20 + T P21)
+  ///   (20) P20 + T P21                       (11) P11 + c P12 + c (P21 + c P22)
+  ///   (21) P21 + c P22                       (22) P22
+  /// and the strict upper triangle is their mirror image.
   void propagate_covariance(StateMat<Scalar>& Pm) const noexcept {
     constexpr int n = kJoints;
-    Pm = P_;
-    Pm.template middleRows<n>(0) += k_.t * Pm.template middleRows<n>(n);
-    Pm.template middleRows<n>(n) += k_.neg_b * Pm.template middleRows<n>(2 * n);
-    Pm.template middleCols<n>(0) += k_.t * Pm.template middleCols<n>(n);
-    Pm.template middleCols<n>(n) += k_.neg_b * Pm.template middleCols<n>(2 * n);
+    const Scalar t = k_.t, c = k_.neg_b;
+    const auto p = [this](int a, int b) { return P_.template block<n, n>(a * n, b * n); };
+    Pm.template block<n, n>(0, 0) = (p(0, 0) + t * p(0, 1)) + t * (p(1, 0) + t * p(1, 1));
+    Pm.template block<n, n>(n, 0) = (p(1, 0) + t * p(1, 1)) + c * (p(2, 0) + t * p(2, 1));
+    Pm.template block<n, n>(2 * n, 0) = p(2, 0) + t * p(2, 1);
+    Pm.template block<n, n>(n, n) = (p(1, 1) + c * p(1, 2)) + c * (p(2, 1) + c * p(2, 2));
+    Pm.template block<n, n>(2 * n, n) = p(2, 1) + c * p(2, 2);
+    Pm.template block<n, n>(2 * n, 2 * n) = p(2, 2);
     Pm.diagonal() += q_;
+    Pm.template triangularView<Eigen::StrictlyUpper>() = Pm.transpose();
   }
   /// A_d x + B_d u (eq. 9).
   void propagate_state(const V3& u, StateVec<Scalar>& xm) const noexcept {
@@ -255,10 +254,9 @@ Status Akf<Scalar>::predict(const V3& u) noexcept {
   propagate_state(u, xm);
   StateMat<Scalar> Pm;
   propagate_covariance(Pm);
-  const StateMat<Scalar> Ps = (Pm + Pm.transpose()) / Scalar(2);
-  if (!detail::all_finite(xm, Ps)) return Status::kNumericalFailure;
+  if (!detail::all_finite(xm, Pm)) return Status::kNumericalFailure;
   x_ = xm;
-  P_ = Ps;
+  P_ = Pm;
   return Status::kOk;
 }
 
@@ -273,39 +271,52 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   StateMat<Scalar> Pm;
   propagate_covariance(Pm);
 
-  // Innovation and R update, eqs. 11–15. H P⁻ Hᵀ is the top-left m×m block of P⁻.
+  // Innovation and R update, eqs. 11–15, and S = H P⁻ Hᵀ + R(k) (H P⁻ Hᵀ is the top-left m×m
+  // block of P⁻), all on the lower triangle: R(k) and S are symmetric by construction.
   const MeasVec<Scalar> e = z - xm.template head<m>();
   MeasVec<Scalar> e_bar = e_bar_;
-  MeasMat<Scalar> R;
+  MeasVec<Scalar> r_new = r_;  // diag R(k), |·| of eq. 25 when adaptive
+  MeasMat<Scalar> L;           // S on the lower triangle, then its Cholesky factor, in place
   if (config_.adaptive) {
     e_bar = k_.alpha1 * e_bar_ + e * k_.inv_nr;
     const MeasVec<Scalar> d = e - e_bar;
-    R.noalias() = (d * d.transpose()) * k_.inv_nr1;
-    R.diagonal() += k_.alpha1 * r_;
-    R -= Pm.template topLeftCorner<m, m>() * k_.inv_nr;
+    DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
+      DELTAEST_UNROLL for (int i = j; i < m; ++i) {
+        Scalar r_ij = d(i) * d(j) * k_.inv_nr1 - Pm(i, j) * k_.inv_nr;
+        if (i == j) {
+          r_ij += k_.alpha1 * r_(j);
+          r_new(j) = std::abs(r_ij);
+        }
+        L(i, j) = Pm(i, j) + r_ij;
+      }
+    }
   } else {
-    R = r_.asDiagonal();
+    L = Pm.template topLeftCorner<m, m>();
+    L.diagonal() += r_;
   }
 
-  // Gain and correction, eqs. 16–18, without forming K: with S = L Lᵀ (Cholesky) and
-  // Wᵀ = P⁻Hᵀ L⁻ᵀ (P⁻Hᵀ = the left m columns of P⁻), K = Wᵀ L⁻¹, so
+  // Gain and correction, eqs. 16–18, without forming K or any inverse: with S = L Lᵀ
+  // (Cholesky, in place) and W = L⁻¹ H P⁻ (H P⁻ = the top m rows of P⁻), K = Wᵀ L⁻¹, so
   //   x = x⁻ + K e = x⁻ + Wᵀ (L⁻¹ e),   P = (I − K H) P⁻ = P⁻ − Wᵀ W,
-  // then symmetrised.
-  MeasMat<Scalar> L = Pm.template topLeftCorner<m, m>() + R;  // S, factorised in place
+  // the latter formed on the lower triangle and mirrored, so P is exactly symmetric.
   MeasVec<Scalar> inv_diag;
   if (!detail::cholesky_in_place(L, inv_diag)) return Status::kNumericalFailure;
-  GainMat<Scalar> Wt = Pm.template leftCols<m>();
-  detail::solve_right_lower_transpose(L, inv_diag, Wt);
+  // W by forward substitution on whole rows, each a contiguous 9-vector (row i of H P⁻ is
+  // column i of the symmetric P⁻); then copied column-major for the dot products below.
+  Eigen::Matrix<Scalar, m, kStates, Eigen::RowMajor> W_rows;
+  DELTAEST_UNROLL for (int i = 0; i < m; ++i) {
+    W_rows.row(i) = Pm.col(i).transpose();
+    DELTAEST_UNROLL for (int k = 0; k < i; ++k) W_rows.row(i) -= L(i, k) * W_rows.row(k);
+    W_rows.row(i) *= inv_diag(i);
+  }
+  const Eigen::Matrix<Scalar, m, kStates> W = W_rows;
   MeasVec<Scalar> v = e;
   detail::forward_substitute(L, inv_diag, v);
-  const StateVec<Scalar> x_new = xm + Wt * v;
-  // P = P⁻ − Wᵀ W on the lower triangle only (the product is symmetric), from the symmetrised
-  // P⁻; the upper triangle is then mirrored, so P is exactly symmetric.
-  const Eigen::Matrix<Scalar, m, kStates> W = Wt.transpose();  // contiguous columns
+  const StateVec<Scalar> x_new = xm + W.transpose() * v;
   StateMat<Scalar> P_new;
-  for (int j = 0; j < kStates; ++j) {
-    for (int i = j; i < kStates; ++i) {
-      P_new(i, j) = (Pm(i, j) + Pm(j, i)) / Scalar(2) - W.col(i).dot(W.col(j));
+  DELTAEST_UNROLL for (int j = 0; j < kStates; ++j) {
+    DELTAEST_UNROLL for (int i = j; i < kStates; ++i) {
+      P_new(i, j) = Pm(i, j) - W.col(i).dot(W.col(j));
     }
   }
   P_new.template triangularView<Eigen::StrictlyUpper>() = P_new.transpose();
@@ -314,20 +325,18 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   // −T(2 P_θθ̇ + T P_θ̇θ̇) for θ, −c(2 P_θ̇ζ + c P_ζζ) for θ̇ and 0 for ζ.
   StateVec<Scalar> q_new = q_;
   StateVec<Scalar> omega_bar = omega_bar_;
-  MeasVec<Scalar> r_new = r_;
   if (config_.adaptive) {
     const StateVec<Scalar> w = x_new - xm;
     omega_bar = k_.alpha2 * omega_bar_ + w * k_.inv_nq;
     const StateVec<Scalar> dw = w - omega_bar;
     StateVec<Scalar> dP;
-    for (int j = 0; j < n; ++j) {
+    DELTAEST_UNROLL for (int j = 0; j < n; ++j) {
       dP(j) = -(k_.t * (2 * P_new(j, n + j) + k_.t * P_new(n + j, n + j)));
       dP(n + j) = -(k_.neg_b *
                     (2 * P_new(n + j, 2 * n + j) + k_.neg_b * P_new(2 * n + j, 2 * n + j)));
       dP(2 * n + j) = Scalar(0);
     }
     q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();
-    r_new = R.diagonal().cwiseAbs();
   }
 
   if (!detail::all_finite(x_new, P_new, q_new, r_new, e_bar, omega_bar)) {
