@@ -12,6 +12,9 @@ option(DELTAEST_BUILD_PYTHON "Build the Python extension module" ${_deltaest_pyt
 option(DELTAEST_BUILD_TESTS "Build the C++ tests" OFF)
 option(DELTAEST_BUILD_BENCH "Build the Google Benchmark microbenchmarks" OFF)
 option(DELTAEST_BUILD_EXAMPLES "Build the C++ examples" OFF)
+set(DELTAEST_ARCH_FLAGS "" CACHE STRING
+  "Instruction-set flags for the controller the library is built for, e.g. -march=x86-64-v3 or \
+-mcpu=cortex-a53; empty (the default) keeps the compiler's portable baseline")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -41,9 +44,17 @@ target_include_directories(deltaest PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(deltaest PUBLIC Eigen3::Eigen)
-# Warnings only for our own build; no ISA flags (-march=...) in the public interface.
+# Warnings only for our own build.
 target_compile_options(deltaest PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+# ISA flags only when asked for, and then PUBLIC: Eigen's alignment of fixed-size members depends
+# on the vector width, so every translation unit that shares deltaest objects must be compiled
+# with the same flags (docs/realtime.md). The installed package config carries them.
+if(DELTAEST_ARCH_FLAGS)
+  separate_arguments(_deltaest_arch_flags NATIVE_COMMAND "${DELTAEST_ARCH_FLAGS}")
+  target_compile_options(deltaest PUBLIC ${_deltaest_arch_flags})
+  message(STATUS "deltaest: built for ${DELTAEST_ARCH_FLAGS} (also required of its users)")
+endif()
 
 # ---- the Python extension -------------------------------------------------------------------
 if(DELTAEST_BUILD_PYTHON)

@@ -1,6 +1,6 @@
 # bench/CMakeLists.txt — deltaest_bench: Google Benchmark per-step latency benchmarks
-# (mean and worst case). Build with CMAKE_BUILD_TYPE=Release (the top-level default); no ISA flags
-# are added here or to the library (docs/realtime.md says what -march=native would change).
+# (mean and worst case). Build with CMAKE_BUILD_TYPE=Release (the top-level default). ISA flags
+# come only from DELTAEST_ARCH_FLAGS, through the library's interface (docs/realtime.md).
 find_package(benchmark REQUIRED)
 
 if(NOT CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$")
@@ -12,5 +12,6 @@ add_executable(deltaest_bench bench_main.cpp)
 target_include_directories(deltaest_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(deltaest_bench PRIVATE deltaest::deltaest benchmark::benchmark)
 target_compile_definitions(deltaest_bench PRIVATE
-  DELTAEST_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+  DELTAEST_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  DELTAEST_BENCH_ARCH_FLAGS="${DELTAEST_ARCH_FLAGS}")
 target_compile_options(deltaest_bench PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)

@@ -8,6 +8,9 @@
 //   BM_AmbStep           Amb<double>::step (kinematics + a 3×3 LU solve)
 //   BM_ControlStep       ControlLoop<double>::step: one full 1 kHz sample (AKF + LFDM + AMB
 //                        observing, PD, λ, AKF compensation), 10^6 samples, with p99.9
+//   BM_ControlStepPath   the same 10^6 samples, each replayed 5 times from a copy of the loop's
+//                        state and timed by its fastest replay: the code path's own worst
+//                        case, without the machine's interrupts and preemption
 //   BM_PlantStep         Plant<double>::step: one T = 1 ms of RK4 integration (the experiments'
 //                        default substeps, 100: 400 model evaluations)
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
@@ -16,8 +19,9 @@
 // compensating, default sensor noise) is recorded once, 4000 samples, and every benchmark cycles
 // through it. Each iteration is bracketed by two std::chrono::steady_clock reads (manual timing,
 // so the benchmark's own time is the bracketed time), and the counters are
-//   mean_ns, max_ns (and p99_9_ns, p50_ns for BM_ControlStep): the bracketed times minus
-//   clock_ns, the median cost of an empty bracket measured at start-up.
+//   mean_ns, max_ns (and p99_9_ns, p50_ns and n_over_5us, the samples at or above the 5 µs
+//   budget, for BM_ControlStep and BM_ControlStepPath): the bracketed times minus clock_ns, the
+//   median cost of an empty bracket measured at start-up.
 // Run:  deltaest_bench --benchmark_format=json  (--benchmark_filter=BM_AkfStep, ...).
 #include <benchmark/benchmark.h>
 
@@ -25,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -162,6 +167,8 @@ void run_timed(benchmark::State& state, Body&& body, After&& after, bool percent
     };
     state.counters["p50_ns"] = net(quantile(0.5));
     state.counters["p99_9_ns"] = net(quantile(0.999));
+    state.counters["n_over_5us"] = double(
+        std::count_if(times.begin(), times.end(), [&](float t) { return net(t) >= 5000.0; }));
   }
 }
 
@@ -252,6 +259,67 @@ void BM_ControlStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControlStep)->UseManualTime()->Iterations(1000000);
 
+/// Replays of each sample in BM_ControlStepPath.
+constexpr int kReplays = 5;
+
+void BM_ControlStepPath(benchmark::State& state) {
+  // The execution time of the control step's own code path, without the machine's interference.
+  // For each of the 10^6 samples the loop's state is copied, the step is replayed kReplays times
+  // from that copy (each replay timed alone) and the fastest replay is the sample's time; then
+  // the loop advances by one ordinary step. Interrupts, preemption and vCPU steal, which almost
+  // never hit the same sample kReplays times in a row, drop out; anything that depends on the
+  // data (branches, the failure paths, the AKF's adaptation) stays, since every replay of a
+  // sample takes the same path. Caches are warm, as in BM_ControlStep.
+  const auto& d = data();
+  const DeltaRobot<double> robot;
+  ControlLoopConfig<double> cc;
+  cc.compensation = Compensation::kAkf;
+  ControlLoop<double> loop(robot, cc);
+  const double overhead = clock_overhead_ns();
+  std::vector<float> times;
+  times.reserve(std::size_t(state.max_iterations));
+  const std::size_t n = d.size();
+  std::size_t k = 0;
+  V3 tau = V3::Zero();
+  for (auto _ : state) {
+    double fastest = std::numeric_limits<double>::infinity();
+    for (int r = 0; r < kReplays; ++r) {
+      ControlLoop<double> replay(loop);
+      V3 tau_replay;
+      const auto t0 = Clock::now();
+      const Status s = replay.step(d[k].in, tau_replay);
+      const auto t1 = Clock::now();
+      benchmark::DoNotOptimize(s);
+      benchmark::DoNotOptimize(tau_replay.data());
+      benchmark::ClobberMemory();
+      fastest = std::min(
+          fastest, double(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count()));
+    }
+    state.SetIterationTime(fastest * 1e-9);
+    times.push_back(float(std::max(0.0, fastest - overhead)));
+    const Status s = loop.step(d[k].in, tau);
+    benchmark::DoNotOptimize(s);
+    if (++k == n) k = 0;
+  }
+  if (times.empty()) return;
+  double sum = 0;
+  for (const float t : times) sum += double(t);
+  state.counters["mean_ns"] = sum / double(times.size());
+  state.counters["max_ns"] = double(*std::max_element(times.begin(), times.end()));
+  state.counters["clock_ns"] = overhead;
+  const auto quantile = [&](double q) {
+    const std::size_t i = std::min(times.size() - 1, std::size_t(q * double(times.size())));
+    std::nth_element(times.begin(), times.begin() + std::ptrdiff_t(i), times.end());
+    return double(times[i]);
+  };
+  state.counters["p50_ns"] = quantile(0.5);
+  state.counters["p99_9_ns"] = quantile(0.999);
+  state.counters["n_over_5us"] = double(
+      std::count_if(times.begin(), times.end(), [](float t) { return t >= 5000.0f; }));
+  state.counters["replays"] = kReplays;
+}
+BENCHMARK(BM_ControlStepPath)->UseManualTime()->Iterations(1000000);
+
 void BM_PlantStep(benchmark::State& state) {
   // The plant under PD control following the recorded reference; only plant.step is timed.
   const auto& d = data();
@@ -294,11 +362,17 @@ BENCHMARK(BM_Kinematics)->UseManualTime();
 #ifndef DELTAEST_BENCH_BUILD_TYPE
 #define DELTAEST_BENCH_BUILD_TYPE "unknown"
 #endif
+#ifndef DELTAEST_BENCH_ARCH_FLAGS
+#define DELTAEST_BENCH_ARCH_FLAGS ""
+#endif
 
 int main(int argc, char** argv) {
   data();  // record before any timing
   benchmark::AddCustomContext("deltaest_version", DELTAEST_VERSION);
   benchmark::AddCustomContext("deltaest_build_type", DELTAEST_BENCH_BUILD_TYPE);
+  benchmark::AddCustomContext("deltaest_arch_flags", *DELTAEST_BENCH_ARCH_FLAGS
+                                                         ? DELTAEST_BENCH_ARCH_FLAGS
+                                                         : "none (portable baseline)");
 #if defined(__VERSION__)
   benchmark::AddCustomContext("deltaest_compiler", __VERSION__);
 #endif

@@ -50,6 +50,7 @@ BENCHMARKS = (
     "BM_LfdmStep",
     "BM_AmbStep",
     "BM_ControlStep",
+    "BM_ControlStepPath",
     "BM_PlantStep",
     "BM_Kinematics",
 )
@@ -77,6 +78,31 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or "unknown"
+
+
+def cpu_times() -> dict[str, int] | None:
+    """The machine-wide CPU time counters of /proc/stat [USER_HZ ticks], or None off Linux.
+    `steal` is the time the hypervisor ran something else while this machine's vCPUs were
+    ready to run: the interference no code in this process can avoid."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()
+    except (OSError, IndexError):
+        return None
+    names = ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal")
+    return {n: int(v) for n, v in zip(names, fields[1:], strict=False)}
+
+
+def local_timer_interrupts() -> int | None:
+    """Local timer interrupts so far, summed over CPUs (the LOC row of /proc/interrupts), or None
+    off Linux. Each one stops whatever runs on that CPU for a few microseconds, longer on a VM."""
+    try:
+        for line in Path("/proc/interrupts").read_text().splitlines():
+            fields = line.split()
+            if fields and fields[0] == "LOC:":
+                return sum(int(f) for f in fields[1:] if f.isdigit())
+    except OSError:
+        pass
+    return None
 
 
 def machine_info() -> dict[str, Any]:
@@ -227,6 +253,8 @@ def run_bench(binary: Path, repetitions: int) -> dict[str, Any]:
         if all("p99_9_ns" in b for b in reps):
             r["p99_9_ns"] = statistics.median(b["p99_9_ns"] for b in reps)
             r["p50_ns"] = statistics.median(b["p50_ns"] for b in reps)
+            r["n_over_5us"] = sum(int(b["n_over_5us"]) for b in reps)
+            r["samples"] = sum(int(b["iterations"]) for b in reps)
         out["results"][name] = r
     return out
 
@@ -377,7 +405,13 @@ def main(argv: list[str] | None = None) -> int:
             )
         else:
             say(f"running {binary} ({args.repetitions} repetitions) …")
+            before, loc_before = cpu_times(), local_timer_interrupts()
             bench = run_bench(binary, args.repetitions)
+            after, loc_after = cpu_times(), local_timer_interrupts()
+            if before and after:
+                bench["cpu_ticks_during_bench"] = {k: after[k] - before[k] for k in before}
+            if loc_before is not None and loc_after is not None:
+                bench["local_timer_interrupts_during_bench"] = loc_after - loc_before
             result["bench"] = bench
     results = bench.get("results", {})
 
@@ -404,6 +438,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     fp_ns = t_fp * 1e9
     control = results.get("BM_ControlStep", {})
+    control_path = results.get("BM_ControlStepPath", {})
     targets = [
         target("BM_AkfStep ≥ 5× faster than BM_AkfNaive", ratio(naive, akf), 5, ">=", "×"),
         target(
@@ -424,7 +459,14 @@ def main(argv: list[str] | None = None) -> int:
             "×",
         ),
         target(
-            "one full control step (BM_ControlStep) worst case < 5 us (0.5 % of 1 ms)",
+            "one full control step, worst case of its code path (BM_ControlStepPath) < 5 us",
+            control_path.get("max_ns"),
+            CONTROL_BUDGET_NS,
+            "<",
+            "ns",
+        ),
+        target(
+            "one full control step, raw worst case on this machine (BM_ControlStep) < 5 us",
             control.get("max_ns"),
             CONTROL_BUDGET_NS,
             "<",
@@ -454,8 +496,9 @@ def main(argv: list[str] | None = None) -> int:
     if ctx:
         say(
             f"deltaest_bench: {ctx.get('deltaest_compiler', '?')}, build type "
-            f"{ctx.get('deltaest_build_type', '?')}, {args.repetitions} repetitions, clock overhead {ctx.get('deltaest_clock_overhead_ns', '?')} ns "
-            "subtracted"
+            f"{ctx.get('deltaest_build_type', '?')}, ISA flags "
+            f"{ctx.get('deltaest_arch_flags', '?')}, {args.repetitions} repetitions, clock "
+            f"overhead {ctx.get('deltaest_clock_overhead_ns', '?')} ns subtracted"
         )
     say("")
     say(f"{'per-step time (median)':<52} {'mean':>12} {'worst':>12} {'p99.9':>12}")
@@ -500,6 +543,22 @@ def main(argv: list[str] | None = None) -> int:
         v = t["value"]
         shown = "n/a" if v is None else (f"{v:.1f}×" if t["unit"] == "×" else fmt_ns(v))
         say(f"  {t['target']:<90} {shown:>10}  {t['status']}")
+    if control.get("samples"):
+        ticks = bench.get("cpu_ticks_during_bench", {})
+        total = sum(ticks.values()) or None
+        context = []
+        if "local_timer_interrupts_during_bench" in bench:
+            context.append(f"{bench['local_timer_interrupts_during_bench']} local timer interrupts")
+        if total and "steal" in ticks:
+            context.append(f"vCPU steal {100 * ticks['steal'] / total:.2f} % of CPU time")
+        during = f"; during the benchmark run: {', '.join(context)}" if context else ""
+        say(
+            f"  (raw control step: {control['n_over_5us']} of {control['samples']} samples at or "
+            f"over 5 us, p99.9 {fmt_ns(control.get('p99_9_ns'))}{during}. The raw maximum "
+            "includes interrupts, preemption and the hypervisor; BM_ControlStepPath keeps each "
+            "sample's fastest of 5 replays, which removes them and keeps every data-dependent "
+            "path. See docs/realtime.md)"
+        )
 
     if args.json:
         text = json.dumps(result, indent=2, default=float)

@@ -82,6 +82,9 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     # The benchmark baseline and the bindings are not part of the C++ package.
     assert not list(prefix.rglob("akf_naive.hpp"))
     assert not list(prefix.rglob("_core*"))
+    # The default package is portable: no instruction-set flags imposed on its users.
+    targets = (prefix / "lib/cmake/deltaest/deltaestTargets.cmake").read_text()
+    assert not re.search(r"-march|-mcpu|-mavx", targets), targets
 
     # 3. The consumer project, with the installed prefix as its only hint.
     _run(
@@ -112,6 +115,34 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     # The compensation is not a marginal effect: the paper's Figure 6 against Figure 4.
     assert rms_akf < 0.5 * rms_pd, out
     assert worst_us > 0.0, out
+
+
+@pytest.mark.skipif(CMAKE is None, reason="cmake is not installed")
+def test_arch_flags_are_part_of_the_exported_interface(tmp_path: Path) -> None:
+    """DELTAEST_ARCH_FLAGS must reach every user of the package, not only libdeltaest.a: Eigen's
+    member alignment depends on the vector width, so a consumer compiled without the flags would
+    disagree with the library about the layout of its objects. Configure only (no build): the
+    export file is written at generate time."""
+    assert CMAKE is not None
+    build = tmp_path / "build"
+    _run(
+        [
+            CMAKE,
+            "-S",
+            str(REPO),
+            "-B",
+            str(build),
+            *_generator(),
+            "-DDELTAEST_BUILD_PYTHON=OFF",
+            "-DDELTAEST_ARCH_FLAGS=-march=x86-64-v3 -mtune=generic",
+        ]
+    )
+    exported = list((build / "CMakeFiles" / "Export").rglob("deltaestTargets.cmake"))
+    assert len(exported) == 1, exported
+    options = re.search(r'INTERFACE_COMPILE_OPTIONS "([^"]*)"', exported[0].read_text())
+    assert options is not None, "the exported target has no INTERFACE_COMPILE_OPTIONS"
+    # Both flags, as separate options (separate_arguments), in order.
+    assert options.group(1).split(";") == ["-march=x86-64-v3", "-mtune=generic"]
 
 
 def test_wheel_does_not_scatter_cpp_install_files() -> None:
