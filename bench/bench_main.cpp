@@ -11,6 +11,8 @@
 //   BM_ControlStepPath   the same 10^6 samples, each replayed 5 times from a copy of the loop's
 //                        state and timed by its fastest replay: the code path's own worst
 //                        case, without the machine's interrupts and preemption
+//   BM_ControlStepColdCache  as BM_ControlStepPath, 2000 samples, 3 replays each, with L1 and L2
+//                        evicted before every replay (other tasks ran since the last sample)
 //   BM_PlantStep         Plant<double>::step: one T = 1 ms of RK4 integration (the experiments'
 //                        default substeps, 100: 400 model evaluations)
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
@@ -33,6 +35,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "akf_naive.hpp"
 #include "deltaest/deltaest.hpp"
@@ -319,6 +323,70 @@ void BM_ControlStepPath(benchmark::State& state) {
   state.counters["replays"] = kReplays;
 }
 BENCHMARK(BM_ControlStepPath)->UseManualTime()->Iterations(1000000);
+
+/// Bytes written before each replay of BM_ControlStepColdCache: four times the L2 cache, so
+/// that the loop's data and code are evicted from L1 and L2 (the L3 of a server may keep them).
+std::size_t eviction_bytes() {
+  long l2 = -1;
+#if defined(_SC_LEVEL2_CACHE_SIZE)
+  l2 = sysconf(_SC_LEVEL2_CACHE_SIZE);
+#endif
+  return std::size_t(l2 > 0 ? 4 * l2 : 8L << 20);
+}
+
+void BM_ControlStepColdCache(benchmark::State& state) {
+  // BM_ControlStepPath with cold caches: before each of the 3 replays of a sample, a buffer of
+  // eviction_bytes() is written through, as if other tasks had run on the core since the last
+  // sample. The fastest replay is kept, as in BM_ControlStepPath. 2000 samples (each costs three
+  // buffer sweeps); run it with --benchmark_filter=BM_ControlStepColdCache.
+  constexpr int kColdReplays = 3;
+  const auto& d = data();
+  const DeltaRobot<double> robot;
+  ControlLoopConfig<double> cc;
+  cc.compensation = Compensation::kAkf;
+  ControlLoop<double> loop(robot, cc);
+  std::vector<unsigned char> junk(eviction_bytes(), 1);
+  const double overhead = clock_overhead_ns();
+  double sum = 0, worst = 0;
+  std::int64_t count = 0, worst_sample = 0;
+  std::size_t k = 0;
+  V3 tau = V3::Zero();
+  for (auto _ : state) {
+    double fastest = std::numeric_limits<double>::infinity();
+    for (int r = 0; r < kColdReplays; ++r) {
+      ControlLoop<double> replay(loop);
+      for (std::size_t i = 0; i < junk.size(); i += 64) junk[i] = static_cast<unsigned char>(junk[i] + 1);
+      benchmark::ClobberMemory();
+      V3 tau_replay;
+      const auto t0 = Clock::now();
+      const Status s = replay.step(d[k].in, tau_replay);
+      const auto t1 = Clock::now();
+      benchmark::DoNotOptimize(s);
+      benchmark::DoNotOptimize(tau_replay.data());
+      benchmark::ClobberMemory();
+      fastest = std::min(
+          fastest, double(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count()));
+    }
+    state.SetIterationTime(fastest * 1e-9);
+    const double net = std::max(0.0, fastest - overhead);
+    sum += net;
+    if (net > worst) {
+      worst = net;
+      worst_sample = count;
+    }
+    ++count;
+    const Status s = loop.step(d[k].in, tau);
+    benchmark::DoNotOptimize(s);
+    if (++k == d.size()) k = 0;
+  }
+  if (count == 0) return;
+  state.counters["mean_ns"] = sum / double(count);
+  state.counters["max_ns"] = worst;
+  state.counters["clock_ns"] = overhead;
+  state.counters["eviction_bytes"] = double(junk.size());
+  state.counters["worst_sample"] = double(worst_sample);
+}
+BENCHMARK(BM_ControlStepColdCache)->UseManualTime()->Iterations(2000);
 
 void BM_PlantStep(benchmark::State& state) {
   // The plant under PD control following the recorded reference; only plant.step is timed.

@@ -51,6 +51,7 @@ BENCHMARKS = (
     "BM_AmbStep",
     "BM_ControlStep",
     "BM_ControlStepPath",
+    "BM_ControlStepColdCache",
     "BM_PlantStep",
     "BM_Kinematics",
 )
@@ -439,6 +440,7 @@ def main(argv: list[str] | None = None) -> int:
     fp_ns = t_fp * 1e9
     control = results.get("BM_ControlStep", {})
     control_path = results.get("BM_ControlStepPath", {})
+    control_cold = results.get("BM_ControlStepColdCache", {})
     targets = [
         target("BM_AkfStep ≥ 5× faster than BM_AkfNaive", ratio(naive, akf), 5, ">=", "×"),
         target(
@@ -461,6 +463,13 @@ def main(argv: list[str] | None = None) -> int:
         target(
             "one full control step, worst case of its code path (BM_ControlStepPath) < 5 us",
             control_path.get("max_ns"),
+            CONTROL_BUDGET_NS,
+            "<",
+            "ns",
+        ),
+        target(
+            "the same with L1/L2 evicted before every sample (BM_ControlStepColdCache) < 5 us",
+            control_cold.get("max_ns"),
             CONTROL_BUDGET_NS,
             "<",
             "ns",
