@@ -4,6 +4,7 @@ integrator convergence claim of docs/simulation.md, scenarios and refused trajec
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,8 +24,18 @@ from deltaest.simulation import CHANNELS
         {"compensate": "akf", "akf": {"decoupled": True, "n_r": 1e4}, "seed": 9},
         {"compensate": "true", "trajectory": {"kind": "circle"}},
         {"compensate": "akf", "trajectory": {"kind": "adept"}},
+        {"compensate": "amb", "model": {"la": 0.1818, "ma": 0.209, "f": 0.1005}},
     ],
-    ids=["pd", "akf", "lfdm", "amb-encoder-bias", "akf-decoupled", "true-circle", "akf-adept"],
+    ids=[
+        "pd",
+        "akf",
+        "lfdm",
+        "amb-encoder-bias",
+        "akf-decoupled",
+        "true-circle",
+        "akf-adept",
+        "amb-model-mismatch",
+    ],
 )
 def test_cpp_loop_equals_reference_loop(config) -> None:
     """0.5 s, same seed: every recorded channel agrees to 1e-9 (substeps reduced so that the
@@ -112,6 +123,8 @@ def test_unreachable_trajectory_is_refused_before_the_run() -> None:
         ({"akf": {"n_rr": 3}}, "n_rr"),
         ({"durration": 3}, "durration"),
         ({"robot": {"la": -0.1}}, "la"),
+        ({"model": {"la": -0.1}}, "model: .*la"),
+        ({"model": {"lx": 0.2}}, "lx"),
         ({"duration": -1.0}, "duration"),
         ({"sensors": {"accel_noise_var": -1.0}}, "accel_noise_var"),
         ({"controller": {"k_t": 1.5}}, "k_t"),
@@ -153,3 +166,68 @@ def test_failure_during_the_run_names_the_estimator() -> None:
     a ValueError naming the estimator, the time and the pose, never with NaN in the record."""
     with pytest.raises(ValueError, match=r"control step \(AKF\) failed at t = 0\.00\d+ s, theta"):
         de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+
+
+# ---- model mismatch: the controller's model differs from the plant -------------------------
+
+
+def _nominal_inertia(params: dict[str, float]) -> float:
+    return ref.nominal_inertia(ref.DeltaParams(**params))
+
+
+def test_model_equal_to_the_plant_changes_nothing() -> None:
+    """An explicit model with the plant's own values, or an empty one, is the default run, bit
+    for bit."""
+    cfg = {"duration": 0.3, "substeps": 10, "compensate": "amb"}
+    default = de.simulate(cfg).arrays()
+    plant = {k: getattr(ref.DeltaParams(), k) for k in ref.DeltaParams.__dataclass_fields__}
+    for model in ({}, plant):
+        run = de.simulate({**cfg, "model": model}).arrays()
+        for name in CHANNELS:
+            np.testing.assert_array_equal(run[name], default[name], err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def mismatch_runs() -> dict[str, de.SimulationResult]:
+    cfg = {"duration": 3.0, "substeps": 20, "compensate": "akf"}
+    models = {"exact": None, "mass": {"ma": 0.209}, "geometry": {"la": 0.1818}}
+    return {
+        name: de.simulate(cfg if model is None else {**cfg, "model": model})
+        for name, model in models.items()
+    }
+
+
+def test_mass_only_model_error_leaves_amb_at_its_noise_floor(mismatch_runs) -> None:
+    """With exact kinematics the AMB's only error is the accelerometer noise through Ī J⁻¹, and
+    ζ is defined against the model's Ī (eq. 2), so a 10 % arm-mass error scales the AMB's MSE by
+    (Ī_model/Ī_plant)² and no more. (Were ζ defined against the plant's Ī, the mismatch
+    (Ī_model − Ī_plant) θ̈ would add to the error, ~10⁴ times the noise floor.)"""
+    ratio = mismatch_runs["mass"].mse()["amb"] / mismatch_runs["exact"].mse()["amb"]
+    defaults = {k: getattr(ref.DeltaParams(), k) for k in ref.DeltaParams.__dataclass_fields__}
+    expected = (_nominal_inertia({**defaults, "ma": 0.209}) / _nominal_inertia(defaults)) ** 2
+    assert expected > 1.05  # the mismatch is not negligible in Ī
+    np.testing.assert_allclose(ratio, expected, rtol=0.03)
+    # ζ itself changes: the inertia error is part of the lumped disturbance now.
+    dz = mismatch_runs["mass"].zeta - mismatch_runs["exact"].zeta
+    assert np.max(np.abs(dz)) > 1e-3
+
+
+def test_geometry_model_error_degrades_the_amb_not_the_akf(mismatch_runs) -> None:
+    """A 1 % upper-arm length error puts a wrong J in the AMB's inversion (several times its
+    noise-floor MSE), while the AKF, which needs no kinematics, keeps its MSE within 5 %."""
+    exact, geometry = mismatch_runs["exact"].mse(), mismatch_runs["geometry"].mse()
+    assert np.all(geometry["amb"] > 2.0 * exact["amb"]), (geometry["amb"], exact["amb"])
+    np.testing.assert_allclose(geometry["akf"], exact["akf"], rtol=0.05)
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((Path(__file__).resolve().parent.parent / "examples" / "scenarios").glob("*.toml")),
+    ids=lambda p: p.name,
+)
+def test_example_scenarios_are_valid(path: Path) -> None:
+    """Every shipped scenario file passes validation (unknown keys, kinds, values) and runs its
+    first samples."""
+    scenario = de.Scenario.from_file(path)
+    run = de.simulate(scenario.with_overrides(duration=0.05, substeps=5))
+    assert run.t.size == 50 and np.all(np.isfinite(run.theta))

@@ -57,12 +57,18 @@ SimulationConfig<double> parse(const py::dict& cfg) {
   else if (comp == "true") c.compensate_true = true;
   else throw py::value_error("compensate must be one of none, akf, lfdm, amb, true; got '" + comp + "'");
 
-  const py::dict robot = section(cfg, "robot");
-  auto& rp = c.robot;
-  for (auto [k, v] : {std::pair<const char*, double*>{"f", &rp.f}, {"r", &rp.r}, {"la", &rp.la},
-                      {"lb", &rp.lb}, {"mp", &rp.mp}, {"me", &rp.me}, {"mb", &rp.mb},
-                      {"ma", &rp.ma}, {"im", &rp.im}, {"kg", &rp.kg}, {"g", &rp.g}}) {
-    read(robot, k, *v);
+  const auto read_robot = [](const py::dict& sec, DeltaParams<double>& rp) {
+    for (auto [k, v] : {std::pair<const char*, double*>{"f", &rp.f}, {"r", &rp.r},
+                        {"la", &rp.la}, {"lb", &rp.lb}, {"mp", &rp.mp}, {"me", &rp.me},
+                        {"mb", &rp.mb}, {"ma", &rp.ma}, {"im", &rp.im}, {"kg", &rp.kg},
+                        {"g", &rp.g}}) {
+      read(sec, k, *v);
+    }
+  };
+  read_robot(section(cfg, "robot"), c.robot);
+  if (cfg.contains("model")) {  // the controller's model: the plant's values unless given
+    c.model = c.robot;
+    read_robot(section(cfg, "model"), *c.model);
   }
   const py::dict fr = section(cfg, "friction");
   auto& fp = c.friction;

@@ -40,14 +40,23 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   if (!(std::isfinite(cfg.dt) && cfg.dt > 0)) throw std::invalid_argument("dt must be positive");
   require<Scalar>(cfg.sensors.validate());
 
-  const DeltaRobot<Scalar> robot(cfg.robot);
+  const DeltaRobot<Scalar> robot(cfg.robot);  // the plant
+  // The controller's model: trajectory planning, the AMB's kinematics, Ī of every estimator.
+  const DeltaRobot<Scalar> model = [&] {
+    if (!cfg.model) return robot;
+    try {
+      return DeltaRobot<Scalar>(*cfg.model);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("model: ") + e.what());
+    }
+  }();
   const Friction<Scalar> friction(cfg.friction);
-  const Trajectory<Scalar> trajectory(robot, cfg.trajectory);
+  const Trajectory<Scalar> trajectory(model, cfg.trajectory);
   ControlLoopConfig<Scalar> control = cfg.control;
   control.akf.dt = control.lfdm.dt = control.pd.dt = cfg.dt;
-  control.akf.inertia = control.lfdm.inertia = robot.nominal_inertia();
+  control.akf.inertia = control.lfdm.inertia = model.nominal_inertia();
   if (cfg.compensate_true) control.compensation = Compensation::kExternal;
-  ControlLoop<Scalar> loop(robot, control);
+  ControlLoop<Scalar> loop(model, control);
   Plant<Scalar> plant(robot, friction, cfg.dt, cfg.substeps);
 
   const Eigen::Index n = static_cast<Eigen::Index>(std::llround(double(cfg.duration / cfg.dt)));
@@ -84,7 +93,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   const Scalar sigma_v = std::sqrt(cfg.sensors.velocity_noise_var);
   const Scalar sigma_a = std::sqrt(cfg.sensors.accel_noise_var);
   const int counts = cfg.sensors.encoder_counts;
-  const Scalar inertia = robot.nominal_inertia();
+  const Scalar inertia = model.nominal_inertia();  // ζ is defined against the model's Ī
   V3 theta_m_prev = encoder(plant.theta(), counts);
 
   for (Eigen::Index k = 0; k < n; ++k) {
@@ -102,7 +111,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     if (const Status s = plant.acceleration(tau_prev, ddtheta, kin); s != Status::kOk) {
       fail("plant dynamics", s);
     }
-    const V3 zeta = tau_prev - inertia * ddtheta;  // true ζ, eq. (2)
+    const V3 zeta = tau_prev - inertia * ddtheta;  // true ζ, eq. (2), with the model's Ī
 
     V3 nv, na;
     for (int i = 0; i < 3; ++i) nv(i) = Scalar(rng.normal());

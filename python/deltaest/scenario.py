@@ -8,6 +8,8 @@ A scenario is a nested dictionary with the sections of docs/simulation.md::
     seed = 1
     compensate = "none"  # none | akf | lfdm | amb | true (the true disturbance, for reference)
     [robot]       f, r, la, lb, mp, me, mb, ma, im, kg, g          (Table 2)
+    [model]       the same keys: the controller's model of the robot, where it differs from
+                  the plant (kinematics for θ_d and the AMB, Ī for all estimators and ζ)
     [friction]    gamma1 … gamma6                                  (Table 3)
     [controller]  kp, kd, n, e_m, k_t                              (eqs. 35, 37)
     [akf]         r0, q0, p0, x0, e_bar0, omega_bar0, n_r, n_q, adaptive, decoupled   (Table 4)
@@ -29,8 +31,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+_ROBOT_KEYS = frozenset({"f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"})
 SECTIONS: dict[str, frozenset[str]] = {
-    "robot": frozenset({"f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"}),
+    "robot": _ROBOT_KEYS,
+    "model": _ROBOT_KEYS,
     "friction": frozenset({f"gamma{i}" for i in range(1, 7)}),
     "controller": frozenset({"kp", "kd", "n", "e_m", "k_t"}),
     "akf": frozenset(

@@ -74,6 +74,7 @@ _TOP_KEYS = {
     "seed",
     "compensate",
     "robot",
+    "model",
     "friction",
     "controller",
     "akf",
@@ -152,7 +153,9 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     """Run the closed loop of docs/simulation.md and return the record.
 
     ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (100), seed (1),
-    compensate ("none" | "akf" | "lfdm" | "amb" | "true"), robot ({DeltaParams fields}),
+    compensate ("none" | "akf" | "lfdm" | "amb" | "true"), robot ({DeltaParams fields}: the
+    plant), model ({DeltaParams fields}: the controller's model, the plant's values where not
+    given; without it the model is the plant),
     friction ({FrictionParams fields}), controller ({kp, kd, n, e_m, k_t}),
     akf ({Akf arguments except dt/inertia, plus decoupled=False}), lfdm ({sigma}),
     sensors ({velocity_noise_var=0.001, accel_noise_var=0.001, encoder_counts=0,
@@ -181,7 +184,15 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     if compensate not in COMPENSATE:
         raise ValueError(f"compensate must be one of {COMPENSATE}, got {compensate!r}")
 
-    params = DeltaParams(**_section(cfg, "robot", set(DeltaParams.__dataclass_fields__)))
+    robot_keys = set(DeltaParams.__dataclass_fields__)
+    robot_cfg = _section(cfg, "robot", robot_keys)
+    params = DeltaParams(**robot_cfg)  # the plant
+    # The controller's model: θ_d, the AMB's kinematics, Ī of the estimators and of ζ (eq. 2).
+    model = (
+        DeltaParams(**{**robot_cfg, **_section(cfg, "model", robot_keys)})
+        if "model" in cfg
+        else params
+    )
     friction = FrictionParams(**_section(cfg, "friction", set(FrictionParams.__dataclass_fields__)))
     ctrl = {**_CONTROLLER_DEFAULTS, **_section(cfg, "controller", set(_CONTROLLER_DEFAULTS))}
     sens = {**_SENSOR_DEFAULTS, **_section(cfg, "sensors", set(_SENSOR_DEFAULTS))}
@@ -191,15 +202,15 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     if not isinstance(traj_cfg, dict):
         raise TypeError("config section 'trajectory' must be a dict")
 
-    inertia = nominal_inertia(params)
-    traj: Trajectory = make_trajectory(params, traj_cfg)
+    inertia = nominal_inertia(model)
+    traj: Trajectory = make_trajectory(model, traj_cfg)
     pd = PdController(ctrl["kp"], ctrl["kd"], ctrl["n"], dt)
     e_m = as_per_joint(ctrl["e_m"], "e_m", positive=True)
     k_t = as_per_joint(ctrl["k_t"], "k_t", positive=True)
     decoupled = bool(akf_cfg.pop("decoupled", False))
     akf = (AkfDecoupled if decoupled else Akf)(dt=dt, inertia=inertia, **akf_cfg)
     lfdm = Lfdm(dt=dt, inertia=inertia, **lfdm_cfg)
-    amb = Amb(params)
+    amb = Amb(model)
     sigma_v = math.sqrt(float(sens["velocity_noise_var"]))
     sigma_a = math.sqrt(float(sens["accel_noise_var"]))
     counts = int(sens["encoder_counts"])
@@ -224,7 +235,7 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
             for _ in range(substeps):
                 theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_prev, h)
         ddtheta = forward_dynamics(params, theta, dtheta, tau_prev, friction)
-        zeta = tau_prev - inertia * ddtheta  # true ζ, eq. (2)
+        zeta = tau_prev - inertia * ddtheta  # true ζ, eq. (2), with the model's Ī
 
         noise = np.array([rng.normal() for _ in range(6)])
         theta_m = encoder(theta, counts)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,11 +35,15 @@ struct SensorConfig {
   }
 };
 
-/// Everything one experiment needs. The sample time `dt` and the robot's nominal inertia
-/// override those inside the estimator and controller configurations.
+/// Everything one experiment needs. The sample time `dt` and the nominal inertia of the model
+/// robot override those inside the estimator and controller configurations.
 template <typename Scalar>
 struct SimulationConfig {
-  DeltaParams<Scalar> robot;
+  DeltaParams<Scalar> robot;  ///< the plant: the robot that is actually simulated
+  /// The controller's model of the robot (docs/simulation.md, "Model mismatch"): its kinematics
+  /// plan θ_d and serve the AMB, its nominal inertia Ī serves all three estimators and defines
+  /// the true ζ = τ − Ī θ̈ of eq. (2). Empty (the default): the plant's own parameters.
+  std::optional<DeltaParams<Scalar>> model;
   FrictionParams<Scalar> friction;
   ControlLoopConfig<Scalar> control;
   bool compensate_true = false;  ///< feed the true ζ (the ideal estimator) instead
