@@ -134,11 +134,30 @@ double clock_overhead_ns() {
   return overhead;
 }
 
+/// The budget of one control step: 0.5 % of the 1 ms sample.
+constexpr double kBudgetNs = 5000;
+
+/// Sets p50_ns, p99_9_ns and n_over_5us (the samples at or over kBudgetNs) from per-sample times
+/// [ns] already net of the clock overhead (reordered in place).
+void set_distribution(benchmark::State& state, std::vector<float>& net_ns) {
+  if (net_ns.empty()) return;
+  const auto quantile = [&](double q) {
+    const std::size_t i = std::min(net_ns.size() - 1, std::size_t(q * double(net_ns.size())));
+    std::nth_element(net_ns.begin(), net_ns.begin() + std::ptrdiff_t(i), net_ns.end());
+    return double(net_ns[i]);
+  };
+  state.counters["p50_ns"] = quantile(0.5);
+  state.counters["p99_9_ns"] = quantile(0.999);
+  state.counters["n_over_5us"] = double(std::count_if(
+      net_ns.begin(), net_ns.end(), [](float t) { return double(t) >= kBudgetNs; }));
+}
+
 /// Runs `body(k)` once per benchmark iteration, k cycling through the recording, timing each call
 /// alone; `after(k)` runs outside the bracket. Sets the counters described at the top.
 template <typename Body, typename After>
 void run_timed(benchmark::State& state, Body&& body, After&& after, bool percentiles) {
   const double overhead = clock_overhead_ns();
+  const auto net = [&](double ns) { return std::max(0.0, ns - overhead); };
   std::vector<float> times;
   if (percentiles) times.reserve(std::size_t(state.max_iterations));
   const std::size_t n = data().size();
@@ -154,26 +173,15 @@ void run_timed(benchmark::State& state, Body&& body, After&& after, bool percent
     sum += ns;
     worst = std::max(worst, ns);
     ++count;
-    if (percentiles) times.push_back(float(ns));
+    if (percentiles) times.push_back(float(net(ns)));
     after(k);
     if (++k == n) k = 0;
   }
   if (count == 0) return;
-  const auto net = [&](double ns) { return std::max(0.0, ns - overhead); };
   state.counters["mean_ns"] = net(sum / double(count));
   state.counters["max_ns"] = net(worst);
   state.counters["clock_ns"] = overhead;
-  if (percentiles && !times.empty()) {
-    const auto quantile = [&](double q) {
-      const std::size_t i = std::min(times.size() - 1, std::size_t(q * double(times.size())));
-      std::nth_element(times.begin(), times.begin() + std::ptrdiff_t(i), times.end());
-      return double(times[i]);
-    };
-    state.counters["p50_ns"] = net(quantile(0.5));
-    state.counters["p99_9_ns"] = net(quantile(0.999));
-    state.counters["n_over_5us"] = double(
-        std::count_if(times.begin(), times.end(), [&](float t) { return net(t) >= 5000.0; }));
-  }
+  if (percentiles) set_distribution(state, times);
 }
 
 template <typename Body>
@@ -244,12 +252,16 @@ void BM_AmbStep(benchmark::State& state) {
 }
 BENCHMARK(BM_AmbStep)->UseManualTime();
 
-void BM_ControlStep(benchmark::State& state) {
-  const auto& d = data();
-  const DeltaRobot<double> robot;
+/// The loop every BM_ControlStep* benchmark runs: default configuration, AKF compensating.
+ControlLoop<double> akf_control_loop() {
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
-  ControlLoop<double> loop(robot, cc);
+  return ControlLoop<double>(DeltaRobot<double>(), cc);
+}
+
+void BM_ControlStep(benchmark::State& state) {
+  const auto& d = data();
+  ControlLoop<double> loop = akf_control_loop();
   V3 tau = V3::Zero();
   run_timed(
       state,
@@ -263,32 +275,28 @@ void BM_ControlStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControlStep)->UseManualTime()->Iterations(1000000);
 
-/// Replays of each sample in BM_ControlStepPath.
-constexpr int kReplays = 5;
-
-void BM_ControlStepPath(benchmark::State& state) {
-  // The execution time of the control step's own code path, without the machine's interference.
-  // For each of the 10^6 samples the loop's state is copied, the step is replayed kReplays times
-  // from that copy (each replay timed alone) and the fastest replay is the sample's time; then
-  // the loop advances by one ordinary step. Interrupts, preemption and vCPU steal, which almost
-  // never hit the same sample kReplays times in a row, drop out; anything that depends on the
-  // data (branches, the failure paths, the AKF's adaptation) stays, since every replay of a
-  // sample takes the same path. Caches are warm, as in BM_ControlStep.
+/// One iteration per recorded sample k: `replays` times, `before()` runs and then loop.step is
+/// replayed from a fresh copy of the loop's state, each replay timed alone; the fastest replay is
+/// the sample's time. Then the loop advances by one ordinary step. Sets mean_ns, max_ns,
+/// clock_ns, worst_sample (the iteration of max_ns) and, if `distribution`, p50_ns, p99_9_ns
+/// and n_over_5us.
+template <typename Before>
+void run_replayed(benchmark::State& state, int replays, Before&& before, bool distribution) {
   const auto& d = data();
-  const DeltaRobot<double> robot;
-  ControlLoopConfig<double> cc;
-  cc.compensation = Compensation::kAkf;
-  ControlLoop<double> loop(robot, cc);
+  ControlLoop<double> loop = akf_control_loop();
   const double overhead = clock_overhead_ns();
   std::vector<float> times;
   times.reserve(std::size_t(state.max_iterations));
-  const std::size_t n = d.size();
+  double sum = 0, worst = 0;
+  std::int64_t worst_sample = 0;
   std::size_t k = 0;
   V3 tau = V3::Zero();
   for (auto _ : state) {
     double fastest = std::numeric_limits<double>::infinity();
-    for (int r = 0; r < kReplays; ++r) {
+    for (int r = 0; r < replays; ++r) {
       ControlLoop<double> replay(loop);
+      before();
+      benchmark::ClobberMemory();
       V3 tau_replay;
       const auto t0 = Clock::now();
       const Status s = replay.step(d[k].in, tau_replay);
@@ -300,27 +308,34 @@ void BM_ControlStepPath(benchmark::State& state) {
           fastest, double(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count()));
     }
     state.SetIterationTime(fastest * 1e-9);
-    times.push_back(float(std::max(0.0, fastest - overhead)));
+    const double net = std::max(0.0, fastest - overhead);
+    if (net > worst) {
+      worst = net;
+      worst_sample = std::int64_t(times.size());
+    }
+    sum += net;
+    times.push_back(float(net));
     const Status s = loop.step(d[k].in, tau);
     benchmark::DoNotOptimize(s);
-    if (++k == n) k = 0;
+    if (++k == d.size()) k = 0;
   }
   if (times.empty()) return;
-  double sum = 0;
-  for (const float t : times) sum += double(t);
   state.counters["mean_ns"] = sum / double(times.size());
-  state.counters["max_ns"] = double(*std::max_element(times.begin(), times.end()));
+  state.counters["max_ns"] = worst;
   state.counters["clock_ns"] = overhead;
-  const auto quantile = [&](double q) {
-    const std::size_t i = std::min(times.size() - 1, std::size_t(q * double(times.size())));
-    std::nth_element(times.begin(), times.begin() + std::ptrdiff_t(i), times.end());
-    return double(times[i]);
-  };
-  state.counters["p50_ns"] = quantile(0.5);
-  state.counters["p99_9_ns"] = quantile(0.999);
-  state.counters["n_over_5us"] = double(
-      std::count_if(times.begin(), times.end(), [](float t) { return t >= 5000.0f; }));
-  state.counters["replays"] = kReplays;
+  state.counters["worst_sample"] = double(worst_sample);
+  state.counters["replays"] = replays;
+  if (distribution) set_distribution(state, times);
+}
+
+void BM_ControlStepPath(benchmark::State& state) {
+  // The execution time of the control step's own code path, without the machine's interference:
+  // each of the 10^6 samples replayed 5 times from a copy of the loop's state, the fastest kept.
+  // Interrupts, preemption and vCPU steal, which almost never hit the same sample five times in
+  // a row, drop out; anything that depends on the data (branches, the failure paths, the AKF's
+  // adaptation) stays, since every replay of a sample takes the same path. Caches are warm, as
+  // in BM_ControlStep.
+  run_replayed(state, 5, [] {}, /*distribution=*/true);
 }
 BENCHMARK(BM_ControlStepPath)->UseManualTime()->Iterations(1000000);
 
@@ -335,56 +350,19 @@ std::size_t eviction_bytes() {
 }
 
 void BM_ControlStepColdCache(benchmark::State& state) {
-  // BM_ControlStepPath with cold caches: before each of the 3 replays of a sample, a buffer of
+  // BM_ControlStepPath with cold caches: before each of 3 replays of a sample a buffer of
   // eviction_bytes() is written through, as if other tasks had run on the core since the last
-  // sample. The fastest replay is kept, as in BM_ControlStepPath. 2000 samples (each costs three
-  // buffer sweeps); run it with --benchmark_filter=BM_ControlStepColdCache.
-  constexpr int kColdReplays = 3;
-  const auto& d = data();
-  const DeltaRobot<double> robot;
-  ControlLoopConfig<double> cc;
-  cc.compensation = Compensation::kAkf;
-  ControlLoop<double> loop(robot, cc);
+  // sample. 2000 samples, since each costs three buffer sweeps.
   std::vector<unsigned char> junk(eviction_bytes(), 1);
-  const double overhead = clock_overhead_ns();
-  double sum = 0, worst = 0;
-  std::int64_t count = 0, worst_sample = 0;
-  std::size_t k = 0;
-  V3 tau = V3::Zero();
-  for (auto _ : state) {
-    double fastest = std::numeric_limits<double>::infinity();
-    for (int r = 0; r < kColdReplays; ++r) {
-      ControlLoop<double> replay(loop);
-      for (std::size_t i = 0; i < junk.size(); i += 64) junk[i] = static_cast<unsigned char>(junk[i] + 1);
-      benchmark::ClobberMemory();
-      V3 tau_replay;
-      const auto t0 = Clock::now();
-      const Status s = replay.step(d[k].in, tau_replay);
-      const auto t1 = Clock::now();
-      benchmark::DoNotOptimize(s);
-      benchmark::DoNotOptimize(tau_replay.data());
-      benchmark::ClobberMemory();
-      fastest = std::min(
-          fastest, double(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count()));
-    }
-    state.SetIterationTime(fastest * 1e-9);
-    const double net = std::max(0.0, fastest - overhead);
-    sum += net;
-    if (net > worst) {
-      worst = net;
-      worst_sample = count;
-    }
-    ++count;
-    const Status s = loop.step(d[k].in, tau);
-    benchmark::DoNotOptimize(s);
-    if (++k == d.size()) k = 0;
-  }
-  if (count == 0) return;
-  state.counters["mean_ns"] = sum / double(count);
-  state.counters["max_ns"] = worst;
-  state.counters["clock_ns"] = overhead;
+  run_replayed(
+      state, 3,
+      [&] {
+        for (std::size_t i = 0; i < junk.size(); i += 64) {
+          junk[i] = static_cast<unsigned char>(junk[i] + 1);
+        }
+      },
+      /*distribution=*/false);
   state.counters["eviction_bytes"] = double(junk.size());
-  state.counters["worst_sample"] = double(worst_sample);
 }
 BENCHMARK(BM_ControlStepColdCache)->UseManualTime()->Iterations(2000);
 

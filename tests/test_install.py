@@ -42,6 +42,11 @@ def _generator() -> list[str]:
     return ["-G", "Ninja"] if NINJA else []
 
 
+def _configure(source: Path, build: Path, *options: str) -> str:
+    assert CMAKE is not None
+    return _run([CMAKE, "-S", str(source), "-B", str(build), *_generator(), *options])
+
+
 @pytest.mark.skipif(CMAKE is None, reason="cmake is not installed")
 def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> None:
     assert CMAKE is not None
@@ -49,21 +54,15 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     jobs = ["-j", "2"]
 
     # 1. Configure, build and install the library alone.
-    _run(
-        [
-            CMAKE,
-            "-S",
-            str(REPO),
-            "-B",
-            str(build),
-            *_generator(),
-            "-DCMAKE_BUILD_TYPE=Release",
-            "-DDELTAEST_BUILD_PYTHON=OFF",
-            "-DDELTAEST_BUILD_TESTS=OFF",
-            "-DDELTAEST_BUILD_BENCH=OFF",
-            "-DDELTAEST_BUILD_EXAMPLES=OFF",
-            "-DCMAKE_INSTALL_LIBDIR=lib",
-        ]
+    _configure(
+        REPO,
+        build,
+        "-DCMAKE_BUILD_TYPE=Release",
+        "-DDELTAEST_BUILD_PYTHON=OFF",
+        "-DDELTAEST_BUILD_TESTS=OFF",
+        "-DDELTAEST_BUILD_BENCH=OFF",
+        "-DDELTAEST_BUILD_EXAMPLES=OFF",
+        "-DCMAKE_INSTALL_LIBDIR=lib",
     )
     _run([CMAKE, "--build", str(build), *jobs])
     _run([CMAKE, "--install", str(build), "--prefix", str(prefix)])
@@ -87,17 +86,11 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     assert not re.search(r"-march|-mcpu|-mavx", targets), targets
 
     # 3. The consumer project, with the installed prefix as its only hint.
-    _run(
-        [
-            CMAKE,
-            "-S",
-            str(REPO / "examples" / "cpp"),
-            "-B",
-            str(app_build),
-            *_generator(),
-            f"-DCMAKE_PREFIX_PATH={prefix}",
-            "-DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF",
-        ]
+    _configure(
+        REPO / "examples" / "cpp",
+        app_build,
+        f"-DCMAKE_PREFIX_PATH={prefix}",
+        "-DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF",
     )
     cache = (app_build / "CMakeCache.txt").read_text()
     found = re.search(r"^deltaest_DIR:PATH=(.*)$", cache, re.MULTILINE)
@@ -125,17 +118,11 @@ def test_arch_flags_are_part_of_the_exported_interface(tmp_path: Path) -> None:
     export file is written at generate time."""
     assert CMAKE is not None
     build = tmp_path / "build"
-    _run(
-        [
-            CMAKE,
-            "-S",
-            str(REPO),
-            "-B",
-            str(build),
-            *_generator(),
-            "-DDELTAEST_BUILD_PYTHON=OFF",
-            "-DDELTAEST_ARCH_FLAGS=-march=x86-64-v3 -mtune=generic",
-        ]
+    _configure(
+        REPO,
+        build,
+        "-DDELTAEST_BUILD_PYTHON=OFF",
+        "-DDELTAEST_ARCH_FLAGS=-march=x86-64-v3 -mtune=generic",
     )
     exported = list((build / "CMakeFiles" / "Export").rglob("deltaestTargets.cmake"))
     assert len(exported) == 1, exported
