@@ -256,6 +256,8 @@ def run_bench(binary: Path, repetitions: int) -> dict[str, Any]:
             r["p50_ns"] = statistics.median(b["p50_ns"] for b in reps)
             r["n_over_5us"] = sum(int(b["n_over_5us"]) for b in reps)
             r["samples"] = sum(int(b["iterations"]) for b in reps)
+        if "replays" in reps[0]:
+            r["replays"] = int(reps[0]["replays"])
         out["results"][name] = r
     return out
 
@@ -461,14 +463,14 @@ def main(argv: list[str] | None = None) -> int:
             "×",
         ),
         target(
-            "one full control step, worst case of its code path (BM_ControlStepPath) < 5 us",
+            "one full control step, code path with warm caches (BM_ControlStepPath max) < 5 us",
             control_path.get("max_ns"),
             CONTROL_BUDGET_NS,
             "<",
             "ns",
         ),
         target(
-            "the same with L1/L2 evicted before every sample (BM_ControlStepColdCache) < 5 us",
+            "the same, L1d/L2 data evicted before every sample (BM_ControlStepColdCache) < 5 us",
             control_cold.get("max_ns"),
             CONTROL_BUDGET_NS,
             "<",
@@ -560,13 +562,18 @@ def main(argv: list[str] | None = None) -> int:
             context.append(f"{bench['local_timer_interrupts_during_bench']} local timer interrupts")
         if total and "steal" in ticks:
             context.append(f"vCPU steal {100 * ticks['steal'] / total:.2f} % of CPU time")
-        during = f"; during the benchmark run: {', '.join(context)}" if context else ""
+        during = (
+            f"; during the benchmark run, machine-wide: {', '.join(context)}" if context else ""
+        )
+        replays = int(control_path.get("replays", 0)) or "several"
         say(
             f"  (raw control step: {control['n_over_5us']} of {control['samples']} samples at or "
             f"over 5 us, p99.9 {fmt_ns(control.get('p99_9_ns'))}{during}. The raw maximum "
-            "includes interrupts, preemption and the hypervisor; BM_ControlStepPath keeps each "
-            "sample's fastest of 5 replays, which removes them and keeps every data-dependent "
-            "path. See docs/realtime.md)"
+            "includes interrupts, preemption and the hypervisor. BM_ControlStepPath keeps each "
+            f"sample's fastest of {replays} replays: that removes them but also lets the later "
+            "replays run with caches and branch predictors trained on that very sample, so it "
+            "is an optimistic estimate of the code path's worst case; BM_ControlStepColdCache "
+            "evicts the data caches before every replay. See docs/realtime.md)"
         )
 
     if args.json:

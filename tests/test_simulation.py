@@ -231,3 +231,44 @@ def test_example_scenarios_are_valid(path: Path) -> None:
     scenario = de.Scenario.from_file(path)
     run = de.simulate(scenario.with_overrides(duration=0.05, substeps=5))
     assert run.t.size == 50 and np.all(np.isfinite(run.theta))
+
+
+def test_model_reaches_the_trajectory_and_the_estimators() -> None:
+    """The model is wired where docs/simulation.md says. θ_d is the model's IK of p_d (not the
+    plant's), and the AKF inside the loop is an AKF with the model's Ī: replayed offline from the
+    record (exact encoder and noise-free velocity, so θ̇_m = Δθ/T), an AKF with the model's Ī
+    gives the loop's ζ̂ to rounding and one with the plant's Ī does not."""
+    model = {"la": 0.1818, "ma": 0.209}
+    dt = 1e-3
+    run = de.simulate(
+        {
+            "duration": 0.3,
+            "substeps": 5,
+            "compensate": "akf",
+            "sensors": {"velocity_noise_var": 0.0},
+            "model": model,
+        }
+    )
+    plant = ref.DeltaParams()
+    model_params = ref.DeltaParams(**{**plant.__dict__, **model})
+
+    theta_d_model = np.array([ref.ik(model_params, p) for p in run.p_d])
+    theta_d_plant = np.array([ref.ik(plant, p) for p in run.p_d])
+    np.testing.assert_allclose(run.theta_d, theta_d_model, rtol=0, atol=1e-12)
+    assert np.max(np.abs(run.theta_d - theta_d_plant)) > 1e-3  # the two are far apart
+
+    def replay(inertia: float) -> np.ndarray:
+        config = de.AkfConfig()
+        config.inertia = inertia
+        akf = de.Akf(config)
+        estimates, theta_prev, u = [], run.theta[0], np.zeros(3)
+        for k in range(run.t.size):
+            z = np.concatenate([run.theta[k], (run.theta[k] - theta_prev) / dt])
+            estimates.append(akf.step(z, u))
+            theta_prev, u = run.theta[k], run.tau[k]
+        return np.array(estimates)
+
+    np.testing.assert_allclose(
+        replay(ref.nominal_inertia(model_params)), run.zeta_hat_akf, rtol=0, atol=1e-12
+    )
+    assert np.max(np.abs(replay(ref.nominal_inertia(plant)) - run.zeta_hat_akf)) > 1e-3
