@@ -316,7 +316,9 @@ TYPED_TEST(EstimatorTest, DecoupledApproximatesFullFilterWithAdaptation) {
   // In float the first samples dominate max |Δζ̂|: with P(0) = 100 and R(0) = 0.1 the first
   // correction cancels P 100 → 0.1, which amplifies the two filters' different rounding paths by
   // p0/r0 = 10³ while |ζ̂| ≈ 1–4 N·m, so the bound adds 4 N·m · ε_float · 10³ ≈ 5e-4 (observed
-  // 3e-5, at k = 3). Still ten times below the fast-adaptation effect of the second case.
+  // 3e-5, at k = 3). Still ten times below the fast-adaptation effect of the second case. The
+  // float filter's own accuracy is checked tightly elsewhere (FloatAgainstDouble.Akf: float
+  // against double within κ(P)·ε_float, measured 1.1e-6 relative).
   const double rounding =
       std::is_same_v<S, float> ? 4.0 * double(std::numeric_limits<float>::epsilon()) * 1e3 : 0.0;
   const Case cases[] = {{AkfConfig<S>(), 1e-5 + rounding, 0.999, 1.001},
