@@ -337,7 +337,7 @@ def sweep_table(table: Mapping[str, Any]) -> str:
     notes = []
     for point in table["points"]:
         value = point["value"]
-        label = _e(value, ".0e") if table["numeric"] else str(value)
+        label = f"{float(value):g}" if table["numeric"] else str(value)
         if value == table["paper_value"]:
             label += " (base)"
         if "error" in point:
@@ -409,6 +409,7 @@ def reproduce_summary(results: Mapping[str, Any]) -> str:
             "akf_window",
             "akf_adaptation",
             "lfdm_sigma",
+            "model_la",
             "trajectory_period",
             "friction",
             "start",

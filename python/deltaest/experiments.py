@@ -302,6 +302,14 @@ def sweeps(scenario: Scenario) -> tuple[Sweep, ...]:
             lambda v: {"lfdm": {"sigma": v}},
         ),
         _sweep(
+            "model_la",
+            "model.la [m] (the plant's is 0.18)",
+            "Does an error in the model the AMB inverts (upper-arm length) explain its error?",
+            0.18,
+            (0.18, 0.1818, 0.189, 0.198),
+            lambda v: {"model": {"la": v}},
+        ),
+        _sweep(
             "trajectory_period",
             "trajectory.period [s]",
             "How much does the (unstated) trajectory speed matter?",

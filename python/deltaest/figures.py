@@ -296,15 +296,15 @@ def _category_panel(
     ax.set_ylabel(r"MSE, mean over joints [(N·m)$^2$]")
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=7, ncol=2)
-    ax.set_title("friction, start pose, AKF adaptation off", fontsize=10)
+    ax.set_title("g) friction, start pose, AKF adaptation off", fontsize=10)
 
 
 def evidence(
     ev: Mapping[str, Any], paper_mse: Mapping[str, Sequence[float]], path: str | Path
 ) -> Path:
     """The sensitivity sweeps: one panel per suspected cause (not a paper figure)."""
-    fig = Figure(figsize=(15, 9), layout="constrained")
-    axes = fig.subplots(2, 3)
+    fig = Figure(figsize=(20, 9), layout="constrained")
+    axes = fig.subplots(2, 4)
     panels = (
         (
             "accel_noise",
@@ -331,19 +331,29 @@ def evidence(
             r"d) LFDM vs filter constant $\sigma$",
         ),
         (
+            "model_la",
+            ("amb", "akf"),
+            r"error of the model's upper-arm length $L_a$ [%] (plant: 0.18 m)",
+            "e) AMB and AKF vs a model error in $L_a$",
+        ),
+        (
             "trajectory_period",
             ("akf", "lfdm"),
             "trajectory period [s]",
-            "e) AKF and LFDM vs trajectory speed",
+            "f) AKF and LFDM vs trajectory speed",
         ),
     )
     for ax, (name, names, xlabel, title) in zip(axes.flat, panels, strict=False):
         _sweep_panel(ax, ev[name], names, paper_mse, xlabel, title)
-    period_ax = axes.flat[4]
-    values = [float(p["value"]) for p in ev["trajectory_period"]["points"]]
-    period_ax.set_xticks(values, [f"{v:g}" for v in values])
-    period_ax.minorticks_off()
-    _category_panel(axes.flat[5], [ev["friction"], ev["start"], ev["akf_adaptation"]], paper_mse)
+    la = [float(p["value"]) for p in ev["model_la"]["points"]]
+    la_plant = float(ev["model_la"]["paper_value"])
+    axes.flat[4].set_xticks(la, [f"{100 * (v / la_plant - 1):+.0f}" for v in la])
+    periods = [float(p["value"]) for p in ev["trajectory_period"]["points"]]
+    axes.flat[5].set_xticks(periods, [f"{v:g}" for v in periods])
+    for ax in axes.flat[4:6]:
+        ax.minorticks_off()
+    _category_panel(axes.flat[6], [ev["friction"], ev["start"], ev["akf_adaptation"]], paper_mse)
+    axes.flat[7].set_axis_off()
     fig.suptitle(
         "Evidence (not a paper figure): estimation runs varying one cause at a time; "
         "dashed vertical line: the paper's setting; shaded: the paper's Table 5 range "
