@@ -1,8 +1,8 @@
 // akf.hpp — the adaptive Kalman filter (AKF) of paper eqs. (8)–(25) on the extended state
 // x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H.
 //
-// Invariant: the configuration passed validation at construction and P stays symmetric (it is
-// symmetrised after every update). After construction every member function is noexcept,
+// Invariant: the configuration passed validation at construction and P stays exactly symmetric (its
+// lower triangle is computed and mirrored at every update). After construction every member function is noexcept,
 // allocation-free and bounded in time, and a call that returns anything but Status::kOk leaves
 // the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
 #pragma once
@@ -31,7 +31,9 @@ bool all_finite(const Eigen::DenseBase<Derived>&... m) noexcept {
 
 /// Cholesky factorisation S = L Lᵀ in place (lower triangle of `a` becomes L; the strict upper
 /// triangle is not read), for the small fixed sizes of the filters. Returns false, with `a` then
-/// unspecified, when a pivot is not positive or not finite. `inv_diag` receives 1/L_ii.
+/// unspecified, when a pivot is not positive or not finite. `inv_diag` receives 1/L_ii, computed
+/// as √d · (1/d) so that the square root and the division run in parallel instead of one after
+/// the other: the pivots form the longest dependency chain of the filter step.
 /// Real-time safe: no allocation, no exceptions, bounded time.
 template <typename Scalar, int N>
 bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
@@ -42,7 +44,7 @@ bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
     if (!(d > Scalar(0)) || !std::isfinite(d)) return false;
     const Scalar l = std::sqrt(d);
     a(j, j) = l;
-    inv_diag(j) = Scalar(1) / l;
+    inv_diag(j) = l * (Scalar(1) / d);
     DELTAEST_UNROLL for (int i = j + 1; i < N; ++i) {
       Scalar s = a(i, j);
       DELTAEST_UNROLL for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
@@ -52,17 +54,28 @@ bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
   return true;
 }
 
-/// Forward substitution b ← L⁻¹ b for L from cholesky_in_place.
-/// Real-time safe: no allocation, no exceptions, bounded time.
-template <typename Scalar, int N>
-void forward_substitute(const Eigen::Matrix<Scalar, N, N>& l,
-                        const Eigen::Matrix<Scalar, N, 1>& inv_diag,
-                        Eigen::Matrix<Scalar, N, 1>& b) noexcept {
-  DELTAEST_UNROLL for (int i = 0; i < N; ++i) {
-    Scalar s = b(i);
-    DELTAEST_UNROLL for (int k = 0; k < i; ++k) s -= l(i, k) * b(k);
-    b(i) = s * inv_diag(i);
+/// Column J of the lower triangle of P − Wᵀ W, rows J..N−1, as M rank-one downdates of one
+/// contiguous segment (row k of the row-major `w` holds W_k·; columns of `w` beyond N are not
+/// read). J is a template parameter so that the segment has a compile-time length and the
+/// downdates vectorise without horizontal sums.
+template <int J, typename Scalar, int M, int N, int C>
+void downdate_lower_column(const Eigen::Matrix<Scalar, N, N>& p,
+                           const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
+                           Eigen::Matrix<Scalar, N, N>& out) noexcept {
+  constexpr int len = N - J;
+  Eigen::Matrix<Scalar, len, 1> col = p.col(J).template tail<len>();
+  DELTAEST_UNROLL for (int k = 0; k < M; ++k) {
+    col -= w(k, J) * w.row(k).template segment<len>(J).transpose();
   }
+  out.col(J).template tail<len>() = col;
+}
+
+/// The lower triangle of P − Wᵀ W (the strict upper triangle of `out` is not written).
+template <typename Scalar, int M, int N, int C, int... J>
+void downdate_lower(const Eigen::Matrix<Scalar, N, N>& p,
+                    const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
+                    Eigen::Matrix<Scalar, N, N>& out, std::integer_sequence<int, J...>) noexcept {
+  (downdate_lower_column<J>(p, w, out), ...);
 }
 
 }  // namespace detail
@@ -157,8 +170,9 @@ struct AkfCoefficients {
 /// diagonals, only diag(P − A_d P A_dᵀ) and the diagonal of the ω̂ outer product are computed.
 /// The full R(k) is formed only inside S = H P⁻ Hᵀ + R(k), on its lower triangle. The gain
 /// K = P⁻Hᵀ S⁻¹ of eq. 16 is applied through a Cholesky factorisation S = L Lᵀ without forming K
-/// or any inverse (see step()). P⁻ and P are exactly symmetric (lower triangle computed, then
-/// mirrored). The small fixed-size loops are unrolled (DELTAEST_UNROLL). Results equal the plain
+/// or any inverse (see step()); P⁻ − Wᵀ W is formed as rank-one downdates of contiguous column
+/// segments. P⁻ and P are exactly symmetric (lower triangle computed, then mirrored). The small
+/// fixed-size loops are unrolled (DELTAEST_UNROLL). Results equal the plain
 /// transcription bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
 template <typename Scalar>
 class Akf {
@@ -298,27 +312,23 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   // Gain and correction, eqs. 16–18, without forming K or any inverse: with S = L Lᵀ
   // (Cholesky, in place) and W = L⁻¹ H P⁻ (H P⁻ = the top m rows of P⁻), K = Wᵀ L⁻¹, so
   //   x = x⁻ + K e = x⁻ + Wᵀ (L⁻¹ e),   P = (I − K H) P⁻ = P⁻ − Wᵀ W,
-  // the latter formed on the lower triangle and mirrored, so P is exactly symmetric.
+  // the latter formed on the lower triangle and mirrored, so P is exactly symmetric. L⁻¹ e is
+  // solved together with W, as a tenth column of the same rows.
   MeasVec<Scalar> inv_diag;
   if (!detail::cholesky_in_place(L, inv_diag)) return Status::kNumericalFailure;
-  // W by forward substitution on whole rows, each a contiguous 9-vector (row i of H P⁻ is
-  // column i of the symmetric P⁻); then copied column-major for the dot products below.
-  Eigen::Matrix<Scalar, m, kStates, Eigen::RowMajor> W_rows;
+  // [W | L⁻¹ e] by forward substitution on whole rows of [H P⁻ | e], each contiguous (row i of
+  // H P⁻ is column i of the symmetric P⁻).
+  Eigen::Matrix<Scalar, m, kStates + 1, Eigen::RowMajor> Wv;
   DELTAEST_UNROLL for (int i = 0; i < m; ++i) {
-    W_rows.row(i) = Pm.col(i).transpose();
-    DELTAEST_UNROLL for (int k = 0; k < i; ++k) W_rows.row(i) -= L(i, k) * W_rows.row(k);
-    W_rows.row(i) *= inv_diag(i);
+    Wv.row(i).template head<kStates>() = Pm.col(i).transpose();
+    Wv(i, kStates) = e(i);
+    DELTAEST_UNROLL for (int k = 0; k < i; ++k) Wv.row(i) -= L(i, k) * Wv.row(k);
+    Wv.row(i) *= inv_diag(i);
   }
-  const Eigen::Matrix<Scalar, m, kStates> W = W_rows;
-  MeasVec<Scalar> v = e;
-  detail::forward_substitute(L, inv_diag, v);
-  const StateVec<Scalar> x_new = xm + W.transpose() * v;
+  const auto W = Wv.template leftCols<kStates>();
+  const StateVec<Scalar> x_new = xm + W.transpose() * Wv.col(kStates);
   StateMat<Scalar> P_new;
-  DELTAEST_UNROLL for (int j = 0; j < kStates; ++j) {
-    DELTAEST_UNROLL for (int i = j; i < kStates; ++i) {
-      P_new(i, j) = Pm(i, j) - W.col(i).dot(W.col(j));
-    }
-  }
+  detail::downdate_lower(Pm, Wv, P_new, std::make_integer_sequence<int, kStates>());
   P_new.template triangularView<Eigen::StrictlyUpper>() = P_new.transpose();
 
   // Q update, eqs. 19–23, diagonal only. With c = −T/Ī, diag(P − A_d P A_dᵀ) is
