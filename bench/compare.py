@@ -8,7 +8,10 @@ Measured in one process, on the same 9-state model and the same recorded measure
 * filterpy's ``KalmanFilter`` predict + update with F = A_d, B = B_d, H = [I6 0] and the AKF's
   initial Q, R, P held fixed (the filter most Python users would reach for),
 * the native C++ per-step times of ``deltaest_bench`` (BM_AkfStep, BM_AkfNaive, …), read from
-  ``--benchmark_format=json`` output of the benchmark binary,
+  ``--benchmark_format=json`` output of the benchmark binary; for the filterpy ratio target,
+  filterpy and BM_AkfStep are in addition timed alternately (``--pairs``, default 5) and the
+  median of the pairs' ratios is used, so that a shared machine's drift between the Python block
+  and the benchmark block does not bias the ratio,
 * the experiment set of ``deltaest reproduce`` — the paper's four runs of the default 10 s
   "paper" scenario: PD alone (the estimation run) and AKF / LFDM / AMB compensation — through
   ``de.simulate`` (C++ loop) and through ``deltaest.reference.simulate`` (the NumPy loop). The
@@ -262,6 +265,30 @@ def run_bench(binary: Path, repetitions: int) -> dict[str, Any]:
     return out
 
 
+def paired_filterpy_ratios(
+    binary: Path, z: np.ndarray, u: np.ndarray, pairs: int
+) -> dict[str, Any]:
+    """filterpy's predict+update and BM_AkfStep timed alternately, ``pairs`` times: one filterpy
+    pass over the samples, then one short run of the benchmark binary. A shared machine's speed
+    drifts over minutes; a ratio of two numbers taken seconds apart is not biased by that drift
+    the way a ratio of the Python block at the start and the benchmark block later is."""
+    cmd = [str(binary), "--benchmark_format=json", "--benchmark_filter=^BM_AkfStep/"]
+    filterpy_ns, cpp_ns = [], []
+    for _ in range(pairs):
+        filterpy_ns.append(time_filterpy(z, u, 1)[0] * 1e9)
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        runs = [b for b in json.loads(proc.stdout)["benchmarks"] if "mean_ns" in b]
+        cpp_ns.append(float(runs[0]["mean_ns"]))
+    ratios = [f / c for f, c in zip(filterpy_ns, cpp_ns)]
+    return {
+        "pairs": pairs,
+        "filterpy_ns": filterpy_ns,
+        "cpp_mean_ns": cpp_ns,
+        "ratios": ratios,
+        "median_ratio": statistics.median(ratios),
+    }
+
+
 # ---------------------------------------------------------------------------------------------
 # The experiment set
 # ---------------------------------------------------------------------------------------------
@@ -369,6 +396,12 @@ def main(argv: list[str] | None = None) -> int:
         default=3,
         help="repeats of the C++ experiment set (3; the reference runs once)",
     )
+    ap.add_argument(
+        "--pairs",
+        type=int,
+        default=5,
+        help="alternating filterpy / BM_AkfStep timings for the filterpy ratio (5)",
+    )
     ap.add_argument("--skip-bench", action="store_true", help="do not run deltaest_bench")
     ap.add_argument("--skip-experiments", action="store_true", help="do not run the experiments")
     ap.add_argument(
@@ -416,7 +449,10 @@ def main(argv: list[str] | None = None) -> int:
             if loc_before is not None and loc_after is not None:
                 bench["local_timer_interrupts_during_bench"] = loc_after - loc_before
             result["bench"] = bench
+            say(f"timing filterpy and BM_AkfStep alternately ({args.pairs} pairs) …")
+            result["paired"] = paired_filterpy_ratios(binary, z, u, args.pairs)
     results = bench.get("results", {})
+    paired = result.get("paired")
 
     if not args.skip_experiments:
         say(
@@ -449,8 +485,8 @@ def main(argv: list[str] | None = None) -> int:
             "BM_AkfDecoupledStep ≥ 10× faster than BM_AkfNaive", ratio(naive, dec), 10, ">=", "×"
         ),
         target(
-            "C++ AKF step (BM_AkfStep) ≥ 100× faster than filterpy predict+update",
-            ratio(fp_ns, akf),
+            "C++ AKF step (BM_AkfStep) ≥ 100× faster than filterpy predict+update (paired)",
+            paired["median_ratio"] if paired else ratio(fp_ns, akf),
             100,
             ">=",
             "×",
@@ -534,6 +570,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{py['final_estimate_binding_minus_filterpy']:.1e} N·m vs filterpy, whose Q, R are "
         "not adapted)"
     )
+    if paired:
+        say(
+            f"  (C++ against filterpy, timed alternately in {paired['pairs']} pairs: ratios "
+            f"{min(paired['ratios']):.1f}–{max(paired['ratios']):.1f}×, median "
+            f"{paired['median_ratio']:.1f}×; filterpy "
+            f"{fmt_ns(min(paired['filterpy_ns']))}–{fmt_ns(max(paired['filterpy_ns']))}, "
+            f"BM_AkfStep {fmt_ns(min(paired['cpp_mean_ns']))}–{fmt_ns(max(paired['cpp_mean_ns']))})"
+        )
     if exp:
         say("")
         say("experiment set (the paper's 4 runs: PD alone, AKF, LFDM, AMB compensation):")
