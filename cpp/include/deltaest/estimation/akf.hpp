@@ -1,10 +1,10 @@
 // akf.hpp — the adaptive Kalman filter (AKF) of paper eqs. (8)–(25) on the extended state
 // x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H.
 //
-// Invariant: the configuration passed validation at construction and P stays exactly symmetric (its
-// lower triangle is computed and mirrored at every update). After construction every member function is noexcept,
-// allocation-free and bounded in time, and a call that returns anything but Status::kOk leaves
-// the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
+// Invariant: the configuration passed validation at construction and P stays exactly symmetric
+// (its lower triangle is computed and mirrored at every update). After construction every member
+// function is noexcept, allocation-free and bounded in time, and a call that returns anything but
+// Status::kOk leaves the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
 #pragma once
 
 #include <cmath>
@@ -172,8 +172,8 @@ struct AkfCoefficients {
 /// K = P⁻Hᵀ S⁻¹ of eq. 16 is applied through a Cholesky factorisation S = L Lᵀ without forming K
 /// or any inverse (see step()); P⁻ − Wᵀ W is formed as rank-one downdates of contiguous column
 /// segments. P⁻ and P are exactly symmetric (lower triangle computed, then mirrored). The small
-/// fixed-size loops are unrolled (DELTAEST_UNROLL). Results equal the plain
-/// transcription bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
+/// fixed-size loops are unrolled (DELTAEST_UNROLL). Results equal the plain transcription
+/// bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
 template <typename Scalar>
 class Akf {
  public:
