@@ -28,6 +28,49 @@ class ModelTest : public ::testing::Test {
       if (p.template head<2>().norm() <= Scalar(0.15) && robot.ik(p, theta) == Status::kOk) return p;
     }
   }
+  /// Joint angles on a serial singularity (a leg stretched: arm and forearm aligned), to
+  /// rounding; the first angles found at which jacobian() reports kSingular. The IK of the last
+  /// reachable pose of a bisection in x is not enough: at the workspace edge the IK has a
+  /// square-root branch point, so its angles lie up to ~√ε off the singular manifold (3e-4 rad
+  /// in float), above the threshold ε_s·|a_i|·La of docs/conventions.md (ε_s = 1e-5 in float).
+  /// In joint space the manifold is a simple root of det J = det A⁻¹ · b₁b₂b₃ (b_i changes sign
+  /// as arm i swings through the aligned position), so a bisection of one joint angle on the
+  /// sign of det J then reaches it to rounding.
+  V3 serial_singular_angles() const {
+    Scalar lo = 0, hi = Scalar(0.5);
+    V3 theta;
+    for (int k = 0; k < 200; ++k) {
+      const Scalar mid = (lo + hi) / 2;
+      (robot.ik(V3(mid, 0, Scalar(-0.4)), theta) == Status::kOk ? lo : hi) = mid;
+    }
+    EXPECT_EQ(robot.ik(V3(lo, 0, Scalar(-0.4)), theta), Status::kOk);
+    M3 J;
+    if (robot.jacobian(theta, J) == Status::kSingular) return theta;
+    const bool positive = J.determinant() > 0;
+    for (int i = 0; i < kJoints; ++i) {
+      for (const Scalar dir : {Scalar(1), Scalar(-1)}) {
+        for (Scalar step = Scalar(1e-9); step < Scalar(0.1); step *= 2) {
+          V3 far = theta;
+          far(i) += dir * step;
+          const Status s = robot.jacobian(far, J);
+          if (s == Status::kSingular) return far;
+          if (s != Status::kOk || (J.determinant() > 0) == positive) continue;
+          V3 near = theta;  // det J keeps the sign of `positive` at `near`, flips at `far`
+          for (int k = 0; k < 200; ++k) {
+            V3 mid = near;
+            mid(i) = (near(i) + far(i)) / 2;
+            const Status sm = robot.jacobian(mid, J);
+            if (sm == Status::kSingular) return mid;
+            if (sm != Status::kOk) break;
+            ((J.determinant() > 0) == positive ? near : far) = mid;
+          }
+        }
+      }
+    }
+    ADD_FAILURE() << "det J changes sign near the workspace edge, but jacobian() never reports "
+                     "kSingular there";
+    return theta;
+  }
   // Tolerances: double keeps ~1e-12 on round trips; float has 24-bit mantissas, and the
   // kinematics chains ~10 operations on O(0.1–1) values, so 1e-4 rad / 1e-5 m.
   static constexpr Scalar kRoundTrip = std::is_same_v<Scalar, double> ? Scalar(1e-12) : Scalar(2e-4);
@@ -152,17 +195,9 @@ TYPED_TEST(ModelTest, BadInputsReturnStatusAndLeaveOutputs) {
   // They meet, but only above the base: not the working branch.
   EXPECT_EQ(this->robot.fk(V3(0, 0, TypeParam(2.8)), out), Status::kUnreachable);
   EXPECT_EQ(out, V3::Constant(TypeParam(7)));
-  // Serial singularity: on the workspace boundary arm and forearm are aligned. Find the edge
-  // along x by bisection between a reachable and an unreachable pose.
-  TypeParam lo = 0, hi = TypeParam(0.5);
-  V3 theta;
-  for (int k = 0; k < 200; ++k) {
-    const TypeParam mid = (lo + hi) / 2;
-    (this->robot.ik(V3(mid, 0, TypeParam(-0.4)), theta) == Status::kOk ? lo : hi) = mid;
-  }
-  ASSERT_EQ(this->robot.ik(V3(lo, 0, TypeParam(-0.4)), theta), Status::kOk);
+  // Serial singularity: on the workspace boundary arm and forearm are aligned.
   M3 J = M3::Constant(TypeParam(3));
-  EXPECT_EQ(this->robot.jacobian(theta, J), Status::kSingular);
+  EXPECT_EQ(this->robot.jacobian(this->serial_singular_angles(), J), Status::kSingular);
   EXPECT_EQ(J, M3::Constant(TypeParam(3)));
 }
 

@@ -16,15 +16,16 @@
 //     the failure instead of aborting (the functions under test are noexcept; nothing may throw).
 //
 // ODR note: EIGEN_RUNTIME_NO_MALLOC and the eigen_assert below change the bodies of Eigen's
-// inline functions in this TU only (an is_malloc_allowed() check, active assertions); the library
-// and the other test files compile the same inline functions without them. The linker keeps one copy of
-// each; the copies differ only in checks that never fire on correct code, which is acceptable in a
-// test binary. The consequence is that (3) watches only the Eigen code the linker took from this
-// TU — the estimator and model members the library instantiates explicitly (extern template) are
-// compiled without it — while (1) and (2) see every allocation, wherever it was compiled. The
-// AllocationProbe tests show that each of the three really fires on an allocation. The replacement
-// allocation functions are program-wide in deltaest_cpp_tests but count only while armed, so the
-// other test files are unaffected.
+// inline functions in this TU (an is_malloc_allowed() check, active assertions); the library
+// compiles the same inline functions without them. The linker keeps one copy of each; the copies
+// differ only in checks that never fire on correct code, which is acceptable in a test binary.
+// This file is therefore its own executable, deltaest_realtime_tests (tests/cpp/CMakeLists.txt):
+// linked with other test files, the linker kept their unchecked copy of the out-of-line
+// Eigen::internal::aligned_malloc of an AVX build, and (3) went blind. Even so, (3) watches only
+// the Eigen code compiled in this TU — the estimator and model members the library instantiates
+// explicitly (extern template) are compiled without it — while (1) and (2) see every allocation,
+// wherever it was compiled. The AllocationProbe tests show that each of the three really fires
+// on an allocation.
 #define EIGEN_RUNTIME_NO_MALLOC
 
 #include <atomic>
