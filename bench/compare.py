@@ -277,7 +277,15 @@ def paired_filterpy_ratios(
     for _ in range(pairs):
         filterpy_ns.append(time_filterpy(z, u, 1)[0] * 1e9)
         proc = subprocess.run(cmd, capture_output=True, text=True, check=True)
-        runs = [b for b in json.loads(proc.stdout)["benchmarks"] if "mean_ns" in b]
+        runs = [
+            b
+            for b in json.loads(proc.stdout)["benchmarks"]
+            if b["name"].split("/")[0] == "BM_AkfStep"
+            and b.get("run_type", "iteration") == "iteration"
+            and not b.get("error_occurred")
+        ]
+        if not runs:
+            raise RuntimeError(f"{binary}: no BM_AkfStep result")
         cpp_ns.append(float(runs[0]["mean_ns"]))
     ratios = [f / c for f, c in zip(filterpy_ns, cpp_ns)]
     return {
@@ -363,19 +371,29 @@ def fmt_ns(ns: float | None) -> str:
     return f"{ns:.1f} ns"
 
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer ≥ 1 (every count here; 0 would leave nothing to take a median of)."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
         "--bench-binary", help=f"deltaest_bench (default {DEFAULT_BENCH} or found under build/)"
     )
-    ap.add_argument("--repetitions", type=int, default=5, help="benchmark repetitions (5)")
+    ap.add_argument("--repetitions", type=positive_int, default=5, help="benchmark repetitions (5)")
     ap.add_argument(
         "--samples",
-        type=int,
+        type=positive_int,
         default=4000,
         help="recorded samples fed to each Python-level filter (4000)",
     )
-    ap.add_argument("--repeats", type=int, default=5, help="repeats of each Python timing (5)")
+    ap.add_argument(
+        "--repeats", type=positive_int, default=5, help="repeats of each Python timing (5)"
+    )
     ap.add_argument(
         "--duration",
         type=float,
@@ -392,13 +410,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--experiment-repeats",
-        type=int,
+        type=positive_int,
         default=3,
         help="repeats of the C++ experiment set (3; the reference runs once)",
     )
     ap.add_argument(
         "--pairs",
-        type=int,
+        type=positive_int,
         default=5,
         help="alternating filterpy / BM_AkfStep timings for the filterpy ratio (5)",
     )
@@ -450,7 +468,10 @@ def main(argv: list[str] | None = None) -> int:
                 bench["local_timer_interrupts_during_bench"] = loc_after - loc_before
             result["bench"] = bench
             say(f"timing filterpy and BM_AkfStep alternately ({args.pairs} pairs) …")
-            result["paired"] = paired_filterpy_ratios(binary, z, u, args.pairs)
+            try:
+                result["paired"] = paired_filterpy_ratios(binary, z, u, args.pairs)
+            except (OSError, RuntimeError, ValueError, KeyError, subprocess.SubprocessError) as e:
+                say(f"paired timing failed ({e}); the filterpy ratio is the unpaired one")
     results = bench.get("results", {})
     paired = result.get("paired")
 
@@ -485,7 +506,8 @@ def main(argv: list[str] | None = None) -> int:
             "BM_AkfDecoupledStep ≥ 10× faster than BM_AkfNaive", ratio(naive, dec), 10, ">=", "×"
         ),
         target(
-            "C++ AKF step (BM_AkfStep) ≥ 100× faster than filterpy predict+update (paired)",
+            "C++ AKF step (BM_AkfStep) ≥ 100× faster than filterpy predict+update"
+            + (" (paired)" if paired else ""),
             paired["median_ratio"] if paired else ratio(fp_ns, akf),
             100,
             ">=",

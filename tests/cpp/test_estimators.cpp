@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -449,6 +450,43 @@ TYPED_TEST(EstimatorTest, IndefiniteRUpdateIsReportedNotHidden) {
   EXPECT_EQ(f.step(data.z[1], data.u[1]), Status::kNumericalFailure);
   EXPECT_EQ(naive.step(data.z[1], data.u[1]), Status::kNumericalFailure);
   EXPECT_TRUE(Snapshot<S>(f) == before);
+}
+
+TYPED_TEST(EstimatorTest, CholeskyMatchesEigenAndRejectsPivotsOutsideTheNormalRange) {
+  using S = TypeParam;
+  using M6 = Eigen::Matrix<S, 6, 6>;
+  using V6 = Eigen::Matrix<S, 6, 1>;
+  // Against Eigen's LLT on a random SPD matrix (κ ≈ 10²): L to 100 ε relative, 1/L_ii times L_ii
+  // to a few ε (√d · (1/d) has two roundings more than 1/√d).
+  const S eps = std::numeric_limits<S>::epsilon();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  M6 b;
+  for (Eigen::Index i = 0; i < b.size(); ++i) b(i) = S(normal(rng));
+  const M6 s = b * b.transpose() + M6::Identity();
+  M6 a = s;
+  V6 inv;
+  ASSERT_TRUE(detail::cholesky_in_place(a, inv));
+  const M6 l = a.template triangularView<Eigen::Lower>();
+  const M6 l_ref = s.llt().matrixL();
+  EXPECT_LT((l - l_ref).norm() / l_ref.norm(), 100 * eps);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(inv(i) * l(i, i), S(1), 4 * eps) << i;
+  // The pivot range [min, 1/min]: both ends are accepted with finite, correct 1/L; zero,
+  // negative, subnormal, too large, infinite and NaN pivots are refused.
+  using M1 = Eigen::Matrix<S, 1, 1>;
+  using V1 = Eigen::Matrix<S, 1, 1>;
+  const S lo = std::numeric_limits<S>::min(), inf = std::numeric_limits<S>::infinity();
+  for (const S d : {lo, S(1), S(1) / lo}) {
+    M1 m = M1::Constant(d);
+    V1 inv1;
+    ASSERT_TRUE(detail::cholesky_in_place(m, inv1)) << d;
+    EXPECT_NEAR(inv1(0) * std::sqrt(d), S(1), 4 * eps) << d;
+  }
+  for (const S d : {S(0), -lo, lo / 2, S(2) / lo, inf, std::numeric_limits<S>::quiet_NaN()}) {
+    M1 m = M1::Constant(d);
+    V1 inv1;
+    EXPECT_FALSE(detail::cholesky_in_place(m, inv1)) << d;
+  }
 }
 
 TYPED_TEST(EstimatorTest, PredictOnlyPropagatesTheModel) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -31,17 +32,22 @@ bool all_finite(const Eigen::DenseBase<Derived>&... m) noexcept {
 
 /// Cholesky factorisation S = L Lᵀ in place (lower triangle of `a` becomes L; the strict upper
 /// triangle is not read), for the small fixed sizes of the filters. Returns false, with `a` then
-/// unspecified, when a pivot is not positive or not finite. `inv_diag` receives 1/L_ii, computed
-/// as √d · (1/d) so that the square root and the division run in parallel instead of one after
-/// the other: the pivots form the longest dependency chain of the filter step.
+/// unspecified, when a pivot d = L_ii² is not a normal positive number of at most 1/min, i.e.
+/// outside [min, 1/min] with min = numeric_limits<Scalar>::min() (2.2e-308 and 4.5e307 in
+/// double, 1.2e-38 and 8.5e37 in float): NaN, infinite, ≤ 0, subnormal or too large for 1/d to
+/// be normal. `inv_diag` receives 1/L_ii, computed as √d · (1/d) so that the square root and the
+/// division run in parallel instead of one after the other (the pivots form the longest
+/// dependency chain of the filter step); on that range both factors are normal and finite.
 /// Real-time safe: no allocation, no exceptions, bounded time.
 template <typename Scalar, int N>
 bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
                        Eigen::Matrix<Scalar, N, 1>& inv_diag) noexcept {
+  constexpr Scalar kMinPivot = std::numeric_limits<Scalar>::min();
+  constexpr Scalar kMaxPivot = Scalar(1) / kMinPivot;
   DELTAEST_UNROLL for (int j = 0; j < N; ++j) {
     Scalar d = a(j, j);
     DELTAEST_UNROLL for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
-    if (!(d > Scalar(0)) || !std::isfinite(d)) return false;
+    if (!(d >= kMinPivot && d <= kMaxPivot)) return false;  // also false for NaN
     const Scalar l = std::sqrt(d);
     a(j, j) = l;
     inv_diag(j) = l * (Scalar(1) / d);
@@ -62,6 +68,7 @@ template <int J, typename Scalar, int M, int N, int C>
 void downdate_lower_column(const Eigen::Matrix<Scalar, N, N>& p,
                            const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
                            Eigen::Matrix<Scalar, N, N>& out) noexcept {
+  static_assert(0 <= J && J < N && C >= N, "column J of an N×N matrix; w has at least N columns");
   constexpr int len = N - J;
   Eigen::Matrix<Scalar, len, 1> col = p.col(J).template tail<len>();
   DELTAEST_UNROLL for (int k = 0; k < M; ++k) {

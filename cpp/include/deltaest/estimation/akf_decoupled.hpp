@@ -170,7 +170,7 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
 
   // Eq. 16 as in Akf::step: S = L Lᵀ written out for 2×2, Wᵀ = P⁻Hᵀ L⁻ᵀ (columns w0, w1).
   const A3 s00 = m.p00 + r00, s01 = m.p01 + r01, s11 = m.p11 + r11;
-  // Pivots must be positive and finite, as in detail::cholesky_in_place.
+  // Pivots must be positive and finite (1/√d is then finite for every such d, subnormal too).
   if (!((s00 > Scalar(0)) && s00.isFinite()).all()) return Status::kNumericalFailure;
   const A3 inv_l00 = s00.sqrt().inverse();
   const A3 l10 = s01 * inv_l00;
