@@ -13,6 +13,8 @@
 //                        case, without the machine's interrupts and preemption
 //   BM_ControlStepColdCache  as BM_ControlStepPath, 2000 samples, 3 replays each, with L1 and L2
 //                        evicted before every replay (other tasks ran since the last sample)
+//   BM_ControlStepEvictionSize/<bytes>  the same for buffers of 16 KiB to 8 MiB (not in
+//                        compare.py's set)
 //   BM_PlantStep         Plant<double>::step: one T = 1 ms of RK4 integration (the experiments'
 //                        default substeps, 100: 400 model evaluations)
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
@@ -349,11 +351,9 @@ std::size_t eviction_bytes() {
   return std::size_t(l2 > 0 ? 4 * l2 : 8L << 20);
 }
 
-void BM_ControlStepColdCache(benchmark::State& state) {
-  // BM_ControlStepPath with cold caches: before each of 3 replays of a sample a buffer of
-  // eviction_bytes() is written through, as if other tasks had run on the core since the last
-  // sample. 2000 samples, since each costs three buffer sweeps.
-  std::vector<unsigned char> junk(eviction_bytes(), 1);
+/// run_replayed(state, 3, ...) with `bytes` written through before every replay.
+void run_evicted(benchmark::State& state, std::size_t bytes) {
+  std::vector<unsigned char> junk(bytes, 1);
   run_replayed(
       state, 3,
       [&] {
@@ -364,7 +364,28 @@ void BM_ControlStepColdCache(benchmark::State& state) {
       /*distribution=*/false);
   state.counters["eviction_bytes"] = double(junk.size());
 }
+
+void BM_ControlStepColdCache(benchmark::State& state) {
+  // BM_ControlStepPath with cold caches: before each of 3 replays of a sample a buffer of
+  // eviction_bytes() is written through, as if other tasks had run on the core since the last
+  // sample. 2000 samples, since each costs three buffer sweeps.
+  run_evicted(state, eviction_bytes());
+}
 BENCHMARK(BM_ControlStepColdCache)->UseManualTime()->Iterations(2000);
+
+void BM_ControlStepEvictionSize(benchmark::State& state) {
+  // Where the cold-cache time goes: BM_ControlStepColdCache with the buffer size as argument
+  // [bytes], from a third of a typical L1d to four times a typical L2 (docs/realtime.md).
+  // Not part of bench/compare.py's set; run it with --benchmark_filter=EvictionSize.
+  run_evicted(state, std::size_t(state.range(0)));
+}
+BENCHMARK(BM_ControlStepEvictionSize)
+    ->UseManualTime()
+    ->Iterations(2000)
+    ->Arg(16 << 10)
+    ->Arg(256 << 10)
+    ->Arg(1 << 20)
+    ->Arg(8 << 20);
 
 void BM_PlantStep(benchmark::State& state) {
   // The plant under PD control following the recorded reference; only plant.step is timed.
