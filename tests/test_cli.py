@@ -331,12 +331,25 @@ def test_simulate_set_overrides_reach_the_simulator(
         "lfdm": {"sigma": [2.0, 5.0, 5.0]},
     }
     results = load(tmp_path / "results.json")
-    assert results["scenario"] == expected
+    # results.json records every value, defaults included: the overrides are there ...
+    stored = results["scenario"]
+    assert stored == de.Scenario(expected).resolved().to_dict()
+    for key in ("duration", "compensate", "seed", "substeps"):
+        assert stored[key] == expected[key]
+    assert stored["sensors"]["velocity_noise_var"] == 0.01
+    assert stored["akf"]["n_r"] == 1e4 and stored["robot"]["mp"] == 0.3
+    assert stored["lfdm"]["sigma"] == [2.0, 5.0, 5.0]
+    # ... and so are the defaults, e.g. Table 2's arm length and Table 4's P(0)
+    assert stored["robot"]["la"] == 0.18 and stored["akf"]["p0"] == [100.0] * 9
     assert {p.name for p in tmp_path.iterdir()} == {"run.npz", "results.json"}
     direct = de.simulate(expected)
     with np.load(tmp_path / "run.npz") as z:
         for name, value in direct.arrays().items():
             np.testing.assert_array_equal(z[name], value, err_msg=name)
+    # the stored record alone reproduces the run bit for bit
+    again = de.simulate(stored)
+    for name, value in direct.arrays().items():
+        np.testing.assert_array_equal(again.arrays()[name], value, err_msg=name)
     default = de.simulate({"duration": 0.3, "compensate": "lfdm", "seed": 7, "substeps": 10})
     assert not np.allclose(default.zeta_hat_lfdm, direct.zeta_hat_lfdm)
 
@@ -371,12 +384,17 @@ def test_parse_value(text: str, value: object) -> None:
         (["simulate", "--duration", "-1"], "--duration"),
         (["simulate", "--set", "nosuch.key=1"], "nosuch"),
         (["simulate", "--set", "akf.nr=3"], "nr"),
-        (["simulate", "--set", "akf"], "SECTION.KEY=VALUE"),
+        (["simulate", "--set", "akf"], "[SECTION.]KEY=VALUE"),
         (["simulate", "--set", "akf.n_r=abc", "--duration", "0.1"], "n_r"),
         (["simulate", "--set", "robot.mp=-1", "--duration", "0.1"], "mp"),
         (["simulate", "--set", "trajectory.center=[0,0,-0.1]", "--duration", "0.1"], "workspace"),
         (["simulate", "--scenario", "/nonexistent/scenario.toml"], "nonexistent"),
         (["reproduce", "--seed", "one"], "--seed"),
+        (["reproduce", "--seed", "-1"], "--seed"),
+        (["simulate", "--seed", "-1"], "--seed"),
+        (["simulate", "--set", "seed=-1", "--duration", "0.1"], "seed must be a non-negative"),
+        (["simulate", "--set", "substeps=2.5", "--duration", "0.1"], "substeps must be an int"),
+        (["simulate", "--set", "akf.adaptive=yes", "--duration", "0.1"], "akf.adaptive"),
         (["reproduce", "--jobs", "0"], "--jobs"),
         (["frobnicate"], "frobnicate"),
         ([], "no command"),

@@ -291,6 +291,32 @@ def test_invalid_configuration_is_rejected() -> None:
         de.Lfdm(sigma=-1.0)
     with pytest.raises(ValueError, match="dt"):
         de.Lfdm(dt=0.0)
+    # wrong types name the argument and the value; small values are printed readably
+    with pytest.raises(ValueError, match=r"inertia must be a number, got \[0\.001, 0\.001"):
+        de.AkfConfig(inertia=[1e-3] * 3)
+    with pytest.raises(ValueError, match="inertia must be a number, got 'a'"):
+        de.Lfdm(inertia="a")
+    with pytest.raises(ValueError, match="r0 must be an array of numbers, got 'x'"):
+        de.AkfConfig(r0="x")
+    with pytest.raises(ValueError, match=r"AkfConfig\.dt must be finite and positive, got -1e-09"):
+        de.AkfConfig(dt=-1e-9)
+
+
+def test_short_window_failure_says_why(loop_data) -> None:
+    """A valid but too short N_R (below P(0)/R(0), docs/estimators.md) fails within the first
+    samples; the error says so, and the state is unchanged."""
+    z, u = np.hstack([loop_data["theta"], loop_data["dtheta"]]), loop_data["tau"]
+    f = de.Akf(de.AkfConfig(n_r=100.0, n_q=100.0))
+    with pytest.raises(ValueError, match=r"N_R = 100 is below p0\[0\]/r0\[0\] = 1000"):
+        for k in range(10):
+            before = (f.x.copy(), f.P.copy())
+            f.step(z[k], u[k])
+    np.testing.assert_array_equal(f.x, before[0])
+    np.testing.assert_array_equal(f.P, before[1])
+    # a long enough window gives no such failure on the same data
+    g = de.Akf(de.AkfConfig(n_r=1e4, n_q=1e4))
+    for k in range(10):
+        g.step(z[k], u[k])
 
 
 def test_reset_restores_the_initial_state(loop_data) -> None:

@@ -11,6 +11,7 @@ import pytest
 
 import deltaest as de
 from deltaest import reference as ref
+from deltaest.scenario import SECTIONS, TOP_LEVEL, TRAJECTORY_KEYS
 from deltaest.simulation import CHANNELS
 
 
@@ -108,7 +109,8 @@ def test_same_seed_same_bits_other_seed_other_noise() -> None:
 
 
 def test_unreachable_trajectory_is_refused_before_the_run() -> None:
-    with pytest.raises(ValueError, match=r"t = 0\.\d+ s, p = \[.*out of reach"):
+    # the circle starts at its farthest point, t = 0
+    with pytest.raises(ValueError, match=r"t = 0 s, p = \[0\.4, 0, -0\.42\] m: .*out of reach"):
         de.simulate({"trajectory": {"kind": "circle", "radius": 0.4}})
     with pytest.raises(ValueError, match="out of reach"):
         de.simulate({"trajectory": {"kind": "adept", "scale": 3.0}})
@@ -129,6 +131,12 @@ def test_unreachable_trajectory_is_refused_before_the_run() -> None:
         ({"sensors": {"accel_noise_var": -1.0}}, "accel_noise_var"),
         ({"controller": {"k_t": 1.5}}, "k_t"),
         ({"akf": {"r0": [0.1, 0.1]}}, "r0"),
+        ({"seed": -1}, "seed must be a non-negative integer, got -1"),
+        ({"seed": 1.5}, "seed must be a non-negative integer, got 1.5"),
+        ({"substeps": 2.5}, "substeps must be an integer, got 2.5"),
+        ({"akf": {"adaptive": "yes"}}, "akf.adaptive must be true or false, got 'yes'"),
+        ({"robot": {"la": "x"}}, "la must be a number, got 'x'"),
+        ({"friction": {"gamma1": "x"}}, "gamma1"),
     ],
 )
 def test_bad_scenario_raises_value_error(config, message) -> None:
@@ -166,6 +174,47 @@ def test_failure_during_the_run_names_the_estimator() -> None:
     a ValueError naming the estimator, the time and the pose, never with NaN in the record."""
     with pytest.raises(ValueError, match=r"control step \(AKF\) failed at t = 0\.00\d+ s, theta"):
         de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+    # and says why: N_R below P(0)/R(0) = 100/0.1
+    with pytest.raises(ValueError, match=r"N_R = 100 is below p0\[0\]/r0\[0\] = 1000"):
+        de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        {},
+        {"duration": 0.2, "compensate": "akf", "trajectory": {"kind": "circle"}, "seed": 5},
+        {
+            "duration": 0.2,
+            "compensate": "amb",
+            "trajectory": {"kind": "adept"},
+            "model": {"la": 0.182},
+            "akf": {"decoupled": True},
+        },
+    ],
+)
+def test_resolved_scenario_is_complete_and_runs_the_same(config) -> None:
+    """Scenario.resolved() writes out every value the core uses: each section holds all its keys
+    (the trajectory those of its kind), resolving again changes nothing, and the resolved
+    scenario runs bit for bit like the original."""
+    given = de.Scenario(config)
+    full = given.resolved()
+    d = full.to_dict()
+    assert TOP_LEVEL <= d.keys()
+    for section, keys in SECTIONS.items():
+        if section == "trajectory":
+            assert d[section].keys() == TRAJECTORY_KEYS[d[section]["kind"]]
+        elif section == "model":
+            assert ("model" in d) == ("model" in config)
+            if "model" in d:
+                assert d["model"].keys() == keys
+        else:
+            assert d[section].keys() == keys, section
+    assert full.resolved().to_dict() == d
+    short = {**config, "duration": 0.2}
+    a, b = de.simulate(short), de.simulate(full.with_overrides(duration=0.2))
+    for name, value in a.arrays().items():
+        np.testing.assert_array_equal(b.arrays()[name], value, err_msg=name)
 
 
 # ---- model mismatch: the controller's model differs from the plant -------------------------

@@ -23,7 +23,7 @@ using AkfCfg = AkfConfig<double>;
 template <int N>
 Eigen::Matrix<double, N, 1> per_entry(const py::handle& v, const char* name) {
   if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
-    return Eigen::Matrix<double, N, 1>::Constant(v.cast<double>());
+    return Eigen::Matrix<double, N, 1>::Constant(cast_or_raise<double>(v, name, "a number"));
   }
   return to_vector<N>(v, name);
 }
@@ -62,7 +62,11 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
           [step_what](Filter& f, const py::object& z, const py::object& u) {
             const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");
             const Vec3<double> uv = to_vec3(u, "u");
-            check(f.step(zv, uv), step_what);
+            const Status s = f.step(zv, uv);
+            const std::string hint = s == Status::kNumericalFailure
+                                         ? f.config().short_window_warning()
+                                         : std::string();
+            check(s, hint.empty() ? step_what : step_what + " (" + hint + ")");
             return to_numpy(f.estimate());
           },
           py::arg("z"), py::arg("u"),
@@ -127,7 +131,7 @@ void bind_estimation(py::module_& m) {
                       double n_q, bool adaptive) {
             AkfCfg c;
             c.dt = dt;
-            if (!inertia.is_none()) c.inertia = inertia.cast<double>();
+            if (!inertia.is_none()) c.inertia = cast_or_raise<double>(inertia, "inertia", "a number");
             c.r0 = per_entry<kMeasurements>(r0, "r0");
             c.q0 = per_entry<kStates>(q0, "q0");
             c.p0 = per_entry<kStates>(p0, "p0");
@@ -196,7 +200,7 @@ void bind_estimation(py::module_& m) {
              LfdmConfig<double> c;
              c.sigma = per_entry<kJoints>(sigma, "sigma");
              c.dt = dt;
-             if (!inertia.is_none()) c.inertia = inertia.cast<double>();
+             if (!inertia.is_none()) c.inertia = cast_or_raise<double>(inertia, "inertia", "a number");
              if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
              return LfdmD(c);
            }),

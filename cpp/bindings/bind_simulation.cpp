@@ -23,11 +23,7 @@ py::dict section(const py::dict& cfg, const char* name) {
 
 void read(const py::dict& d, const char* key, double& out) {
   if (d.contains(key)) {
-    try {
-      out = d[key].cast<double>();
-    } catch (const py::cast_error&) {
-      throw py::value_error(std::string(key) + " must be a number");
-    }
+    out = cast_or_raise<double>(d[key], key, "a number");
   }
 }
 
@@ -37,7 +33,7 @@ void read_vec(const py::dict& d, const char* key, Eigen::Matrix<double, N, 1>& o
   if (!d.contains(key)) return;
   const py::object v = d[key];
   if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
-    out.setConstant(v.cast<double>());
+    out.setConstant(cast_or_raise<double>(v, key, "a number"));
   } else {
     out = to_vector<N>(v, key);
   }
@@ -47,9 +43,15 @@ SimulationConfig<double> parse(const py::dict& cfg) {
   SimulationConfig<double> c;
   read(cfg, "duration", c.duration);
   read(cfg, "dt", c.dt);
-  if (cfg.contains("substeps")) c.substeps = cfg["substeps"].cast<int>();
-  if (cfg.contains("seed")) c.seed = cfg["seed"].cast<std::uint64_t>();
-  const std::string comp = cfg.contains("compensate") ? cfg["compensate"].cast<std::string>() : "none";
+  if (cfg.contains("substeps")) {
+    c.substeps = cast_or_raise<int>(cfg["substeps"], "substeps", "an integer");
+  }
+  if (cfg.contains("seed")) {
+    c.seed = cast_or_raise<std::uint64_t>(cfg["seed"], "seed", "a non-negative integer");
+  }
+  const std::string comp = cfg.contains("compensate")
+                               ? cast_or_raise<std::string>(cfg["compensate"], "compensate", "a string")
+                               : "none";
   if (comp == "none") c.control.compensation = Compensation::kNone;
   else if (comp == "akf") c.control.compensation = Compensation::kAkf;
   else if (comp == "lfdm") c.control.compensation = Compensation::kLfdm;
@@ -96,19 +98,29 @@ SimulationConfig<double> parse(const py::dict& cfg) {
   read_vec<9>(akf, "omega_bar0", ak.omega_bar0);
   read(akf, "n_r", ak.n_r);
   read(akf, "n_q", ak.n_q);
-  if (akf.contains("adaptive")) ak.adaptive = akf["adaptive"].cast<bool>();
-  if (akf.contains("decoupled")) c.control.akf_decoupled = akf["decoupled"].cast<bool>();
+  if (akf.contains("adaptive")) {
+    ak.adaptive = cast_or_raise<bool>(akf["adaptive"], "akf.adaptive", "true or false");
+  }
+  if (akf.contains("decoupled")) {
+    c.control.akf_decoupled =
+        cast_or_raise<bool>(akf["decoupled"], "akf.decoupled", "true or false");
+  }
 
   read_vec<3>(section(cfg, "lfdm"), "sigma", c.control.lfdm.sigma);
 
   const py::dict sens = section(cfg, "sensors");
   read(sens, "velocity_noise_var", c.sensors.velocity_noise_var);
   read(sens, "accel_noise_var", c.sensors.accel_noise_var);
-  if (sens.contains("encoder_counts")) c.sensors.encoder_counts = sens["encoder_counts"].cast<int>();
+  if (sens.contains("encoder_counts")) {
+    c.sensors.encoder_counts =
+        cast_or_raise<int>(sens["encoder_counts"], "sensors.encoder_counts", "an integer");
+  }
   read_vec<3>(sens, "accel_bias", c.sensors.accel_bias);
 
   const py::dict tr = section(cfg, "trajectory");
-  const std::string kind = tr.contains("kind") ? tr["kind"].cast<std::string>() : "paper";
+  const std::string kind = tr.contains("kind")
+                               ? cast_or_raise<std::string>(tr["kind"], "trajectory.kind", "a string")
+                               : "paper";
   TrajectoryKind k;
   if (kind == "paper") k = TrajectoryKind::kPaper;
   else if (kind == "circle") k = TrajectoryKind::kCircle;
@@ -122,13 +134,100 @@ SimulationConfig<double> parse(const py::dict& cfg) {
     read(tr, key, *v);
   }
   if (tr.contains("start")) {
-    const std::string start = tr["start"].cast<std::string>();
+    const std::string start = cast_or_raise<std::string>(tr["start"], "trajectory.start", "a string");
     if (start != "home" && start != "trajectory") {
       throw py::value_error("trajectory start must be 'home' or 'trajectory', got '" + start + "'");
     }
     t.start_home = start == "home";
   }
   return c;
+}
+
+template <typename Derived>
+py::list as_list(const Eigen::MatrixBase<Derived>& v) {
+  py::list out;
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.append(v(i));
+  return out;
+}
+
+py::dict robot_dict(const DeltaParams<double>& p) {
+  py::dict d;
+  for (auto [k, v] : {std::pair<const char*, double>{"f", p.f}, {"r", p.r}, {"la", p.la},
+                      {"lb", p.lb}, {"mp", p.mp}, {"me", p.me}, {"mb", p.mb}, {"ma", p.ma},
+                      {"im", p.im}, {"kg", p.kg}, {"g", p.g}}) {
+    d[k] = v;
+  }
+  return d;
+}
+
+/// The scenario dict with every value parse() resolved, defaults included (the inverse of
+/// parse: parse(resolved(parse(cfg))) equals parse(cfg)). The trajectory section holds the keys
+/// of its kind only, as the Python Scenario validator requires.
+py::dict resolved(const SimulationConfig<double>& c) {
+  py::dict d;
+  d["duration"] = c.duration;
+  d["dt"] = c.dt;
+  d["substeps"] = c.substeps;
+  d["seed"] = c.seed;
+  const char* comp = "none";
+  if (c.compensate_true) comp = "true";
+  else if (c.control.compensation == Compensation::kAkf) comp = "akf";
+  else if (c.control.compensation == Compensation::kLfdm) comp = "lfdm";
+  else if (c.control.compensation == Compensation::kAmb) comp = "amb";
+  d["compensate"] = comp;
+  d["robot"] = robot_dict(c.robot);
+  if (c.model) d["model"] = robot_dict(*c.model);
+  const auto& fp = c.friction;
+  d["friction"] = py::dict(py::arg("gamma1") = as_list(fp.gamma1),
+                           py::arg("gamma2") = as_list(fp.gamma2),
+                           py::arg("gamma3") = as_list(fp.gamma3),
+                           py::arg("gamma4") = as_list(fp.gamma4),
+                           py::arg("gamma5") = as_list(fp.gamma5),
+                           py::arg("gamma6") = as_list(fp.gamma6));
+  const auto& ctrl = c.control;
+  d["controller"] = py::dict(py::arg("kp") = as_list(ctrl.pd.kp), py::arg("kd") = as_list(ctrl.pd.kd),
+                             py::arg("n") = ctrl.pd.n, py::arg("e_m") = as_list(ctrl.gain.e_m),
+                             py::arg("k_t") = as_list(ctrl.gain.k_t));
+  const auto& ak = ctrl.akf;
+  d["akf"] = py::dict(py::arg("r0") = as_list(ak.r0), py::arg("q0") = as_list(ak.q0),
+                      py::arg("p0") = as_list(ak.p0), py::arg("x0") = as_list(ak.x0),
+                      py::arg("e_bar0") = as_list(ak.e_bar0),
+                      py::arg("omega_bar0") = as_list(ak.omega_bar0), py::arg("n_r") = ak.n_r,
+                      py::arg("n_q") = ak.n_q, py::arg("adaptive") = ak.adaptive,
+                      py::arg("decoupled") = ctrl.akf_decoupled);
+  d["lfdm"] = py::dict(py::arg("sigma") = as_list(ctrl.lfdm.sigma));
+  const auto& sn = c.sensors;
+  d["sensors"] = py::dict(py::arg("velocity_noise_var") = sn.velocity_noise_var,
+                          py::arg("accel_noise_var") = sn.accel_noise_var,
+                          py::arg("encoder_counts") = sn.encoder_counts,
+                          py::arg("accel_bias") = as_list(sn.accel_bias));
+  const auto& t = c.trajectory;
+  py::dict tr;
+  tr["start"] = t.start_home ? "home" : "trajectory";
+  switch (t.kind) {
+    case TrajectoryKind::kPaper:
+      tr["kind"] = "paper";
+      tr["center"] = as_list(t.center);
+      tr["radius"] = t.radius;
+      tr["height"] = t.height;
+      tr["period"] = t.period;
+      break;
+    case TrajectoryKind::kCircle:
+      tr["kind"] = "circle";
+      tr["center"] = as_list(t.center);
+      tr["radius"] = t.radius;
+      tr["period"] = t.period;
+      break;
+    case TrajectoryKind::kAdept:
+      tr["kind"] = "adept";
+      tr["scale"] = t.scale;
+      tr["z_low"] = t.z_low;
+      tr["move_time"] = t.move_time;
+      tr["dwell"] = t.dwell;
+      break;
+  }
+  d["trajectory"] = tr;
+  return d;
 }
 
 py::array_t<double> channel(const SimulationResult::Channel& c) {
@@ -169,6 +268,12 @@ void bind_simulation(py::module_& m) {
       py::arg("config"),
       "Run one closed-loop experiment in C++ from a scenario dict; returns a dict of arrays. "
       "Use deltaest.simulate, which also validates the keys.");
+
+  m.def(
+      "_resolve_scenario", [](const py::dict& cfg) { return resolved(parse(cfg)); },
+      py::arg("config"),
+      "The scenario dict with every value the C++ core uses, defaults included. Use "
+      "deltaest.Scenario.resolved.");
 
   py::class_<PdController<double>>(m, "PdController",
                                    "PD with filtered derivative, eq. (37), step-invariant at dt.")

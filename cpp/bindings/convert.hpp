@@ -14,6 +14,17 @@ namespace deltaest::python {
 
 namespace py = pybind11;
 
+/// `obj` as a T, or ValueError "<name> must be <what>, got <repr(obj)>" (pybind11's own cast
+/// error names neither the argument nor the value).
+template <typename T>
+T cast_or_raise(const py::handle& obj, const std::string& name, const char* what) {
+  try {
+    return obj.cast<T>();
+  } catch (const py::cast_error&) {
+    throw py::value_error(name + " must be " + what + ", got " + std::string(py::repr(obj)));
+  }
+}
+
 /// Converts an array-like of exactly `Rows` finite numbers into a fixed-size vector.
 template <int Rows>
 Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name) {
@@ -23,7 +34,10 @@ Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name
   } catch (const py::error_already_set&) {
     arr = py::array_t<double, py::array::c_style | py::array::forcecast>();
   }
-  if (!arr) throw py::value_error(std::string(name) + " must be an array of numbers");
+  if (!arr) {
+    throw py::value_error(std::string(name) + " must be an array of numbers, got " +
+                          std::string(py::repr(obj)));
+  }
   if (arr.ndim() != 1 || arr.shape(0) != Rows) {
     std::string shape = "(";
     for (py::ssize_t d = 0; d < arr.ndim(); ++d) {

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "deltaest/format.hpp"
+
 namespace deltaest {
 
 namespace {
@@ -70,7 +72,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
       V3 p, dp, ddp;
       trajectory.task(t, p, dp, ddp);
       throw std::invalid_argument("trajectory leaves the workspace at t = " +
-                                  std::to_string(double(t)) + " s, p = " + format(p) + " m: " +
+                                  format_number(double(t)) + " s, p = " + format(p) + " m: " +
                                   to_string(s));
     }
   }
@@ -99,9 +101,10 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   for (Eigen::Index k = 0; k < n; ++k) {
     const Scalar t = Scalar(k) * cfg.dt;
     const V3 tau_prev = loop.applied_torque();
-    auto fail = [&](const std::string& what, Status s) {
-      throw std::runtime_error(what + " failed at t = " + std::to_string(double(t)) +
-                               " s, theta = " + format(plant.theta()) + ": " + to_string(s));
+    auto fail = [&](const std::string& what, Status s, const std::string& hint = {}) {
+      throw std::runtime_error(what + " failed at t = " + format_number(double(t)) +
+                               " s, theta = " + format(plant.theta()) + ": " + to_string(s) +
+                               (hint.empty() ? "" : "; " + hint));
     };
     if (k > 0) {
       if (const Status s = plant.step(tau_prev); s != Status::kOk) fail("plant integration", s);
@@ -125,7 +128,11 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     in.zeta_external = zeta;
     V3 tau;
     if (const Status s = loop.step(in, tau); s != Status::kOk) {
-      fail(std::string("control step (") + loop.failed_stage() + ")", s);
+      const std::string stage = loop.failed_stage();
+      fail("control step (" + stage + ")", s,
+           stage == "AKF" && s == Status::kNumericalFailure
+               ? cfg.control.akf.short_window_warning()
+               : std::string());
     }
 
     r.theta.row(k) = plant.theta().template cast<double>().transpose();

@@ -73,13 +73,25 @@ def _nonnegative_float(text: str) -> float:
     return value
 
 
-def _positive_int(text: str) -> int:
+def _int_at_least(text: str, low: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    if value < low:
+        raise argparse.ArgumentTypeError(f"expected at least {low}, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    return _int_at_least(text, 1)
+
+
+def _seed(text: str) -> int:
+    """A noise seed: the SplitMix64 state, an unsigned 64-bit integer."""
+    value = _int_at_least(text, 0)
+    if value >= 2**64:
+        raise argparse.ArgumentTypeError(f"expected a seed below 2**64, got {text!r}")
     return value
 
 
@@ -107,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=Path("deltaest-reproduce"),
         help="output directory (default: %(default)s)",
     )
-    rep.add_argument("--seed", type=int, default=1, metavar="N", help="noise seed (default: 1)")
+    rep.add_argument("--seed", type=_seed, default=1, metavar="N", help="noise seed (default: 1)")
     rep.add_argument(
         "--duration",
         type=_positive_float,
@@ -140,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--compensate", choices=COMPENSATIONS, help="estimate fed back (eq. 35)")
     sim.add_argument("--trajectory", choices=TRAJECTORIES, help="desired trajectory kind")
     sim.add_argument("--duration", type=_positive_float, metavar="S", help="run length, s")
-    sim.add_argument("--seed", type=int, metavar="N", help="noise seed")
+    sim.add_argument("--seed", type=_seed, metavar="N", help="noise seed")
     sim.add_argument(
         "--velocity-noise-var",
         type=_nonnegative_float,
@@ -158,9 +170,10 @@ def build_parser() -> argparse.ArgumentParser:
         dest="overrides",
         action="append",
         default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override one value (JSON or comma-separated numbers), repeatable; "
-        "e.g. --set akf.n_r=100 --set robot.mp=0.3 --set lfdm.sigma=2,5,5",
+        metavar="[SECTION.]KEY=VALUE",
+        help="override one value (JSON or comma-separated numbers), repeatable; a key of a "
+        "section or a top-level key, e.g. --set akf.n_r=1e4 --set robot.mp=0.3 "
+        "--set lfdm.sigma=2,5,5 --set substeps=50",
     )
     sim.add_argument(
         "--out",
@@ -192,7 +205,7 @@ def apply_override(config: dict[str, Any], assignment: str) -> None:
     """Apply one ``section.key=value`` (or top-level ``key=value``) to a scenario dict."""
     path, sep, text = assignment.partition("=")
     if not sep or not path:
-        raise CliError(f"--set expects SECTION.KEY=VALUE, got {assignment!r}")
+        raise CliError(f"--set expects [SECTION.]KEY=VALUE, got {assignment!r}")
     value = parse_value(text)
     parts = path.strip().split(".")
     if len(parts) == 1:
@@ -213,7 +226,7 @@ def apply_override(config: dict[str, Any], assignment: str) -> None:
             raise CliError(f"scenario section [{section}] must be a table")
         current[key] = value
     else:
-        raise CliError(f"--set expects SECTION.KEY=VALUE with one dot, got {path!r}")
+        raise CliError(f"--set expects [SECTION.]KEY=VALUE with at most one dot, got {path!r}")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -631,7 +644,7 @@ def simulate_results(result: SimulationResult, seconds: float) -> dict[str, Any]
     metrics = experiments.run_metrics(result, windows)
     return {
         "deltaest_version": __version__,
-        "scenario": result.scenario.to_dict(),
+        "scenario": result.scenario.resolved().to_dict(),
         "definitions": {**experiments.DEFINITIONS, **windows.__dict__},
         **{
             k: metrics[k]

@@ -4,7 +4,7 @@ A scenario is a nested dictionary with the sections of docs/simulation.md::
 
     duration = 10.0      # s
     dt = 0.001           # sample time T, s
-    substeps = 20        # RK4 steps per sample
+    substeps = 100       # RK4 steps per sample
     seed = 1
     compensate = "none"  # none | akf | lfdm | amb | true (the true disturbance, for reference)
     [robot]       f, r, la, lb, mp, me, mb, ma, im, kg, g          (Table 2)
@@ -30,6 +30,8 @@ import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+from . import _core
 
 _ROBOT_KEYS = frozenset({"f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"})
 SECTIONS: dict[str, frozenset[str]] = {
@@ -114,6 +116,12 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         return copy.deepcopy(self._config)
+
+    def resolved(self) -> Scenario:
+        """The same experiment with every value written out, defaults included, as the C++
+        core reads it: a record that does not depend on the defaults of a later version.
+        Raises ``ValueError`` for a value the core cannot use (e.g. a negative seed)."""
+        return Scenario(_core._resolve_scenario(self.to_dict()))
 
     def __getitem__(self, key: str) -> Any:
         return self._config[key]

@@ -13,6 +13,7 @@
 #include <string>
 #include <utility>
 
+#include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
@@ -111,7 +112,7 @@ struct AkfConfig {
   std::string validate() const {
     const auto bad = [](const std::string& name, Scalar v, const char* what) {
       return "AkfConfig." + name + " must be " + what + ", got " +
-             std::to_string(static_cast<double>(v));
+             format_number(double(v));
     };
     const std::pair<const char*, Scalar> positive[] = {{"dt", dt}, {"inertia", inertia}};
     for (const auto& [name, v] : positive) {
@@ -139,6 +140,27 @@ struct AkfConfig {
       if (!why.empty()) return why;
     }
     return {};
+  }
+
+  /// Empty unless N_R is so short that eq. 14 makes R(k) indefinite in the first samples, so
+  /// that the filter soon reports Status::kNumericalFailure: diag R(1) ≈ r0 − p0/N_R (first m
+  /// entries of p0) is negative for some measurement, i.e. N_R < p0_j / r0_j. A valid
+  /// configuration (the paper's equations allow it); the text explains a failure when it comes
+  /// (docs/estimators.md, Numerics).
+  std::string short_window_warning() const {
+    Scalar worst = 0;
+    int j_worst = 0;
+    for (int j = 0; j < kMeasurements; ++j) {
+      if (p0(j) / r0(j) > worst) {
+        worst = p0(j) / r0(j);
+        j_worst = j;
+      }
+    }
+    if (!adaptive || !(n_r < worst)) return {};
+    return "N_R = " + format_number(double(n_r)) + " is below p0[" + std::to_string(j_worst) +
+           "]/r0[" + std::to_string(j_worst) + "] = " + format_number(double(worst)) +
+           ": eq. 14 then drives R(k) indefinite within the first samples; choose N_R well "
+           "above P(0)/R(0) (docs/estimators.md, Numerics)";
   }
 };
 

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "deltaest/model/delta_robot.hpp"
+#include "deltaest/format.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
 
@@ -27,7 +28,7 @@ struct LfdmConfig {
   std::string validate() const {
     const auto bad = [](const std::string& name, Scalar v) {
       return "LfdmConfig." + name + " must be finite and positive, got " +
-             std::to_string(static_cast<double>(v));
+             format_number(double(v));
     };
     for (int i = 0; i < kJoints; ++i) {
       if (!std::isfinite(sigma(i)) || !(sigma(i) > Scalar(0))) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "deltaest/format.hpp"
 #include "deltaest/types.hpp"
 
 namespace deltaest {
@@ -32,16 +33,16 @@ struct DeltaParams {
     for (const auto& [name, value] : fields) {
       if (!std::isfinite(value) || !(value > Scalar(0))) {
         return std::string("robot parameter '") + name + "' must be finite and positive, got " +
-               std::to_string(static_cast<double>(value));
+               format_number(double(value));
       }
     }
     if (!(f > r)) {
-      return "robot parameters: the fixed-platform radius f (" + std::to_string(double(f)) +
-             ") must exceed the moving-platform radius r (" + std::to_string(double(r)) + ")";
+      return "robot parameters: the fixed-platform radius f (" + format_number(double(f)) +
+             ") must exceed the moving-platform radius r (" + format_number(double(r)) + ")";
     }
     if (!(lb > la)) {
-      return "robot parameters: the forearm lb (" + std::to_string(double(lb)) +
-             ") must be longer than the arm la (" + std::to_string(double(la)) +
+      return "robot parameters: the forearm lb (" + format_number(double(lb)) +
+             ") must be longer than the arm la (" + format_number(double(la)) +
              ") for the working branch to exist";
     }
     return {};
@@ -69,7 +70,7 @@ struct FrictionParams {
         if (!std::isfinite(v) || v < Scalar(0)) {
           return std::string("friction parameter '") + name + "' of joint " +
                  std::to_string(i + 1) + " must be finite and non-negative, got " +
-                 std::to_string(static_cast<double>(v));
+                 format_number(double(v));
         }
       }
     }
