@@ -4,6 +4,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cstddef>
+#include <string>
+#include <utility>
+
 #include "convert.hpp"
 #include "deltaest/control/adaptive_gain.hpp"
 #include "deltaest/control/pd_controller.hpp"
@@ -39,6 +43,39 @@ void read_vec(const py::dict& d, const char* key, Eigen::Matrix<double, N, 1>& o
   }
 }
 
+/// The scenario's names of the choices and robot parameters, for parse() and resolved().
+constexpr std::pair<const char*, Compensation> kCompensations[] = {
+    {"none", Compensation::kNone}, {"akf", Compensation::kAkf},
+    {"lfdm", Compensation::kLfdm}, {"amb", Compensation::kAmb}};  // and "true": compensate_true
+constexpr std::pair<const char*, TrajectoryKind> kTrajectoryKinds[] = {
+    {"paper", TrajectoryKind::kPaper}, {"circle", TrajectoryKind::kCircle},
+    {"adept", TrajectoryKind::kAdept}};
+constexpr std::pair<const char*, double DeltaParams<double>::*> kRobotKeys[] = {
+    {"f", &DeltaParams<double>::f},   {"r", &DeltaParams<double>::r},
+    {"la", &DeltaParams<double>::la}, {"lb", &DeltaParams<double>::lb},
+    {"mp", &DeltaParams<double>::mp}, {"me", &DeltaParams<double>::me},
+    {"mb", &DeltaParams<double>::mb}, {"ma", &DeltaParams<double>::ma},
+    {"im", &DeltaParams<double>::im}, {"kg", &DeltaParams<double>::kg},
+    {"g", &DeltaParams<double>::g}};
+
+/// The value named `name` in `table`, or nullptr.
+template <typename Enum, std::size_t N>
+const Enum* find_named(const std::pair<const char*, Enum> (&table)[N], const std::string& name) {
+  for (const auto& entry : table) {
+    if (name == entry.first) return &entry.second;
+  }
+  return nullptr;
+}
+
+/// The name of `value` in `table`.
+template <typename Enum, std::size_t N>
+const char* name_of(const std::pair<const char*, Enum> (&table)[N], Enum value) {
+  for (const auto& [name, v] : table) {
+    if (v == value) return name;
+  }
+  return "?";
+}
+
 SimulationConfig<double> parse(const py::dict& cfg) {
   SimulationConfig<double> c;
   read(cfg, "duration", c.duration);
@@ -52,20 +89,12 @@ SimulationConfig<double> parse(const py::dict& cfg) {
   const std::string comp = cfg.contains("compensate")
                                ? cast_or_raise<std::string>(cfg["compensate"], "compensate", "a string")
                                : "none";
-  if (comp == "none") c.control.compensation = Compensation::kNone;
-  else if (comp == "akf") c.control.compensation = Compensation::kAkf;
-  else if (comp == "lfdm") c.control.compensation = Compensation::kLfdm;
-  else if (comp == "amb") c.control.compensation = Compensation::kAmb;
+  if (const Compensation* v = find_named(kCompensations, comp)) c.control.compensation = *v;
   else if (comp == "true") c.compensate_true = true;
   else throw py::value_error("compensate must be one of none, akf, lfdm, amb, true; got '" + comp + "'");
 
   const auto read_robot = [](const py::dict& sec, DeltaParams<double>& rp) {
-    for (auto [k, v] : {std::pair<const char*, double*>{"f", &rp.f}, {"r", &rp.r},
-                        {"la", &rp.la}, {"lb", &rp.lb}, {"mp", &rp.mp}, {"me", &rp.me},
-                        {"mb", &rp.mb}, {"ma", &rp.ma}, {"im", &rp.im}, {"kg", &rp.kg},
-                        {"g", &rp.g}}) {
-      read(sec, k, *v);
-    }
+    for (const auto& [key, member] : kRobotKeys) read(sec, key, rp.*member);
   };
   read_robot(section(cfg, "robot"), c.robot);
   if (cfg.contains("model")) {  // the controller's model: the plant's values unless given
@@ -121,12 +150,9 @@ SimulationConfig<double> parse(const py::dict& cfg) {
   const std::string kind = tr.contains("kind")
                                ? cast_or_raise<std::string>(tr["kind"], "trajectory.kind", "a string")
                                : "paper";
-  TrajectoryKind k;
-  if (kind == "paper") k = TrajectoryKind::kPaper;
-  else if (kind == "circle") k = TrajectoryKind::kCircle;
-  else if (kind == "adept") k = TrajectoryKind::kAdept;
-  else throw py::value_error("trajectory kind must be one of adept, circle, paper; got '" + kind + "'");
-  auto& t = c.trajectory = TrajectoryConfig<double>::defaults(k);
+  const TrajectoryKind* k = find_named(kTrajectoryKinds, kind);
+  if (!k) throw py::value_error("trajectory kind must be one of adept, circle, paper; got '" + kind + "'");
+  auto& t = c.trajectory = TrajectoryConfig<double>::defaults(*k);
   read_vec<3>(tr, "center", t.center);
   for (auto [key, v] : {std::pair<const char*, double*>{"radius", &t.radius}, {"height", &t.height},
                         {"period", &t.period}, {"scale", &t.scale}, {"z_low", &t.z_low},
@@ -152,11 +178,7 @@ py::list as_list(const Eigen::MatrixBase<Derived>& v) {
 
 py::dict robot_dict(const DeltaParams<double>& p) {
   py::dict d;
-  for (auto [k, v] : {std::pair<const char*, double>{"f", p.f}, {"r", p.r}, {"la", p.la},
-                      {"lb", p.lb}, {"mp", p.mp}, {"me", p.me}, {"mb", p.mb}, {"ma", p.ma},
-                      {"im", p.im}, {"kg", p.kg}, {"g", p.g}}) {
-    d[k] = v;
-  }
+  for (const auto& [key, member] : kRobotKeys) d[key] = p.*member;
   return d;
 }
 
@@ -169,12 +191,7 @@ py::dict resolved(const SimulationConfig<double>& c) {
   d["dt"] = c.dt;
   d["substeps"] = c.substeps;
   d["seed"] = c.seed;
-  const char* comp = "none";
-  if (c.compensate_true) comp = "true";
-  else if (c.control.compensation == Compensation::kAkf) comp = "akf";
-  else if (c.control.compensation == Compensation::kLfdm) comp = "lfdm";
-  else if (c.control.compensation == Compensation::kAmb) comp = "amb";
-  d["compensate"] = comp;
+  d["compensate"] = c.compensate_true ? "true" : name_of(kCompensations, c.control.compensation);
   d["robot"] = robot_dict(c.robot);
   if (c.model) d["model"] = robot_dict(*c.model);
   const auto& fp = c.friction;
@@ -203,23 +220,21 @@ py::dict resolved(const SimulationConfig<double>& c) {
                           py::arg("accel_bias") = as_list(sn.accel_bias));
   const auto& t = c.trajectory;
   py::dict tr;
+  tr["kind"] = name_of(kTrajectoryKinds, t.kind);
   tr["start"] = t.start_home ? "home" : "trajectory";
   switch (t.kind) {
     case TrajectoryKind::kPaper:
-      tr["kind"] = "paper";
       tr["center"] = as_list(t.center);
       tr["radius"] = t.radius;
       tr["height"] = t.height;
       tr["period"] = t.period;
       break;
     case TrajectoryKind::kCircle:
-      tr["kind"] = "circle";
       tr["center"] = as_list(t.center);
       tr["radius"] = t.radius;
       tr["period"] = t.period;
       break;
     case TrajectoryKind::kAdept:
-      tr["kind"] = "adept";
       tr["scale"] = t.scale;
       tr["z_low"] = t.z_low;
       tr["move_time"] = t.move_time;
