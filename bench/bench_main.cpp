@@ -193,9 +193,11 @@ void run_timed(benchmark::State& state, Body&& body, bool percentiles = false) {
 
 // ---- the benchmarks ------------------------------------------------------------------------
 
-void BM_AkfStep(benchmark::State& state) {
+/// One AKF-like filter's step over the recording (the full, the decoupled or the naive AKF).
+template <typename Filter>
+void run_akf(benchmark::State& state) {
   const auto& d = data();
-  Akf<double> akf;
+  Filter akf;
   run_timed(state, [&](std::size_t k) {
     const Status s = akf.step(d[k].z, d[k].tau_prev);
     benchmark::DoNotOptimize(s);
@@ -203,30 +205,14 @@ void BM_AkfStep(benchmark::State& state) {
     benchmark::ClobberMemory();
   });
 }
+
+void BM_AkfStep(benchmark::State& state) { run_akf<Akf<double>>(state); }
 BENCHMARK(BM_AkfStep)->UseManualTime();
 
-void BM_AkfDecoupledStep(benchmark::State& state) {
-  const auto& d = data();
-  AkfDecoupled<double> akf;
-  run_timed(state, [&](std::size_t k) {
-    const Status s = akf.step(d[k].z, d[k].tau_prev);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(akf.x().data());
-    benchmark::ClobberMemory();
-  });
-}
+void BM_AkfDecoupledStep(benchmark::State& state) { run_akf<AkfDecoupled<double>>(state); }
 BENCHMARK(BM_AkfDecoupledStep)->UseManualTime();
 
-void BM_AkfNaive(benchmark::State& state) {
-  const auto& d = data();
-  bench::AkfNaive<double> akf;
-  run_timed(state, [&](std::size_t k) {
-    const Status s = akf.step(d[k].z, d[k].tau_prev);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(akf.x().data());
-    benchmark::ClobberMemory();
-  });
-}
+void BM_AkfNaive(benchmark::State& state) { run_akf<bench::AkfNaive<double>>(state); }
 BENCHMARK(BM_AkfNaive)->UseManualTime();
 
 void BM_LfdmStep(benchmark::State& state) {
