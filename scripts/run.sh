@@ -3,4 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-deltaest reproduce --out results "$@"
+source scripts/venv.sh
+"$DELTAEST_VENV/bin/deltaest" reproduce --out results "$@"

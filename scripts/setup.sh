@@ -1,9 +1,17 @@
 #!/usr/bin/env bash
-# Installs what deltaest needs on a Debian machine (system packages, then the Python package).
+# Installs what deltaest needs on a Debian 12/13 machine: the system packages through apt (as root
+# or through sudo), then deltaest itself into a virtual environment of the project's own, `.venv/`
+# (Debian's /usr/bin/python3 refuses `pip install` outside one, PEP 668). An active virtual
+# environment ($VIRTUAL_ENV) is used instead; DELTAEST_VENV names another location.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/venv.sh
 
-apt_packages=(libeigen3-dev libbenchmark-dev libgtest-dev)
+apt_packages=(
+  g++ cmake ninja-build git                     # C++ toolchain
+  python3-dev python3-venv                      # headers for the extension, venv for PEP 668
+  libeigen3-dev libgtest-dev libbenchmark-dev   # Eigen, GoogleTest, Google Benchmark
+)
 missing=()
 for pkg in "${apt_packages[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
@@ -11,11 +19,24 @@ done
 if ((${#missing[@]})); then
   echo "== installing system packages: ${missing[*]}"
   sudo_cmd=()
-  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo > /dev/null || {
+      echo "setup: missing system packages (${missing[*]}); run as root or install sudo" >&2
+      exit 1
+    }
+    sudo_cmd=(sudo)
+  fi
   "${sudo_cmd[@]}" apt-get update -qq
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
 fi
 
-echo "== installing deltaest (C++ core + Python bindings)"
-python3 -m pip install -q --disable-pip-version-check "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
-python3 -m pip install -q --disable-pip-version-check --no-build-isolation ".[test,bench]"
+if [ ! -x "$DELTAEST_PYTHON" ]; then
+  echo "== creating the virtual environment $DELTAEST_VENV"
+  python3 -m venv "$DELTAEST_VENV"
+fi
+pip=("$DELTAEST_PYTHON" -m pip install -q --disable-pip-version-check)
+echo "== installing deltaest (C++ core + Python bindings) into $DELTAEST_VENV"
+"${pip[@]}" "scikit-build-core>=0.10" "pybind11>=2.12"
+"${pip[@]}" --no-build-isolation ".[test,bench]"
+echo "== deltaest is installed in $DELTAEST_VENV: run '$DELTAEST_VENV/bin/deltaest', or"
+echo "   'source $DELTAEST_VENV/bin/activate' first to use 'deltaest' and 'import deltaest'"

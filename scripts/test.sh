@@ -3,6 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+source scripts/venv.sh
 
 # cpp_tests BUILD_DIR [CMAKE_ARGS...]: configure, build and run the C++ suite.
 cpp_tests() {
@@ -33,4 +34,4 @@ else
 fi
 
 echo "== Python tests"
-python3 -m pytest tests -q
+"$DELTAEST_PYTHON" -m pytest tests -q
