@@ -15,7 +15,10 @@ import numpy as np
 import pytest
 
 import deltaest as de
-from deltaest import cli, experiments, paper
+from deltaest import cli, paper
+from deltaest.cli import simulate as simulate_command
+from deltaest.cli import utils
+from deltaest.paper import evidence, sweeps
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 
@@ -191,7 +194,7 @@ def test_reproduce_paper_values(reproduced: tuple[Path, str, str]) -> None:
         "amb": [0.0028, 0.0042, 0.0027],
     }
     assert results["paper_mse"] == table5
-    assert results["paper_mse"] == {k: list(v) for k, v in paper.PAPER_MSE.items()}
+    assert results["paper_mse"] == {k: list(v) for k, v in paper.PAPER.mse.items()}
     assert results["paper_lambda_start"]["akf"][:2] == [0.87, 0.38]
     assert results["paper_lambda_start_any_joint"] == {"lfdm": 0.35}
 
@@ -203,9 +206,7 @@ def test_reproduce_prints_summary_and_progress(reproduced: tuple[Path, str, str]
         assert row in stdout
     assert "DIFFERS" in stdout or "AGREES" in stdout
     lines = stderr.strip().splitlines()
-    total = len(experiments.MAIN_RUNS) + len(
-        experiments._sweep_specs(experiments.sweeps(experiments.paper_scenario()))
-    )
+    total = len(paper.MAIN_RUNS) + len(sweeps.sweep_specs(sweeps.sweeps(paper.paper_scenario())))
     assert len(lines) == total
     assert lines[-1].startswith(f"[{total}/{total}] ")
     assert any("compensation: akf ..." in line for line in lines)
@@ -233,8 +234,8 @@ def test_reproduce_default_duration(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 def test_paper_scenario_is_the_default_scenario() -> None:
-    """Every value written out in paper_scenario() is the simulator's default."""
-    explicit = de.simulate(experiments.paper_scenario(duration=0.2))
+    """paper_scenario() writes out the simulator's defaults: it runs the default experiment."""
+    explicit = de.simulate(paper.paper_scenario(duration=0.2))
     implicit = de.simulate({"duration": 0.2})
     for name, value in explicit.arrays().items():
         np.testing.assert_array_equal(value, implicit.arrays()[name], err_msg=name)
@@ -242,7 +243,7 @@ def test_paper_scenario_is_the_default_scenario() -> None:
 
 def test_first_order_lag_of_a_step() -> None:
     """Z[1] sampled with zero-order hold is 1 − a^(k+1), a = e^(−σT)."""
-    y = experiments.first_order_lag(np.ones((50, 3)), 5.0, 1e-3)
+    y = evidence.first_order_lag(np.ones((50, 3)), 5.0, 1e-3)
     a = math.exp(-5e-3)
     np.testing.assert_allclose(y[:, 1], 1.0 - a ** np.arange(1, 51), rtol=1e-12)
 
@@ -367,7 +368,7 @@ def test_simulate_set_overrides_reach_the_simulator(
     ],
 )
 def test_parse_value(text: str, value: object) -> None:
-    assert cli.parse_value(text) == value
+    assert simulate_command.parse_value(text) == value
 
 
 # ---------------------------------------------------------------------------------------------
@@ -465,5 +466,133 @@ def test_example_scenarios_load(name: str) -> None:
 
 
 def test_paper_default_example_is_paper_scenario() -> None:
-    from_file = de.Scenario.from_file(EXAMPLES / "paper_default.toml").to_dict()
-    assert from_file == experiments.paper_scenario().to_dict()
+    from_file = de.Scenario.from_file(EXAMPLES / "paper_default.toml").resolved()
+    assert from_file.to_dict() == paper.paper_scenario().to_dict()
+
+
+# ---------------------------------------------------------------------------------------------
+# Output safety: earlier runs, --force, no half-written files
+# ---------------------------------------------------------------------------------------------
+
+QUICK = ["simulate", "--duration", "0.2", "--set", "substeps=10"]
+
+
+def snapshot(directory: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in directory.iterdir() if p.is_file()}
+
+
+def test_out_holding_an_earlier_run_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert run_cli([*QUICK, "--no-figures", "--out", str(tmp_path)], capsys)[0] == 0
+    before = snapshot(tmp_path)
+    for argv in ([*QUICK, "--seed", "2"], ["reproduce", "--duration", "0.2"]):
+        status, out, err = run_cli([*argv, "--out", str(tmp_path)], capsys)
+        assert status == 2 and out == ""
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "earlier run" in lines[0] and "--force" in lines[0], err
+    assert snapshot(tmp_path) == before  # nothing touched
+
+
+def test_force_removes_the_earlier_runs_files_only(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert run_cli([*QUICK, "--out", str(tmp_path)], capsys)[0] == 0
+    assert (tmp_path / "tracking.png").exists()
+    (tmp_path / "notes.txt").write_text("mine")
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "results.json").write_text("{}")
+    (tmp_path / ".run.4242.partial.npz").write_bytes(b"half")  # left by a killed run
+    status, _, err = run_cli(
+        [*QUICK, "--seed", "2", "--no-figures", "--force", "--out", str(tmp_path)], capsys
+    )
+    assert status == 0, err
+    # the earlier run's figures are gone: no stale figure beside the new results
+    assert {p.name for p in tmp_path.iterdir()} == {"run.npz", "results.json", "notes.txt", "data"}
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    assert (tmp_path / "data" / "results.json").read_text() == "{}"
+    assert load(tmp_path / "results.json")["scenario"]["seed"] == 2
+
+
+def test_unrelated_files_do_not_make_an_earlier_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "notes.txt").write_text("mine")
+    status, _, err = run_cli([*QUICK, "--no-figures", "--out", str(tmp_path)], capsys)
+    assert status == 0, err
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+def test_a_failed_write_leaves_no_half_written_file(tmp_path: Path) -> None:
+    target = tmp_path / "results.json"
+
+    def half(path: Path) -> None:
+        path.write_text('{"mse": [1, ')
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError, match="No space"):
+        utils.write_atomic(target, half)
+    assert list(tmp_path.iterdir()) == []
+    target.write_text("old")
+    with pytest.raises(OSError, match="No space"):
+        utils.write_atomic(target, half)
+    assert [p.name for p in tmp_path.iterdir()] == ["results.json"]
+    assert target.read_text() == "old"  # the complete earlier file, not a mix
+
+
+def test_a_failed_write_during_simulate_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def broken(self: de.SimulationResult, path: Path) -> None:
+        Path(path).write_bytes(b"PK half")
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(de.SimulationResult, "save_npz", broken)
+    status, out, err = run_cli([*QUICK, "--out", str(tmp_path)], capsys)
+    assert status == 2 and out == ""
+    lines = [line for line in err.strip().splitlines() if not line.startswith("[1/1]")]
+    assert len(lines) == 1 and "No space left on device" in lines[0], err
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------------------------
+# Input: a trajectory kind on top of a file of another kind
+# ---------------------------------------------------------------------------------------------
+
+
+def test_trajectory_option_overrides_the_files_kind(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    source = EXAMPLES / "paper_default.toml"
+    argv = ["simulate", "--scenario", str(source), "--trajectory", "circle", "--duration", "0.3"]
+    status, _, err = run_cli(
+        [*argv, "--set", "substeps=10", "--no-figures", "--out", str(tmp_path)], capsys
+    )
+    assert status == 0, err
+    assert "trajectory.height" in err  # the user is told which key was dropped
+    stored = load(tmp_path / "results.json")["scenario"]
+    assert stored["trajectory"]["kind"] == "circle" and "height" not in stored["trajectory"]
+    # the file's circle-compatible keys are kept: the run is that circle
+    expected = de.Scenario.from_file(source).to_dict()
+    expected["trajectory"] = {
+        k: v
+        for k, v in expected["trajectory"].items()
+        if k in ("center", "radius", "period", "start")
+    }
+    expected["trajectory"]["kind"] = "circle"
+    direct = de.simulate({**expected, "duration": 0.3, "substeps": 10})
+    with np.load(tmp_path / "run.npz") as z:
+        np.testing.assert_array_equal(z["theta_d"], direct.theta_d)
+
+
+@pytest.mark.parametrize("kind", ["paper", "circle", "adept"])
+def test_every_trajectory_option_works_on_every_example(
+    kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for name in ("paper_default.toml", "circle_akf.toml", "adept_cycle.toml"):
+        out = tmp_path / name
+        argv = ["simulate", "--scenario", str(EXAMPLES / name), "--trajectory", kind]
+        argv += ["--duration", "0.1", "--set", "substeps=5", "--no-figures", "--out", str(out)]
+        status, _, err = run_cli(argv, capsys)
+        assert status == 0, (name, err)
+        assert load(out / "results.json")["scenario"]["trajectory"]["kind"] == kind

@@ -1,21 +1,21 @@
 """Figures of one run or of the paper's set (matplotlib's Agg renderer: no screen needed).
 
-Every function writes one PNG at 150 dpi and returns its path. Titles name the paper figure a
-plot corresponds to; axes carry units (rad, N·m, s). Figures are built with
-``matplotlib.figure.Figure`` directly, not pyplot: no global state and no GUI backend.
+Every function returns a ``matplotlib.figure.Figure`` (built directly, not with pyplot: no
+global state and no GUI backend); save it with ``fig.savefig(path, dpi=DPI)``. Titles name the
+paper figure a plot corresponds to; axes carry units (rad, N·m, s).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from pathlib import Path
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .simulation import SimulationResult
+from ..simulation import SimulationResult
+from .data import PAPER
 
 DPI = 150
 JOINTS = (1, 2, 3)
@@ -27,12 +27,6 @@ ESTIMATOR_STYLE: dict[str, dict[str, Any]] = {
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
 #: Steady-state view of the tracking plots starts here (s), when the run is long enough.
 STEADY_VIEW = 1.0
-
-
-def _save(fig: Figure, path: str | Path) -> Path:
-    path = Path(path)
-    fig.savefig(path, dpi=DPI)
-    return path
 
 
 def _steady_view(t: np.ndarray) -> float:
@@ -50,12 +44,11 @@ def _fit_ylim(ax: Axes, t: np.ndarray, curves: Sequence[np.ndarray], start: floa
 
 def tracking(
     result: SimulationResult,
-    path: str | Path,
     title: str,
     reference: SimulationResult | None = None,
     reference_label: str = "PD alone",
     label: str = "this run",
-) -> Path:
+) -> Figure:
     """Tracking error θ_d − θ per joint (rows) over the whole run and after the start transient.
 
     The last row shows the platform position error |p_d − p|. ``reference`` (e.g. the PD-alone
@@ -98,12 +91,12 @@ def tracking(
     axes[0, 1].set_title(f"after the start transient (t ≥ {start:g} s)")
     axes[0, 1].legend(loc="upper right", fontsize=8)
     fig.suptitle(title + r"   ($e = \theta_d - \theta$)")
-    return _save(fig, path)
+    return fig
 
 
 def estimates(
-    result: SimulationResult, path: str | Path, title: str, zoom: tuple[float, float] = (0.0, 0.5)
-) -> Path:
+    result: SimulationResult, title: str, zoom: tuple[float, float] = (0.0, 0.5)
+) -> Figure:
     """ζ and the three estimates per joint: panels a–f, whole run left and zoom right."""
     t = result.t
     zoom = (zoom[0], min(zoom[1], float(t[-1])))
@@ -135,17 +128,16 @@ def estimates(
                 ax.set_xlim(0.0, t[-1])
     axes[0, 1].legend(loc="upper right", fontsize=8, ncol=2)
     fig.suptitle(title)
-    return _save(fig, path)
+    return fig
 
 
 def lambda_trace(
     result: SimulationResult,
-    path: str | Path,
     title: str,
     window: float = 0.5,
     paper_values: Sequence[float | None] = (None, None, None),
     paper_any_joint: float | None = None,
-) -> Path:
+) -> Figure:
     """λ of eq. (35) per joint: the whole run and the first second, start values marked.
 
     ``paper_values`` (per joint) and ``paper_any_joint`` (quoted without a joint) are drawn as
@@ -188,7 +180,7 @@ def lambda_trace(
     axes[1].set_title(f"first {end:g} s (dots: start value, min over t < {window:g} s)")
     axes[1].legend(loc="lower right", fontsize=8)
     fig.suptitle(title)
-    return _save(fig, path)
+    return fig
 
 
 def _mean_mse(points: Sequence[Mapping[str, Any]], name: str, key: str = "mse") -> list[float]:
@@ -299,9 +291,7 @@ def _category_panel(
     ax.set_title("g) friction, start pose, AKF adaptation off", fontsize=10)
 
 
-def evidence(
-    ev: Mapping[str, Any], paper_mse: Mapping[str, Sequence[float]], path: str | Path
-) -> Path:
+def evidence(ev: Mapping[str, Any], paper_mse: Mapping[str, Sequence[float]] = PAPER.mse) -> Figure:
     """The sensitivity sweeps: one panel per suspected cause (not a paper figure)."""
     fig = Figure(figsize=(20, 9), layout="constrained")
     axes = fig.subplots(2, 4)
@@ -333,7 +323,10 @@ def evidence(
         (
             "model_la",
             ("amb", "akf"),
-            r"error of the model's upper-arm length $L_a$ [%] (plant: 0.18 m)",
+            (
+                "error of the model's upper-arm length $L_a$ [%] (plant: "
+                f"{ev['model_la']['paper_value']:g} m)"
+            ),
             "e) AMB and AKF vs a model error in $L_a$",
         ),
         (
@@ -359,4 +352,55 @@ def evidence(
         "dashed vertical line: the paper's setting; shaded: the paper's Table 5 range "
         "over the joints"
     )
-    return _save(fig, path)
+    return fig
+
+
+#: Figures 4–11 of the paper: number → (the main run it shows, the plot).
+FIGURES: dict[int, tuple[str, str]] = {
+    4: ("pd", "tracking"),
+    5: ("pd", "estimates"),
+    6: ("akf", "tracking"),
+    7: ("akf", "lambda"),
+    8: ("lfdm", "tracking"),
+    9: ("lfdm", "lambda"),
+    10: ("amb", "tracking"),
+    11: ("amb", "lambda"),
+}
+
+
+def _paper_figure(
+    number: int, name: str, plot: str, runs: Mapping[str, SimulationResult], window: float
+) -> Figure:
+    """Figure ``number`` of the paper from the run ``name`` (pd, akf, lfdm or amb)."""
+    run, pd = runs[name], runs["pd"]
+    if plot == "estimates":
+        return estimates(
+            run,
+            f"Figure {number}: estimated disturbance, three joints, three methods (estimation "
+            "run, no compensation)",
+        )
+    if plot == "lambda":
+        return lambda_trace(
+            run,
+            f"Figure {number}: the tuning gain lambda (eq. 35) with compensation using "
+            f"{name.upper()}",
+            window,
+            PAPER.lambda_start[name],
+            PAPER.lambda_start_any_joint.get(name),
+        )
+    if name == "pd":
+        title = f"Figure {number}: tracking error without disturbance compensation (PD alone)"
+        return tracking(run, title, label="PD alone")
+    title = f"Figure {number}: tracking error with disturbance compensation using {name.upper()}"
+    return tracking(run, title, reference=pd, label=f"PD + {name.upper()} compensation")
+
+
+def paper_figures(
+    runs: Mapping[str, SimulationResult], window: float
+) -> Iterator[tuple[int, Figure]]:
+    """Figures 4–11 of the paper from the four main runs, as (number, figure), one at a time.
+
+    ``window``: the λ start window, marked in Figures 7, 9 and 11.
+    """
+    for number, (name, plot) in FIGURES.items():
+        yield number, _paper_figure(number, name, plot, runs, window)

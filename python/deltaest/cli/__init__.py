@@ -1,0 +1,57 @@
+"""The ``deltaest`` command: ``reproduce`` the paper's section 6, or ``simulate`` one scenario.
+
+    deltaest reproduce [--out DIR] [--force] [--seed N] [--duration S] [--jobs N]
+                       [--no-evidence] [--no-figures]
+    deltaest simulate [--scenario FILE] [--compensate M] [--trajectory K] [--duration S]
+                      [--seed N] [--velocity-noise-var V] [--accel-noise-var V]
+                      [--set section.key=value ...] [--out DIR] [--force] [--no-figures]
+    deltaest --version
+
+One module per command (:mod:`.reproduce`, :mod:`.simulate`), each with ``add_arguments`` and
+a thin ``run``; what they share is in :mod:`.utils`. Bad options, scenarios or output
+directories print one line naming the problem and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+from .. import __version__
+from . import reproduce, simulate, utils
+
+COMMANDS = {"reproduce": reproduce, "simulate": simulate}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``deltaest`` command."""
+    parser = utils.Parser(
+        prog=utils.PROG,
+        description="Disturbance estimation and compensation for Delta "
+        "robots (AKF, LFDM, AMB): reproduce the paper's experiments or run one.",
+    )
+    parser.add_argument("--version", action="version", version=f"{utils.PROG} {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, module in COMMANDS.items():
+        command = sub.add_parser(name, help=module.HELP, description=module.DESCRIPTION)
+        module.add_arguments(command)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``deltaest`` command; returns the exit status (0 ok, 2 any failure, reported in
+    one line on stderr)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except utils.CliError as exc:
+        return utils.fail(str(exc))
+    except SystemExit as exc:  # --help, --version
+        return int(exc.code or 0)
+    if args.command is None:
+        return utils.fail("no command given; use 'reproduce' or 'simulate' (see --help)")
+    try:
+        return COMMANDS[args.command].run(args)
+    except utils.CliError as exc:
+        return utils.fail(str(exc))
+    except (ValueError, TypeError, OSError, MemoryError) as exc:
+        return utils.fail(utils.one_line(exc))

@@ -1,0 +1,231 @@
+"""``deltaest simulate``: one scenario, from a file, the options and ``--set``, written out."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from .. import __version__
+from ..paper.metrics import DEFINITIONS, Windows, run_metrics
+from ..paper.report import format_table, heading, mse_table
+from ..scenario import COMPENSATIONS, SECTIONS, TOP_LEVEL, TRAJECTORIES, TRAJECTORY_KEYS, Scenario
+from ..simulation import SimulationResult, simulate
+from . import utils
+from .utils import CliError
+
+HELP = "run one scenario"
+DESCRIPTION = (
+    "Run one closed-loop experiment and write figures, the arrays and results.json. Options "
+    "apply on top of --scenario (a scenario file or a run's results.json), and --set on top "
+    "of both."
+)
+#: The numbers of one run that results.json reports.
+REPORTED = (
+    "mse",
+    "mse_transient",
+    "mse_after_transient",
+    "tracking_rms",
+    "tracking_rms_steady",
+    "lambda_start",
+    "initial_abs_error",
+    "max_abs_error",
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scenario",
+        type=Path,
+        metavar="FILE",
+        help="scenario file (.toml or .json), or the results.json of an earlier run",
+    )
+    parser.add_argument("--compensate", choices=COMPENSATIONS, help="estimate fed back (eq. 35)")
+    parser.add_argument(
+        "--trajectory",
+        choices=TRAJECTORIES,
+        help="desired trajectory kind; keys of the scenario's trajectory that this kind does "
+        "not take are dropped",
+    )
+    parser.add_argument("--duration", type=utils.positive_float, metavar="S", help="run length, s")
+    parser.add_argument("--seed", type=utils.seed, metavar="N", help="noise seed")
+    parser.add_argument(
+        "--velocity-noise-var",
+        type=utils.nonnegative_float,
+        metavar="VAR",
+        help="variance of the pseudo-velocity noise, rad^2/s^2",
+    )
+    parser.add_argument(
+        "--accel-noise-var",
+        type=utils.nonnegative_float,
+        metavar="VAR",
+        help="variance of the accelerometer noise, m^2/s^4",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="[SECTION.]KEY=VALUE",
+        help="override one value (JSON or comma-separated numbers), repeatable; a key of a "
+        "section or a top-level key, e.g. --set akf.n_r=1e4 --set robot.mp=0.3 "
+        "--set lfdm.sigma=2,5,5 --set substeps=50",
+    )
+    utils.add_output_arguments(parser, "deltaest-simulate")
+
+
+def parse_value(text: str) -> Any:
+    """A --set value: JSON (numbers, lists, true/false, quoted strings), else comma-separated
+    numbers, else the bare string (e.g. ``circle``)."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        pass
+    if "," in text:
+        try:
+            return [float(part) for part in text.split(",")]
+        except ValueError:
+            pass
+    return text
+
+
+def apply_override(config: dict[str, Any], assignment: str) -> None:
+    """Apply one ``section.key=value`` (or top-level ``key=value``) to a scenario dict."""
+    path, sep, text = assignment.partition("=")
+    if not sep or not path:
+        raise CliError(f"--set expects [SECTION.]KEY=VALUE, got {assignment!r}")
+    value = parse_value(text)
+    parts = path.strip().split(".")
+    if len(parts) == 1:
+        if parts[0] in SECTIONS:
+            raise CliError(f"--set {path}: give a key of [{parts[0]}], e.g. {parts[0]}.KEY=VALUE")
+        if parts[0] not in TOP_LEVEL:
+            raise CliError(
+                f"--set: unknown scenario key {parts[0]!r}; top-level keys are "
+                f"{sorted(TOP_LEVEL)}, sections {sorted(SECTIONS)}"
+            )
+        config[parts[0]] = value
+    elif len(parts) == 2:
+        section, key = parts
+        if section not in SECTIONS:
+            raise CliError(f"--set: unknown section {section!r}; sections are {sorted(SECTIONS)}")
+        current = config.setdefault(section, {})
+        if not isinstance(current, dict):
+            raise CliError(f"scenario section [{section}] must be a table")
+        current[key] = value
+    else:
+        raise CliError(f"--set expects [SECTION.]KEY=VALUE with at most one dot, got {path!r}")
+
+
+def set_trajectory_kind(config: dict[str, Any], kind: str) -> list[str]:
+    """Make the trajectory ``kind`` and drop the keys of the old kind that it does not take;
+    returns the dropped keys."""
+    trajectory = dict(config.get("trajectory", {}))
+    dropped = sorted(set(trajectory) - TRAJECTORY_KEYS[kind])
+    config["trajectory"] = {k: v for k, v in trajectory.items() if k not in dropped}
+    config["trajectory"]["kind"] = kind
+    return dropped
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``simulate``: file, then the explicit options, then ``--set``."""
+    config: dict[str, Any] = {}
+    if args.scenario is not None:
+        config = Scenario.from_file(args.scenario).to_dict()
+    for key in ("compensate", "duration", "seed"):
+        if getattr(args, key) is not None:
+            config[key] = getattr(args, key)
+    if args.trajectory is not None:
+        dropped = set_trajectory_kind(config, args.trajectory)
+        if dropped:
+            keys = ", ".join(f"trajectory.{k}" for k in dropped)
+            print(
+                f"{utils.PROG}: note: --trajectory {args.trajectory} drops {keys} "
+                f"(not keys of the {args.trajectory!r} trajectory)",
+                file=sys.stderr,
+            )
+    for key in ("velocity_noise_var", "accel_noise_var"):
+        if getattr(args, key) is not None:
+            config.setdefault("sensors", {})[key] = getattr(args, key)
+    for assignment in args.overrides:
+        apply_override(config, assignment)
+    return Scenario(config)
+
+
+def simulate_results(result: SimulationResult, seconds: float) -> dict[str, Any]:
+    """results.json of ``deltaest simulate``."""
+    duration = float(result.t[-1] + (result.t[1] - result.t[0])) if result.t.size > 1 else 0.0
+    windows = Windows.for_duration(duration)
+    metrics = run_metrics(result, windows)
+    return {
+        "deltaest_version": __version__,
+        "scenario": result.scenario.resolved().to_dict(),
+        "definitions": {**DEFINITIONS, **windows.__dict__},
+        **{key: metrics[key] for key in REPORTED},
+        "runtime_s": seconds,
+    }
+
+
+def summary(results: dict[str, Any]) -> str:
+    """The printed summary of ``deltaest simulate``."""
+    sc = results["scenario"]
+    rows = [
+        ["whole run", *(f"{1e3 * v:.3f}" for v in results["tracking_rms"])],
+        [
+            f"t ≥ {results['definitions']['steady_after']:g} s",
+            *(f"{1e3 * v:.3f}" for v in results["tracking_rms_steady"]),
+        ],
+    ]
+    window = results["definitions"]["lambda_start_window"]
+    return "\n".join(
+        [
+            (
+                f"deltaest {results['deltaest_version']}: compensate={sc.get('compensate', 'none')}, "
+                f"trajectory={sc.get('trajectory', {}).get('kind', 'paper')}, "
+                f"{sc.get('duration', 10.0):g} s, seed {sc.get('seed', 1)}"
+            ),
+            heading("MSE of the estimated disturbance, eq. (38), (N·m)^2"),
+            mse_table(results["mse"]),
+            heading("Tracking RMS, mrad"),
+            format_table(["window", "joint 1", "joint 2", "joint 3"], rows),
+            f"lambda start (min over t < {window:g} s): "
+            + ", ".join(f"{v:.3f}" for v in results["lambda_start"]),
+        ]
+    )
+
+
+def write_figures(out: Path, result: SimulationResult, window: float) -> list[Path]:
+    """tracking.png, estimates.png and lambda.png of the run."""
+    from ..paper import figures
+
+    comp = result.scenario.get("compensate", "none")
+    drawn = (
+        figures.tracking(result, f"Tracking error (compensate = {comp})"),
+        figures.estimates(result, f"Estimated disturbance (compensate = {comp})"),
+        figures.lambda_trace(result, f"Tuning gain lambda, eq. (35) (compensate = {comp})", window),
+    )
+    return [
+        utils.write_figure(out / name, fig)
+        for name, fig in zip(utils.SIMULATE_FIGURES, drawn, strict=True)
+    ]
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    out = utils.prepare_out(args.out, args.force)
+    started = time.perf_counter()
+    result = simulate(scenario)
+    seconds = time.perf_counter() - started
+    utils.progress(1, 1, f"simulate: compensate={scenario.get('compensate', 'none')}", seconds)
+    results = simulate_results(result, seconds)
+    files = [utils.write_npz(out / utils.SIMULATE_NPZ, result)]
+    if not args.no_figures:
+        files += write_figures(out, result, results["definitions"]["lambda_start_window"])
+    results["files"] = [p.name for p in files]
+    utils.write_json(out / utils.RESULTS, results)
+    print(summary(results))
+    print(f"\nwrote {len(files) + 1} files to {out}")
+    return 0

@@ -1,0 +1,122 @@
+"""The paper's experiment set (section 6) and the sensitivity runs that explain where we differ.
+
+:func:`reproduce` runs, on the "paper" trajectory of docs/simulation.md,
+
+* the **estimation run**: PD alone, AKF, LFDM and AMB observing side by side (Figure 4,
+  Table 5, Figure 5);
+* three **compensation runs** with AKF, LFDM or AMB in the loop (Figures 6–11);
+* the **evidence** (:mod:`.sweeps`, :mod:`.evidence`): estimation runs that each vary one
+  suspected cause of a difference from the paper, a compensation run with the true disturbance
+  as a reference, and quantities derived from the estimation run's arrays without new runs.
+
+It returns a JSON-ready dictionary with the :mod:`.findings`. Nothing here is tuned towards the
+paper's values: every parameter is the paper's, and sweeps only vary one cause at a time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from .. import __version__
+from ..scenario import Scenario
+from ..simulation import ESTIMATORS, SimulationResult
+from .data import PAPER, paper_ranking, paper_scenario
+from .evidence import build_evidence
+from .findings import findings
+from .metrics import DEFINITIONS, METHODS, Windows, run_metrics
+from .runner import ProgressFn, Runner, RunSpec
+from .sweeps import Sweep, sweep_specs, sweeps
+
+MAIN_RUNS: tuple[RunSpec, ...] = (
+    RunSpec("pd", "estimation: PD alone, AKF/LFDM/AMB observing", {"compensate": "none"}),
+    RunSpec("akf", "compensation: akf", {"compensate": "akf"}),
+    RunSpec("lfdm", "compensation: lfdm", {"compensate": "lfdm"}),
+    RunSpec("amb", "compensation: amb", {"compensate": "amb"}),
+)
+
+MainRunsFn = Callable[[Mapping[str, SimulationResult]], None]
+
+
+def evidence_specs(scenario: Scenario) -> tuple[tuple[Sweep, ...], list[RunSpec]]:
+    """The sweeps around ``scenario`` and the runs they need."""
+    all_sweeps = sweeps(scenario)
+    return all_sweeps, sweep_specs(all_sweeps)
+
+
+def reproduce(
+    duration: float = 10.0,
+    seed: int = 1,
+    jobs: int = 2,
+    progress: ProgressFn | None = None,
+    evidence: bool = True,
+    on_main_runs: MainRunsFn | None = None,
+) -> tuple[dict[str, Any], dict[str, SimulationResult]]:
+    """Run the paper's set (and, unless ``evidence=False``, the sensitivity runs).
+
+    The four main runs use the default integration (``substeps`` of docs/simulation.md); the
+    evidence runs use fewer substeps, and ``evidence["substeps_check"]`` reports how little
+    that changes the MSE. ``on_main_runs(main)`` is called in this thread as soon as the main
+    runs are done, while the evidence runs go on (e.g. to draw figures meanwhile).
+
+    Returns (results, main runs): ``results`` is the JSON-ready dictionary written to
+    results.json (without file names); the main runs are keyed pd, akf, lfdm, amb.
+    Raises ``ValueError`` if one of the main runs fails.
+    """
+    scenario = paper_scenario(duration, seed)
+    windows = Windows.for_duration(duration)
+    all_sweeps, ev_specs = evidence_specs(scenario) if evidence else ((), [])
+    started = time.perf_counter()
+    with Runner(scenario, jobs, len(MAIN_RUNS) + len(ev_specs), progress) as runner:
+        main_futures = runner.submit(MAIN_RUNS)
+        ev_futures = runner.submit(ev_specs)
+        main = _main_runs(runner.collect(main_futures))
+        if on_main_runs is not None:
+            on_main_runs(main)
+        runs = runner.collect(ev_futures, lambda r: run_metrics(r, windows))
+    metrics = {name: run_metrics(result, windows) for name, result in main.items()}
+    results = _assemble(scenario, windows, metrics)
+    if evidence:
+        results["evidence"] = build_evidence(main["pd"], all_sweeps, runs, windows, metrics["pd"])
+    results["findings"] = findings(results)
+    results["runtime_s"] = time.perf_counter() - started
+    return results, main
+
+
+def _main_runs(got: Mapping[str, Any]) -> dict[str, SimulationResult]:
+    """The main runs in MAIN_RUNS order; ValueError naming each that failed."""
+    failed = [f"{name}: {value}" for name, value in got.items() if isinstance(value, Exception)]
+    if failed:
+        raise ValueError("main run failed: " + "; ".join(failed))
+    return {spec.name: got[spec.name] for spec in MAIN_RUNS}
+
+
+def _assemble(scenario: Scenario, windows: Windows, metrics: Mapping[str, Any]) -> dict[str, Any]:
+    est = metrics["pd"]
+    return {
+        "deltaest_version": __version__,
+        "scenario": scenario.to_dict(),
+        "trajectory_note": "the paper does not state its trajectory; this is the 'paper' "
+        "trajectory of docs/simulation.md, starting at rest at home with an initial error",
+        "definitions": {**DEFINITIONS, **windows.__dict__},
+        "mse": est["mse"],
+        "paper_mse": {k: list(v) for k, v in PAPER.mse.items()},
+        "mse_transient": est["mse_transient"],
+        "mse_after_transient": est["mse_after_transient"],
+        "ranking": {
+            "ours": [_ranking(est["mse"], j) for j in range(3)],
+            "paper": [paper_ranking(j) for j in range(3)],
+        },
+        "tracking_rms": {m: metrics[m]["tracking_rms"] for m in METHODS},
+        "tracking_rms_steady": {m: metrics[m]["tracking_rms_steady"] for m in METHODS},
+        "lambda_start": {m: metrics[m]["lambda_start"] for m in ESTIMATORS},
+        "paper_lambda_start": {k: list(v) for k, v in PAPER.lambda_start.items()},
+        "paper_lambda_start_any_joint": dict(PAPER.lambda_start_any_joint),
+        "runs": dict(metrics),
+    }
+
+
+def _ranking(mse: Mapping[str, Sequence[float]], joint: int) -> list[str]:
+    """Estimators from the smallest to the largest MSE at ``joint`` (0-based)."""
+    return sorted(ESTIMATORS, key=lambda name: mse[name][joint])

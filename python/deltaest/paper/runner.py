@@ -1,0 +1,86 @@
+"""Many runs of one base scenario in a thread pool (the simulator releases the GIL)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any, Self
+
+from ..scenario import Scenario
+from ..simulation import SimulationResult, simulate
+
+#: Told of each finished run: (runs done, runs in all, label, wall time of the run in s).
+ProgressFn = Callable[[int, int, str, float], None]
+Outcome = Future[tuple[SimulationResult, float]]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One simulation: a name, a progress label and the overrides of the base scenario."""
+
+    name: str
+    label: str
+    overrides: Mapping[str, Any]
+
+
+def _run_one(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[SimulationResult, float]:
+    start = time.perf_counter()
+    result = simulate(scenario.with_overrides(**overrides))
+    return result, time.perf_counter() - start
+
+
+class Runner:
+    """Runs :class:`RunSpec` s on ``scenario`` in ``jobs`` threads and numbers them as they end.
+
+    Use as a context manager; :meth:`submit` starts runs, :meth:`collect` waits for them.
+    """
+
+    def __init__(
+        self, scenario: Scenario, jobs: int, total: int, progress: ProgressFn | None = None
+    ) -> None:
+        self._scenario = scenario
+        self._pool = ThreadPoolExecutor(max_workers=max(1, jobs))
+        self._done = 0
+        self._total = total
+        self._progress = progress
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=exc is not None)
+
+    def submit(self, specs: Sequence[RunSpec]) -> dict[Outcome, RunSpec]:
+        return {self._pool.submit(_run_one, self._scenario, s.overrides): s for s in specs}
+
+    def collect(
+        self,
+        futures: Mapping[Outcome, RunSpec],
+        reduce: Callable[[SimulationResult], Any] | None = None,
+    ) -> dict[str, Any]:
+        """Wait for ``futures``; name → result (or ``reduce(result)``), or the ValueError raised."""
+        out: dict[str, Any] = {}
+        for future in as_completed(futures):
+            spec = futures[future]
+            try:
+                result, seconds = future.result()
+            except ValueError as exc:
+                out[spec.name] = exc
+                self._report(f"{spec.label} failed: {exc}", 0.0)
+                continue
+            out[spec.name] = result if reduce is None else reduce(result)
+            self._report(spec.label, seconds)
+        return out
+
+    def _report(self, label: str, seconds: float) -> None:
+        self._done += 1
+        if self._progress:
+            self._progress(self._done, self._total, label, seconds)
