@@ -101,11 +101,15 @@ def nonnegative_float(text: str) -> float:
     return value
 
 
-def positive_int(text: str) -> int:
+def _whole(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    value = _whole(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
     return value
@@ -113,10 +117,7 @@ def positive_int(text: str) -> int:
 
 def seed(text: str) -> int:
     """A noise seed: the SplitMix64 state, an unsigned 64-bit integer."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    value = _whole(text)
     if not 0 <= value < 2**64:
         raise argparse.ArgumentTypeError(f"expected a seed in [0, 2**64), got {text!r}")
     return value
