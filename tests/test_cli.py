@@ -422,6 +422,8 @@ def test_bad_input_exits_2_with_one_line(
         ("[akf]\nn_rr = 3\n", "n_rr"),
         ('compensate = "kalman"\n', "kalman"),
         ("duration = = 1\n", "scenario.toml"),
+        ('[trajectory]\nkind = "circle"\nheight = 0.1\n', "height"),
+        ('[robot]\nla = "long"\n', "la"),
     ],
 )
 def test_bad_scenario_file_exits_2(
@@ -432,6 +434,34 @@ def test_bad_scenario_file_exits_2(
     status, _, err = run_cli(["simulate", "--scenario", str(path), "--out", str(tmp_path)], capsys)
     assert status == 2
     assert len(err.strip().splitlines()) == 1 and needle in err, err
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "needle"),
+    [
+        ("scenario.json", "[1, 2, 3]", "table"),
+        ("scenario.json", '{"duration": ', "not valid JSON"),
+        ("scenario.yaml", "duration: 1", ".toml or .json"),
+    ],
+)
+def test_bad_scenario_json_exits_2(
+    name: str, content: str, needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / name
+    path.write_text(content)
+    status, out, err = run_cli(
+        ["simulate", "--scenario", str(path), "--out", str(tmp_path / "o")], capsys
+    )
+    assert status == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err, err
+    assert not (tmp_path / "o").exists()  # nothing written for a bad scenario
+
+
+def test_out_that_is_a_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "taken").write_text("a file")
+    status, _, err = run_cli([*QUICK, "--out", str(tmp_path / "taken")], capsys)
+    assert status == 2 and len(err.strip().splitlines()) == 1 and "taken" in err, err
+    assert (tmp_path / "taken").read_text() == "a file"
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:

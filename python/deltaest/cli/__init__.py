@@ -39,8 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``deltaest`` command; returns the exit status (0 ok, 2 any failure, reported in
-    one line on stderr)."""
+    """Run the ``deltaest`` command; returns the exit status: 0, or 2 after one line on stderr
+    for a bad option, scenario, value or output directory, a run that cannot be done or a
+    failed write."""
     try:
         args = build_parser().parse_args(argv)
     except utils.CliError as exc:

@@ -215,6 +215,7 @@ def write_figures(out: Path, result: SimulationResult, window: float) -> list[Pa
 
 def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
+    scenario.resolved()  # every value checked before anything is written
     out = utils.prepare_out(args.out, args.force)
     started = time.perf_counter()
     result = simulate(scenario)

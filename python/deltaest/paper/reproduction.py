@@ -85,10 +85,13 @@ def reproduce(
 
 
 def _main_runs(got: Mapping[str, Any]) -> dict[str, SimulationResult]:
-    """The main runs in MAIN_RUNS order; ValueError naming each that failed."""
-    failed = [f"{name}: {value}" for name, value in got.items() if isinstance(value, Exception)]
+    """The main runs in MAIN_RUNS order; ValueError naming each that failed (once, when all
+    failed for the same reason)."""
+    failed = {name: str(value) for name, value in got.items() if isinstance(value, Exception)}
+    if len(failed) == len(got) and len(set(failed.values())) == 1:
+        raise ValueError(f"every main run failed: {next(iter(failed.values()))}")
     if failed:
-        raise ValueError("main run failed: " + "; ".join(failed))
+        raise ValueError("main run failed: " + "; ".join(f"{k}: {v}" for k, v in failed.items()))
     return {spec.name: got[spec.name] for spec in MAIN_RUNS}
 
 
