@@ -13,9 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..scenario import Scenario
-
-#: Estimators compared in the paper, in the order of Table 5.
-ESTIMATORS = ("akf", "lfdm", "amb")
+from ..simulation import ESTIMATORS
 
 PerJoint = tuple[float, float, float]
 Quoted = tuple[float | None, float | None, float | None]

@@ -18,7 +18,6 @@ from ..simulation import SimulationResult
 from .data import PAPER
 
 DPI = 150
-JOINTS = (1, 2, 3)
 ESTIMATOR_STYLE: dict[str, dict[str, Any]] = {
     "akf": {"color": "tab:blue", "label": "AKF"},
     "lfdm": {"color": "tab:green", "label": "LFDM"},
@@ -291,52 +290,54 @@ def _category_panel(
     ax.set_title("g) friction, start pose, AKF adaptation off", fontsize=10)
 
 
+#: Panels a–f of the evidence figure: sweep, estimators drawn, x label ({plant}: the base
+#: value), title.
+EVIDENCE_PANELS: tuple[tuple[str, tuple[str, ...], str, str], ...] = (
+    (
+        "accel_noise",
+        ("amb",),
+        r"accelerometer noise variance [m$^2$/s$^4$]",
+        "a) AMB vs accelerometer noise",
+    ),
+    (
+        "velocity_noise",
+        ("akf", "lfdm", "amb"),
+        r"velocity noise variance [rad$^2$/s$^2$]",
+        "b) all three vs velocity noise",
+    ),
+    (
+        "akf_window",
+        ("akf",),
+        r"AKF windows $N_R = N_Q$ [samples]",
+        r"c) AKF vs adaptation windows $N_R = N_Q$",
+    ),
+    (
+        "lfdm_sigma",
+        ("lfdm",),
+        r"LFDM filter constant $\sigma$ [rad/s]",
+        r"d) LFDM vs filter constant $\sigma$",
+    ),
+    (
+        "model_la",
+        ("amb", "akf"),
+        "error of the model's upper-arm length $L_a$ [%] (plant: {plant:g} m)",
+        "e) AMB and AKF vs a model error in $L_a$",
+    ),
+    (
+        "trajectory_period",
+        ("akf", "lfdm"),
+        "trajectory period [s]",
+        "f) AKF and LFDM vs trajectory speed",
+    ),
+)
+
+
 def evidence(ev: Mapping[str, Any], paper_mse: Mapping[str, Sequence[float]] = PAPER.mse) -> Figure:
     """The sensitivity sweeps: one panel per suspected cause (not a paper figure)."""
     fig = Figure(figsize=(20, 9), layout="constrained")
     axes = fig.subplots(2, 4)
-    panels = (
-        (
-            "accel_noise",
-            ("amb",),
-            r"accelerometer noise variance [m$^2$/s$^4$]",
-            "a) AMB vs accelerometer noise",
-        ),
-        (
-            "velocity_noise",
-            ("akf", "lfdm", "amb"),
-            r"velocity noise variance [rad$^2$/s$^2$]",
-            "b) all three vs velocity noise",
-        ),
-        (
-            "akf_window",
-            ("akf",),
-            r"AKF windows $N_R = N_Q$ [samples]",
-            r"c) AKF vs adaptation windows $N_R = N_Q$",
-        ),
-        (
-            "lfdm_sigma",
-            ("lfdm",),
-            r"LFDM filter constant $\sigma$ [rad/s]",
-            r"d) LFDM vs filter constant $\sigma$",
-        ),
-        (
-            "model_la",
-            ("amb", "akf"),
-            (
-                "error of the model's upper-arm length $L_a$ [%] (plant: "
-                f"{ev['model_la']['paper_value']:g} m)"
-            ),
-            "e) AMB and AKF vs a model error in $L_a$",
-        ),
-        (
-            "trajectory_period",
-            ("akf", "lfdm"),
-            "trajectory period [s]",
-            "f) AKF and LFDM vs trajectory speed",
-        ),
-    )
-    for ax, (name, names, xlabel, title) in zip(axes.flat, panels, strict=False):
+    for ax, (name, names, xlabel, title) in zip(axes.flat, EVIDENCE_PANELS, strict=False):
+        xlabel = xlabel.format(plant=ev[name]["paper_value"])
         _sweep_panel(ax, ev[name], names, paper_mse, xlabel, title)
     la = [float(p["value"]) for p in ev["model_la"]["points"]]
     la_plant = float(ev["model_la"]["paper_value"])
