@@ -615,6 +615,25 @@ def test_trajectory_option_overrides_the_files_kind(
         np.testing.assert_array_equal(z["theta_d"], direct.theta_d)
 
 
+def test_set_trajectory_kind_switches_like_the_option(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["simulate", "--scenario", str(EXAMPLES / "circle_akf.toml"), "--duration", "0.1"]
+    argv += ["--set", "substeps=5", "--no-figures"]
+    status, _, err = run_cli([*argv, "--trajectory", "adept", "--out", str(tmp_path / "a")], capsys)
+    assert status == 0, err
+    status, _, err = run_cli(
+        [*argv, "--set", "trajectory.kind=adept", "--out", str(tmp_path / "b")], capsys
+    )
+    assert status == 0 and "trajectory.center" in err, err
+    with np.load(tmp_path / "a" / "run.npz") as a, np.load(tmp_path / "b" / "run.npz") as b:
+        np.testing.assert_array_equal(a["theta_d"], b["theta_d"])
+    status, _, err = run_cli(
+        [*argv, "--set", "trajectory.kind=square", "--out", str(tmp_path)], capsys
+    )
+    assert status == 2 and "square" in err and len(err.strip().splitlines()) == 1, err
+
+
 @pytest.mark.parametrize("kind", ["paper", "circle", "adept"])
 def test_every_trajectory_option_works_on_every_example(
     kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]

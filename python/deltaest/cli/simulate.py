@@ -115,19 +115,28 @@ def apply_override(config: dict[str, Any], assignment: str) -> None:
         current = config.setdefault(section, {})
         if not isinstance(current, dict):
             raise CliError(f"scenario section [{section}] must be a table")
-        current[key] = value
+        if (section, key) == ("trajectory", "kind") and value in TRAJECTORY_KEYS:
+            switch_trajectory_kind(config, value, f"--set {path}={text}")
+        else:
+            current[key] = value
     else:
         raise CliError(f"--set expects [SECTION.]KEY=VALUE with at most one dot, got {path!r}")
 
 
-def set_trajectory_kind(config: dict[str, Any], kind: str) -> list[str]:
-    """Make the trajectory ``kind`` and drop the keys of the old kind that it does not take;
-    returns the dropped keys."""
+def switch_trajectory_kind(config: dict[str, Any], kind: str, option: str) -> None:
+    """Make the trajectory ``kind`` and drop the keys of the old kind that it does not take,
+    naming them on stderr (``option``: the option that asked for it)."""
     trajectory = dict(config.get("trajectory", {}))
     dropped = sorted(set(trajectory) - TRAJECTORY_KEYS[kind])
     config["trajectory"] = {k: v for k, v in trajectory.items() if k not in dropped}
     config["trajectory"]["kind"] = kind
-    return dropped
+    if dropped:
+        print(
+            f"{utils.PROG}: note: {option} drops "
+            + ", ".join(f"trajectory.{k}" for k in dropped)
+            + f" (not keys of the {kind!r} trajectory)",
+            file=sys.stderr,
+        )
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -139,14 +148,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.trajectory is not None:
-        dropped = set_trajectory_kind(config, args.trajectory)
-        if dropped:
-            keys = ", ".join(f"trajectory.{k}" for k in dropped)
-            print(
-                f"{utils.PROG}: note: --trajectory {args.trajectory} drops {keys} "
-                f"(not keys of the {args.trajectory!r} trajectory)",
-                file=sys.stderr,
-            )
+        switch_trajectory_kind(config, args.trajectory, f"--trajectory {args.trajectory}")
     for key in ("velocity_noise_var", "accel_noise_var"):
         if getattr(args, key) is not None:
             config.setdefault("sensors", {})[key] = getattr(args, key)
@@ -183,9 +185,8 @@ def summary(results: dict[str, Any]) -> str:
     return "\n".join(
         [
             (
-                f"deltaest {results['deltaest_version']}: compensate={sc.get('compensate', 'none')}, "
-                f"trajectory={sc.get('trajectory', {}).get('kind', 'paper')}, "
-                f"{sc.get('duration', 10.0):g} s, seed {sc.get('seed', 1)}"
+                f"deltaest {results['deltaest_version']}: compensate={sc['compensate']}, "
+                f"trajectory={sc['trajectory']['kind']}, {sc['duration']:g} s, seed {sc['seed']}"
             ),
             heading("MSE of the estimated disturbance, eq. (38), (N·m)^2"),
             mse_table(results["mse"]),
