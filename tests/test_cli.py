@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import math
@@ -18,7 +19,7 @@ import deltaest as de
 from deltaest import cli, paper
 from deltaest.cli import simulate as simulate_command
 from deltaest.cli import utils
-from deltaest.paper import evidence, sweeps
+from deltaest.paper import data, evidence, findings, sweeps
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 
@@ -197,6 +198,30 @@ def test_reproduce_paper_values(reproduced: tuple[Path, str, str]) -> None:
     assert results["paper_mse"] == {k: list(v) for k, v in paper.PAPER.mse.items()}
     assert results["paper_lambda_start"]["akf"][:2] == [0.87, 0.38]
     assert results["paper_lambda_start_any_joint"] == {"lfdm": 0.35}
+
+
+def test_findings_quote_the_papers_numbers_from_its_one_table(
+    reproduced: tuple[Path, str, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Give the paper other numbers: every finding quotes the new ones, none the old."""
+    results = load(reproduced[0] / "results.json")
+    other = dataclasses.replace(
+        paper.PAPER,
+        mse={k: tuple(2 * v for v in values) for k, values in paper.PAPER.mse.items()},
+        lambda_start={"akf": (0.61, 0.52, None), "lfdm": (None,) * 3, "amb": (None,) * 3},
+        lambda_start_any_joint={"lfdm": 0.44},
+        noise_variance=0.007,
+    )
+    monkeypatch.setattr(data, "PAPER", other)
+    monkeypatch.setattr(findings, "PAPER", other)
+    texts = {f["topic"]: f["text"] for f in findings.findings(results)}
+    assert "paper AKF 0.61 (joint 1) and 0.52 (joint 2), LFDM 0.44." in texts["lambda_start"]
+    assert "the stated 0.007." in texts["amb_mse"]
+    assert "vs paper 0.0006/0.0056/0.0022" in texts["akf_mse"]
+    assert "vs paper 0.0008/0.0084/0.0068" in texts["lfdm_mse"]
+    for text in texts.values():
+        for old in ("0.87", "0.38", "0.35", "stated 0.001", "paper 0.0003/"):
+            assert old not in text, (old, text)
 
 
 def test_reproduce_prints_summary_and_progress(reproduced: tuple[Path, str, str]) -> None:

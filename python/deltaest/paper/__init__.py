@@ -22,7 +22,7 @@ Modules, each one concern:
 from __future__ import annotations
 
 from .data import PAPER, paper_scenario
-from .findings import FINDINGS, findings
+from .findings import FINDINGS
 from .report import reproduce_summary
 from .reproduction import MAIN_RUNS, reproduce
 
@@ -30,7 +30,6 @@ __all__ = [
     "FINDINGS",
     "MAIN_RUNS",
     "PAPER",
-    "findings",
     "paper_scenario",
     "reproduce",
     "reproduce_summary",
