@@ -670,3 +670,39 @@ def test_every_trajectory_option_works_on_every_example(
         status, _, err = run_cli(argv, capsys)
         assert status == 0, (name, err)
         assert load(out / "results.json")["scenario"]["trajectory"]["kind"] == kind
+
+
+# ---------------------------------------------------------------------------------------------
+# A run's own record as its scenario; runs too long for memory
+# ---------------------------------------------------------------------------------------------
+
+
+def test_simulate_accepts_a_runs_results_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    first, again = tmp_path / "run1", tmp_path / "again"
+    argv = [*QUICK, "--compensate", "amb", "--seed", "5", "--set", "akf.n_r=1e4", "--no-figures"]
+    assert run_cli([*argv, "--out", str(first)], capsys)[0] == 0
+    record = first / "results.json"
+    status, _, err = run_cli(
+        ["simulate", "--scenario", str(record), "--no-figures", "--out", str(again)], capsys
+    )
+    assert status == 0, err
+    assert load(again / "results.json")["scenario"] == load(record)["scenario"]
+    with np.load(first / "run.npz") as a, np.load(again / "run.npz") as b:
+        for name in a.files:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+@pytest.mark.parametrize("command", ["simulate", "reproduce"])
+def test_a_run_too_long_for_memory_is_one_line(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [command, "--duration", "1e12", "--out", str(tmp_path / "out")]
+    status, out, err = run_cli(argv, capsys)
+    assert status == 2 and out == ""
+    assert not (tmp_path / "out").exists()  # refused before anything is written
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("deltaest: error: ") and "memory" in lines[0], lines[0]
+    assert "duration" in lines[0] and "B of memory" in lines[0], lines[0]

@@ -84,7 +84,8 @@ class Scenario:
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scenario:
-        """Load a ``.toml`` or ``.json`` scenario file."""
+        """Load a ``.toml`` or ``.json`` scenario file; a run's own ``results.json`` (which
+        records its scenario under ``"scenario"``) is accepted too."""
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in (".toml", ".json"):
@@ -96,6 +97,8 @@ class Scenario:
             raise ValueError(f"cannot read scenario file {path}: {exc.strerror}") from exc
         except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
             raise ValueError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from exc
+        if isinstance(data, dict) and isinstance(data.get("scenario"), dict):
+            data = data["scenario"]  # the record of a run (results.json)
         if not isinstance(data, dict):
             # Bad file content is a bad value, reported as ValueError like every other input.
             raise ValueError(f"{path}: a scenario must be a table/object at the top level")  # noqa: TRY004

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -86,6 +87,26 @@ class SimulationResult:
         )
 
 
+#: Memory one recorded sample takes: t and the 11 channels of 3 float64 (34 float64), held twice
+#: while the record is copied to NumPy.
+BYTES_PER_SAMPLE = 2 * 34 * 8
+
+
+def check_memory(scenario: Scenario) -> None:
+    """Raise ``ValueError`` when the run's record cannot fit in this machine's memory, saying
+    how much it would need."""
+    resolved = scenario.resolved()
+    duration, dt = float(resolved["duration"]), float(resolved["dt"])
+    samples = duration / dt
+    need = samples * BYTES_PER_SAMPLE
+    have = float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    if need > have:
+        raise ValueError(
+            f"duration = {duration:g} s at dt = {dt:g} s is {samples:.3g} samples; the run "
+            f"would need {need / 1e9:.3g} GB of memory, this machine has {have / 1e9:.3g} GB"
+        )
+
+
 def simulate(scenario: Scenario | Mapping[str, Any] | str | Path | None = None) -> SimulationResult:
     """Run one closed-loop experiment entirely in C++ (the loop never crosses into Python).
 
@@ -100,6 +121,7 @@ def simulate(scenario: Scenario | Mapping[str, Any] | str | Path | None = None) 
         scenario = Scenario.from_file(scenario)
     elif not isinstance(scenario, Scenario):
         scenario = Scenario(scenario)
+    check_memory(scenario)
     try:
         arrays = _core._simulate(scenario.to_dict())
     except RuntimeError as exc:  # a model failure during the run

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .. import paper
 from ..paper.metrics import Windows
-from ..simulation import SimulationResult
+from ..simulation import SimulationResult, check_memory
 from . import utils
 
 HELP = "run the paper's experiment set (section 6)"
@@ -61,6 +61,7 @@ def write_main_runs(
 
 def run(args: argparse.Namespace) -> int:
     """Runs, Figures 4–11 while the evidence runs go on, the evidence figure, results.json."""
+    check_memory(paper.paper_scenario(args.duration, args.seed))  # before anything is written
     out = utils.prepare_out(args.out, args.force)
     started = time.perf_counter()
     window = Windows.for_duration(args.duration).lambda_start_window

@@ -13,7 +13,7 @@ from .. import __version__
 from ..paper.metrics import DEFINITIONS, Windows, run_metrics
 from ..paper.report import format_table, heading, mse_table
 from ..scenario import COMPENSATIONS, SECTIONS, TOP_LEVEL, TRAJECTORIES, TRAJECTORY_KEYS, Scenario
-from ..simulation import SimulationResult, simulate
+from ..simulation import SimulationResult, check_memory, simulate
 from . import utils
 from .utils import CliError
 
@@ -216,7 +216,7 @@ def write_figures(out: Path, result: SimulationResult, window: float) -> list[Pa
 
 def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    scenario.resolved()  # every value checked before anything is written
+    check_memory(scenario)  # every value checked, and the run's size, before anything is written
     out = utils.prepare_out(args.out, args.force)
     started = time.perf_counter()
     result = simulate(scenario)

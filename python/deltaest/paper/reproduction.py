@@ -21,7 +21,7 @@ from typing import Any
 
 from .. import __version__
 from ..scenario import Scenario
-from ..simulation import ESTIMATORS, SimulationResult
+from ..simulation import ESTIMATORS, SimulationResult, check_memory
 from .data import PAPER, paper_ranking, paper_scenario
 from .evidence import build_evidence
 from .findings import findings
@@ -65,6 +65,7 @@ def reproduce(
     Raises ``ValueError`` if one of the main runs fails.
     """
     scenario = paper_scenario(duration, seed)
+    check_memory(scenario)  # at once, not once per run
     windows = Windows.for_duration(duration)
     all_sweeps, ev_specs = evidence_specs(scenario) if evidence else ((), [])
     started = time.perf_counter()
