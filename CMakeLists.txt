@@ -12,6 +12,18 @@ option(DELTAEST_BUILD_PYTHON "Build the Python extension module" ${_deltaest_pyt
 option(DELTAEST_BUILD_TESTS "Build the C++ tests" OFF)
 option(DELTAEST_BUILD_BENCH "Build the Google Benchmark microbenchmarks" OFF)
 option(DELTAEST_BUILD_EXAMPLES "Build the C++ examples" OFF)
+# The library a controller links and nothing else, for firmware and cross builds (docs/embedded.md).
+option(DELTAEST_CORE_ONLY
+  "Build only the core library deltaest (model, estimation, control): no Python, no simulation, \
+no tests, benchmarks or examples" OFF)
+if(DELTAEST_CORE_ONLY)
+  foreach(_deltaest_part PYTHON TESTS BENCH EXAMPLES)
+    if(DELTAEST_BUILD_${_deltaest_part})
+      message(FATAL_ERROR "DELTAEST_CORE_ONLY=ON builds the core library alone; "
+                          "it cannot be combined with DELTAEST_BUILD_${_deltaest_part}=ON")
+    endif()
+  endforeach()
+endif()
 set(DELTAEST_ARCH_FLAGS "" CACHE STRING
   "Instruction-set flags for the controller the library is built for, e.g. -march=x86-64-v3 or \
 -mcpu=cortex-a53; empty (the default) keeps the compiler's portable baseline")
@@ -35,10 +47,15 @@ configure_file(cpp/include/deltaest/version.hpp.in
 
 # ---- the C++ library ------------------------------------------------------------------------
 file(GLOB DELTAEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+if(DELTAEST_CORE_ONLY)
+  list(FILTER DELTAEST_SOURCES EXCLUDE REGEX "/simulation\\.cpp$")
+endif()
 add_library(deltaest STATIC ${DELTAEST_SOURCES})
 add_library(deltaest::deltaest ALIAS deltaest)
 target_compile_features(deltaest PUBLIC cxx_std_17)
-set_target_properties(deltaest PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")  # bare metal: no shared objects, no GOT
+  set_target_properties(deltaest PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 target_include_directories(deltaest PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>

@@ -1,4 +1,13 @@
-find_package(GTest REQUIRED)
+# GoogleTest: the installed package, or, for a cross build whose target has no libgtest
+# (cmake/toolchains/aarch64-linux-gnu.cmake), built here from its sources, e.g. /usr/src/googletest.
+set(DELTAEST_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest sources to build instead of find_package")
+if(DELTAEST_GTEST_SOURCE_DIR)
+  set(BUILD_GMOCK OFF CACHE BOOL "")
+  set(INSTALL_GTEST OFF CACHE BOOL "")
+  add_subdirectory(${DELTAEST_GTEST_SOURCE_DIR} ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+else()
+  find_package(GTest REQUIRED)
+endif()
 include(GoogleTest)
 
 # Each test file runs its suites for double and float.
