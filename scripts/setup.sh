@@ -11,6 +11,7 @@ apt_packages=(
   g++ cmake ninja-build git                     # C++ toolchain
   python3-dev python3-venv                      # headers for the extension, venv for PEP 668
   libeigen3-dev libgtest-dev libbenchmark-dev   # Eigen, GoogleTest, Google Benchmark
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm qemu-user g++-aarch64-linux-gnu googletest  # docs/embedded.md
 )
 missing=()
 for pkg in "${apt_packages[@]}"; do
