@@ -32,6 +32,7 @@ from .model import (
     mass_matrix,
     nominal_inertia,
 )
+from .observers import Eso, ModelAidedAkf, MomentumObserver
 from .simulation import SplitMix64, mse, simulate
 from .trajectory import (
     AdeptTrajectory,
@@ -51,8 +52,11 @@ __all__ = [
     "Amb",
     "CircleTrajectory",
     "DeltaParams",
+    "Eso",
     "FrictionParams",
     "Lfdm",
+    "ModelAidedAkf",
+    "MomentumObserver",
     "PaperTrajectory",
     "PdController",
     "SplitMix64",
