@@ -421,6 +421,7 @@ def test_parse_value(text: str, value: object) -> None:
         (["simulate", "--set", "seed=-1", "--duration", "0.1"], "seed must be a non-negative"),
         (["simulate", "--set", "substeps=2.5", "--duration", "0.1"], "substeps must be an int"),
         (["simulate", "--set", "akf.adaptive=yes", "--duration", "0.1"], "akf.adaptive"),
+        (["simulate", "--set", "trajectory.kind=[1,2]", "--duration", "0.1"], "kind"),
         (["reproduce", "--jobs", "0"], "--jobs"),
         (["frobnicate"], "frobnicate"),
         ([], "no command"),

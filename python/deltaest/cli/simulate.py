@@ -115,7 +115,7 @@ def apply_override(config: dict[str, Any], assignment: str) -> None:
         current = config.setdefault(section, {})
         if not isinstance(current, dict):
             raise CliError(f"scenario section [{section}] must be a table")
-        if (section, key) == ("trajectory", "kind") and value in TRAJECTORY_KEYS:
+        if (section, key) == ("trajectory", "kind") and str(value) in TRAJECTORY_KEYS:
             switch_trajectory_kind(config, value, f"--set {path}={text}")
         else:
             current[key] = value
