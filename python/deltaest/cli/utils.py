@@ -178,11 +178,14 @@ def prepare_out(out: Path, force: bool) -> Path:
 
 
 def write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
-    """``write(partial)`` to ``.NAME.PID.partial.EXT`` beside ``path``, then rename it to
-    ``path``; on any failure the partial file is removed and nothing named ``path`` appears."""
+    """``write(partial)`` to ``.NAME.PID.partial.EXT`` beside ``path``, flush it to disk, then
+    rename it to ``path``; on any failure the partial file is removed and ``path`` is left as it
+    was (absent, or the complete earlier file)."""
     partial = path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
     try:
         write(partial)
+        with open(partial, "rb") as done:
+            os.fsync(done.fileno())  # on disk before the name points at it
         os.replace(partial, path)
     except BaseException:
         partial.unlink(missing_ok=True)
