@@ -15,8 +15,10 @@
 //                        evicted before every replay (other tasks ran since the last sample)
 //   BM_ControlStepEvictionSize/<bytes>  the same for buffers of 16 KiB to 8 MiB (not in
 //                        compare.py's set)
-//   BM_PlantStep         Plant<double>::step: one T = 1 ms of RK4 integration (the experiments'
-//                        default substeps, 100: 400 model evaluations)
+//   BM_PlantStep         Plant<double>::step: one T = 1 ms with the adaptive Dormand–Prince
+//                        plant (default tolerance), counter evals_per_sample
+//   BM_PlantStepRk4      the same with RK4 at the default 100 substeps (400 model evaluations),
+//                        the baseline
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
 //
 // Inputs are realistic: one closed-loop run of docs/simulation.md (the paper trajectory, AKF
@@ -52,7 +54,7 @@ using Clock = std::chrono::steady_clock;
 constexpr double kDt = 1e-3;
 constexpr int kSamples = 4000;  // two periods of the paper trajectory at 1 kHz
 // RK4 steps per sample: the experiments' default (docs/simulation.md, 100 → 400 model evaluations).
-const int kSubsteps = SimulationConfig<double>().substeps;
+const int kSubsteps = SimulationConfig<double>().plant.substeps;
 
 // ---- the recorded closed-loop run ----------------------------------------------------------
 
@@ -373,12 +375,12 @@ BENCHMARK(BM_ControlStepEvictionSize)
     ->Arg(1 << 20)
     ->Arg(8 << 20);
 
-void BM_PlantStep(benchmark::State& state) {
+void run_plant(benchmark::State& state, const PlantConfig<double>& config) {
   // The plant under PD control following the recorded reference; only plant.step is timed.
   const auto& d = data();
   const DeltaRobot<double> robot;
   const Friction<double> friction;
-  Plant<double> plant(robot, friction, kDt, kSubsteps);
+  Plant<double> plant(robot, friction, kDt, config);
   if (plant.set_state(d[0].theta, d[0].dtheta) != Status::kOk) {
     state.SkipWithError("set_state failed");
     return;
@@ -394,8 +396,24 @@ void BM_PlantStep(benchmark::State& state) {
       },
       [&](std::size_t k) { pd.step(d[(k + 1) % d.size()].theta_d - plant.theta(), tau); },
       false);
+  state.counters["evals_per_sample"] =
+      double(plant.stats().evaluations) / double(std::max<std::int64_t>(state.iterations(), 1));
+}
+
+void BM_PlantStep(benchmark::State& state) {
+  PlantConfig<double> config;
+  config.integrator = Integrator::kDormandPrince;
+  run_plant(state, config);
 }
 BENCHMARK(BM_PlantStep)->UseManualTime();
+
+void BM_PlantStepRk4(benchmark::State& state) {
+  PlantConfig<double> config;
+  config.integrator = Integrator::kRk4;
+  config.substeps = kSubsteps;
+  run_plant(state, config);
+}
+BENCHMARK(BM_PlantStepRk4)->UseManualTime();
 
 void BM_Kinematics(benchmark::State& state) {
   const auto& d = data();

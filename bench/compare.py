@@ -56,6 +56,7 @@ BENCHMARKS = (
     "BM_ControlStepPath",
     "BM_ControlStepColdCache",
     "BM_PlantStep",
+    "BM_PlantStepRk4",
     "BM_Kinematics",
 )
 EXPERIMENT_SET = ("none", "akf", "lfdm", "amb")  # PD alone, then the three compensations

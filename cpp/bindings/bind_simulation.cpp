@@ -47,6 +47,8 @@ void read_vec(const py::dict& d, const char* key, Eigen::Matrix<double, N, 1>& o
 constexpr std::pair<const char*, Compensation> kCompensations[] = {
     {"none", Compensation::kNone}, {"akf", Compensation::kAkf},
     {"lfdm", Compensation::kLfdm}, {"amb", Compensation::kAmb}};  // and "true": compensate_true
+constexpr std::pair<const char*, Integrator> kIntegrators[] = {
+    {"rk4", Integrator::kRk4}, {"dormand_prince", Integrator::kDormandPrince}};
 constexpr std::pair<const char*, TrajectoryKind> kTrajectoryKinds[] = {
     {"paper", TrajectoryKind::kPaper}, {"circle", TrajectoryKind::kCircle},
     {"adept", TrajectoryKind::kAdept}};
@@ -81,7 +83,22 @@ SimulationConfig<double> parse(const py::dict& cfg) {
   read(cfg, "duration", c.duration);
   read(cfg, "dt", c.dt);
   if (cfg.contains("substeps")) {
-    c.substeps = cast_or_raise<int>(cfg["substeps"], "substeps", "an integer");
+    c.plant.substeps = cast_or_raise<int>(cfg["substeps"], "substeps", "an integer");
+  }
+  const py::dict plant = section(cfg, "plant");
+  if (plant.contains("integrator")) {
+    const std::string name =
+        cast_or_raise<std::string>(plant["integrator"], "plant.integrator", "a string");
+    const Integrator* v = find_named(kIntegrators, name);
+    if (!v) {
+      throw py::value_error("plant.integrator must be one of rk4, dormand_prince; got '" + name +
+                            "'");
+    }
+    c.plant.integrator = *v;
+  }
+  read(plant, "tolerance", c.plant.tolerance);
+  if (plant.contains("max_steps")) {
+    c.plant.max_steps = cast_or_raise<int>(plant["max_steps"], "plant.max_steps", "an integer");
   }
   if (cfg.contains("seed")) {
     c.seed = cast_or_raise<std::uint64_t>(cfg["seed"], "seed", "a non-negative integer");
@@ -189,9 +206,12 @@ py::dict resolved(const SimulationConfig<double>& c) {
   py::dict d;
   d["duration"] = c.duration;
   d["dt"] = c.dt;
-  d["substeps"] = c.substeps;
+  d["substeps"] = c.plant.substeps;
   d["seed"] = c.seed;
   d["compensate"] = c.compensate_true ? "true" : name_of(kCompensations, c.control.compensation);
+  d["plant"] = py::dict(py::arg("integrator") = name_of(kIntegrators, c.plant.integrator),
+                        py::arg("tolerance") = c.plant.tolerance,
+                        py::arg("max_steps") = c.plant.max_steps);
   d["robot"] = robot_dict(c.robot);
   if (c.model) d["model"] = robot_dict(*c.model);
   const auto& fp = c.friction;
@@ -278,6 +298,9 @@ void bind_simulation(py::module_& m) {
         out["lam"] = channel(r.lam);
         out["p"] = channel(r.p);
         out["p_d"] = channel(r.p_d);
+        out["plant_evaluations"] = r.plant_stats.evaluations;
+        out["plant_steps"] = r.plant_stats.accepted;
+        out["plant_rejected"] = r.plant_stats.rejected;
         return out;
       },
       py::arg("config"),

@@ -59,7 +59,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   control.akf.inertia = control.lfdm.inertia = model.nominal_inertia();
   if (cfg.compensate_true) control.compensation = Compensation::kExternal;
   ControlLoop<Scalar> loop(model, control);
-  Plant<Scalar> plant(robot, friction, cfg.dt, cfg.substeps);
+  Plant<Scalar> plant(robot, friction, cfg.dt, cfg.plant);
 
   const Eigen::Index n = static_cast<Eigen::Index>(std::llround(double(cfg.duration / cfg.dt)));
   if (n < 1) throw std::invalid_argument("duration is shorter than one sample");
@@ -148,6 +148,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     r.p_d.row(k) = ref.p.template cast<double>().transpose();
     theta_m_prev = in.theta;
   }
+  r.plant_stats = plant.stats();
   return r;
 }
 

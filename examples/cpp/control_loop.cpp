@@ -73,7 +73,7 @@ Summary run(Compensation compensation, double duration, bool paced) {
   ControlLoopConfig<double> config;  // Table 4 AKF, σ = 5 LFDM, PD k_p = 25, k_d = 1, N = 100
   config.compensation = compensation;
   ControlLoop<double> controller(robot, config);
-  Plant<double> plant(robot, friction, kDt, SimulationConfig<double>().substeps);  // h = 10 µs
+  Plant<double> plant(robot, friction, kDt, SimulationConfig<double>().plant.substeps);  // h = 10 µs
   Sensors sensors(/*seed=*/1);
 
   Summary out;

@@ -5,6 +5,7 @@ A scenario is a nested dictionary with the sections of docs/simulation.md::
     duration = 10.0      # s
     dt = 0.001           # sample time T, s
     substeps = 100       # RK4 steps per sample
+    [plant]       integrator = "rk4" | "dormand_prince", tolerance, max_steps (adaptive only)
     seed = 1
     compensate = "none"  # none | akf | lfdm | amb | true (the true disturbance, for reference)
     [robot]       f, r, la, lb, mp, me, mb, ma, im, kg, g          (Table 2)
@@ -35,6 +36,7 @@ from . import _core
 
 _ROBOT_KEYS = frozenset({"f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"})
 SECTIONS: dict[str, frozenset[str]] = {
+    "plant": frozenset({"integrator", "tolerance", "max_steps"}),
     "robot": _ROBOT_KEYS,
     "model": _ROBOT_KEYS,
     "friction": frozenset({f"gamma{i}" for i in range(1, 7)}),

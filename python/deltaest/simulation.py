@@ -34,7 +34,8 @@ class SimulationResult:
     theta, dtheta: true joint state; theta_d: desired angles; tau: torque applied from t_k;
     zeta: true disturbance τ − Īθ̈ (eq. 2); zeta_hat_akf / _lfdm / _amb: the three estimates,
     which all observe the same run; lam: λ of eq. (35); p, p_d: actual and desired platform
-    position.
+    position. plant_evaluations, plant_steps, plant_rejected: the plant integrator's model
+    evaluations, accepted and rejected steps over the run (docs/simulation.md).
     """
 
     t: np.ndarray
@@ -49,12 +50,17 @@ class SimulationResult:
     lam: np.ndarray
     p: np.ndarray
     p_d: np.ndarray
+    plant_evaluations: int
+    plant_steps: int
+    plant_rejected: int
 
     def __init__(self, arrays: Mapping[str, np.ndarray], scenario: Scenario) -> None:
         self.scenario = scenario
         self.t = np.asarray(arrays["t"], dtype=np.float64)
         for name in CHANNELS:
             setattr(self, name, np.asarray(arrays[name], dtype=np.float64))
+        for name in ("plant_evaluations", "plant_steps", "plant_rejected"):
+            setattr(self, name, int(arrays.get(name, 0)))
 
     def mse(self) -> dict[str, np.ndarray]:
         """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator (eq. 38)."""

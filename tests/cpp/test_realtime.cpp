@@ -329,7 +329,7 @@ std::vector<Sample<double>> record_closed_loop() {
   const Friction<double> friction;
   const Trajectory<double> trajectory(robot,
                                       TrajectoryConfig<double>::defaults(TrajectoryKind::kPaper));
-  Plant<double> plant(robot, friction, dt, SimulationConfig<double>().substeps);
+  Plant<double> plant(robot, friction, dt, SimulationConfig<double>().plant.substeps);
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
   ControlLoop<double> loop(robot, cc);
@@ -691,6 +691,23 @@ TYPED_TEST(Realtime, PlantStepAllocatesNothing) {
     pd.step(this->at(k + 1).theta_d - plant.theta(), tau);
     consume(plant.theta());
   }));
+}
+
+TYPED_TEST(Realtime, PlantStepDormandPrinceAllocatesNothing) {
+  // The adaptive plant over the same motion: step-size control, rejections and the sample
+  // boundaries all run inside the checked calls.
+  PlantConfig<TypeParam> config;
+  config.integrator = Integrator::kDormandPrince;
+  Plant<TypeParam> plant(this->robot, this->friction, TypeParam(1e-3), config);
+  ASSERT_EQ(plant.set_state(this->at(0).theta, this->at(0).dtheta), Status::kOk);
+  PdController<TypeParam> pd;
+  typename TestFixture::V3 tau = this->at(0).tau_prev;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    this->ok += plant.step(tau) == Status::kOk;
+    pd.step(this->at(k + 1).theta_d - plant.theta(), tau);
+    consume(plant.theta());
+  }));
+  EXPECT_GT(plant.stats().rejected, 0) << "the run must exercise rejected steps too";
 }
 
 TYPED_TEST(Realtime, TrajectoryAndNoiseAllocateNothing) {

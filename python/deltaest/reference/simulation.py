@@ -1,8 +1,8 @@
 """Closed-loop simulation of docs/simulation.md, step for step, written for clarity.
 
-The plant is the full model of eq. (1) with the friction of eq. (36), integrated by classical
-RK4 with the torque held over each sample; AKF, LFDM and AMB observe the same run side by side
-and at most one of them compensates (eqs. 35, 37).
+The plant is the full model of eq. (1) with the friction of eq. (36), integrated with the torque
+held over each sample by classical RK4 or by the adaptive Dormand–Prince 5(4) pair; AKF, LFDM
+and AMB observe the same run side by side and at most one of them compensates (eqs. 35, 37).
 """
 
 from __future__ import annotations
@@ -71,6 +71,7 @@ _TOP_KEYS = {
     "duration",
     "dt",
     "substeps",
+    "plant",
     "seed",
     "compensate",
     "robot",
@@ -89,6 +90,8 @@ _SENSOR_DEFAULTS: dict[str, Any] = {
     "encoder_counts": 0,
     "accel_bias": (0.0, 0.0, 0.0),
 }
+_PLANT_DEFAULTS: dict[str, Any] = {"integrator": "rk4", "tolerance": 1e-8, "max_steps": 1000}
+INTEGRATORS = ("rk4", "dormand_prince")
 _AKF_KEYS = {"r0", "q0", "p0", "x0", "e_bar0", "omega_bar0", "n_r", "n_q", "adaptive", "decoupled"}
 
 
@@ -129,6 +132,87 @@ def rk4_step(
     return theta_new, dtheta_new
 
 
+class DormandPrince:
+    """Adaptive Dormand–Prince 5(4) over one sample with the torque held (docs/simulation.md).
+
+    Works on the first-order state y = (θ, θ̇) with f(y) = (θ̇, θ̈). Every sample starts with a
+    fresh evaluation (the torque jumps at the boundary) and with the step the controller last
+    proposed; the step that reaches the sample's end is stretched (by at most 10 %) or shortened
+    to land on it exactly. Error: err = max_i |y5_i − y4_i| / (ε (1 + max(|y_i|, |y_new,i|)));
+    accept when err ≤ 1; the next step is h·clip(0.9 err^(−1/5), 0.2, 5), at most h after a
+    rejection; a shortened last step keeps the larger proposal for the next sample.
+    """
+
+    C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+    A = np.array(
+        [
+            [0, 0, 0, 0, 0, 0],
+            [1 / 5, 0, 0, 0, 0, 0],
+            [3 / 40, 9 / 40, 0, 0, 0, 0],
+            [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+            [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+            [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+            [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+        ]
+    )
+    B5 = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+    B4 = np.array(
+        [5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40]
+    )
+
+    def __init__(self, tolerance: float = 1e-8, max_steps: int = 1000) -> None:
+        if not (math.isfinite(tolerance) and 16 * np.finfo(float).eps <= tolerance < 1.0):
+            raise ValueError(
+                "plant.tolerance must be finite, at least 16 machine epsilons and below 1, "
+                f"got {tolerance!r}"
+            )
+        if max_steps < 1:
+            raise ValueError(f"plant.max_steps must be at least 1, got {max_steps}")
+        self.tolerance = float(tolerance)
+        self.max_steps = int(max_steps)
+        self.h = 0.0  # the step proposed for the next sample (0: none yet)
+        self.evaluations = self.accepted = self.rejected = 0
+
+    def advance(self, f: Any, y: Array, T: float) -> Array:
+        """y = (θ, θ̇) after one sample of length T; f(y) -> dy/dt."""
+
+        def rhs(y_: Array) -> Array:
+            self.evaluations += 1
+            return f(y_)
+
+        k = np.zeros((7, y.size))
+        k[0] = rhs(y)
+        h = self.h if 0.0 < self.h < T else T
+        t, rejected_last = 0.0, False
+        for _ in range(self.max_steps):
+            last = T - t <= 1.1 * h
+            s = T - t if last else h
+            for i in range(1, 7):
+                k[i] = rhs(y + s * (self.A[i, :i] @ k[:i]))
+            y5 = y + s * (self.B5 @ k)  # = the argument of the seventh stage (FSAL)
+            y4 = y + s * (self.B4 @ k)
+            scale = self.tolerance * (1.0 + np.maximum(np.abs(y), np.abs(y5)))
+            err = float(np.max(np.abs(y5 - y4) / scale))
+            if not math.isfinite(err):
+                raise FloatingPointError("Dormand–Prince error estimate is not finite")
+            grow = 1.0 if rejected_last else 5.0
+            fac = min(grow, max(0.2, 0.9 * err**-0.2)) if err > 0.0 else grow
+            if err <= 1.0:
+                self.accepted += 1
+                y, k[0] = y5, k[6]
+                rejected_last = False
+                if last:
+                    self.h = min(max(h, s * fac) if s < h else s * fac, T)
+                    return y
+                t += s
+                h = s * fac
+            else:
+                self.rejected += 1
+                rejected_last = True
+                h = s * fac
+        raise FloatingPointError(f"Dormand–Prince needs more than {self.max_steps} steps")
+
+
 # --------------------------------------------------------------------------------------------
 # The loop
 # --------------------------------------------------------------------------------------------
@@ -152,7 +236,9 @@ RESULT_KEYS = (
 def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     """Run the closed loop of docs/simulation.md and return the record.
 
-    ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (100), seed (1),
+    ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (100: RK4 steps per
+    sample), plant ({integrator="rk4" | "dormand_prince", tolerance=1e-8, max_steps=1000}),
+    seed (1),
     compensate ("none" | "akf" | "lfdm" | "amb" | "true"), robot ({DeltaParams fields}: the
     plant), model ({DeltaParams fields}: the controller's model, the plant's values where not
     given; without it the model is the plant),
@@ -196,6 +282,16 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     friction = FrictionParams(**_section(cfg, "friction", set(FrictionParams.__dataclass_fields__)))
     ctrl = {**_CONTROLLER_DEFAULTS, **_section(cfg, "controller", set(_CONTROLLER_DEFAULTS))}
     sens = {**_SENSOR_DEFAULTS, **_section(cfg, "sensors", set(_SENSOR_DEFAULTS))}
+    plant_cfg = {**_PLANT_DEFAULTS, **_section(cfg, "plant", set(_PLANT_DEFAULTS))}
+    if plant_cfg["integrator"] not in INTEGRATORS:
+        raise ValueError(
+            f"plant.integrator must be one of {INTEGRATORS}, got {plant_cfg['integrator']!r}"
+        )
+    dopri = (
+        DormandPrince(float(plant_cfg["tolerance"]), int(plant_cfg["max_steps"]))
+        if plant_cfg["integrator"] == "dormand_prince"
+        else None
+    )
     akf_cfg = _section(cfg, "akf", _AKF_KEYS)
     lfdm_cfg = _section(cfg, "lfdm", {"sigma"})
     traj_cfg = cfg.get("trajectory") or {}
@@ -232,8 +328,18 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     for k in range(n):
         t_k = k * dt
         if k > 0:  # plant over [t_{k−1}, t_k], τ_prev held (zero-order hold)
-            for _ in range(substeps):
-                theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_prev, h)
+            if dopri is None:
+                for _ in range(substeps):
+                    theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_prev, h)
+            else:
+                y = dopri.advance(
+                    lambda y_, tau=tau_prev: np.concatenate(
+                        [y_[3:], forward_dynamics(params, y_[:3], y_[3:], tau, friction)]
+                    ),
+                    np.concatenate([theta, dtheta]),
+                    dt,
+                )
+                theta, dtheta = y[:3], y[3:]
         ddtheta = forward_dynamics(params, theta, dtheta, tau_prev, friction)
         zeta = tau_prev - inertia * ddtheta  # true ζ, eq. (2), with the model's Ī
 

@@ -1,28 +1,73 @@
 // plant.hpp — the simulated robot: the full nonlinear model of eq. (1) with the friction of
-// eq. (36), integrated over one sample with the torque held (zero-order hold) by classical RK4.
+// eq. (36), integrated over one sample with the torque held (zero-order hold), by classical RK4
+// with equal substeps or by the adaptive Dormand–Prince 5(4) pair (integrator.hpp).
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
+#include <string>
 
 #include "deltaest/model/delta_robot.hpp"
+#include "deltaest/simulation/integrator.hpp"
 
 namespace deltaest {
+
+/// How the plant integrates one sample (docs/simulation.md, "Plant integration").
+enum class Integrator : int {
+  kRk4,            ///< `substeps` equal classical RK4 steps
+  kDormandPrince,  ///< adaptive Dormand–Prince 5(4) with error control
+};
+
+/// The plant's integration settings.
+template <typename Scalar>
+struct PlantConfig {
+  Integrator integrator = Integrator::kRk4;
+  int substeps = 100;  ///< RK4 steps per sample (h = 10 µs at T = 1 ms); RK4 only
+  /// Dormand–Prince only: local error bound per step (DormandPrinceConfig::tolerance).
+  Scalar tolerance = DormandPrinceConfig<Scalar>().tolerance;
+  /// Dormand–Prince only: step attempts allowed per sample (bounds the time of a sample).
+  int max_steps = DormandPrinceConfig<Scalar>().max_steps;
+
+  /// Empty when valid, otherwise "plant.<key> must be …, got …".
+  std::string validate() const {
+    if (integrator != Integrator::kRk4 && integrator != Integrator::kDormandPrince) {
+      return "plant.integrator must be rk4 or dormand_prince";
+    }
+    if (substeps < 1) return "substeps must be at least 1, got " + std::to_string(substeps);
+    DormandPrinceConfig<Scalar> dp{tolerance, max_steps};
+    if (const char* why = dp.invalid()) return std::string("plant.") + why;
+    return {};
+  }
+};
 
 /// Invariant: (θ, θ̇) is always a state the model accepted; a failed step leaves it unchanged.
 template <typename Scalar>
 class Plant {
  public:
   using V3 = Vec3<Scalar>;
+  using Config = PlantConfig<Scalar>;
 
-  /// `substeps` equal RK4 steps per sample of length `dt`. Throws std::invalid_argument on
-  /// substeps < 1 or dt ≤ 0.
-  Plant(const DeltaRobot<Scalar>& robot, const Friction<Scalar>& friction, Scalar dt, int substeps)
-      : robot_(robot), friction_(friction), dt_(dt), substeps_(substeps) {
+  /// Throws std::invalid_argument on dt ≤ 0 or an invalid `config`.
+  Plant(const DeltaRobot<Scalar>& robot, const Friction<Scalar>& friction, Scalar dt,
+        const Config& config)
+      : robot_(robot),
+        friction_(friction),
+        dt_(dt),
+        config_(config),
+        dopri_(DormandPrinceConfig<Scalar>{config.tolerance, config.max_steps}) {
     if (!(dt > 0)) throw std::invalid_argument("plant: dt must be positive");
-    if (substeps < 1) throw std::invalid_argument("plant: substeps must be at least 1");
+    if (const std::string why = config.validate(); !why.empty()) {
+      throw std::invalid_argument(why);
+    }
   }
 
+  /// RK4 with `substeps` equal steps per sample of length `dt`. Throws std::invalid_argument on
+  /// substeps < 1 or dt ≤ 0.
+  Plant(const DeltaRobot<Scalar>& robot, const Friction<Scalar>& friction, Scalar dt, int substeps)
+      : Plant(robot, friction, dt, rk4_config(substeps)) {}
+
   /// Sets the state; kUnreachable/kSingular if the model cannot evaluate it (state unchanged).
+  /// The adaptive integrator starts its step-size control afresh.
   Status set_state(const V3& theta, const V3& dtheta) noexcept {
     V3 dd;
     KinematicsData<Scalar> k;
@@ -32,26 +77,23 @@ class Plant {
     }
     theta_ = theta;
     dtheta_ = dtheta;
+    dopri_.reset();
     return Status::kOk;
   }
 
-  /// Advances one sample T under the held torque `tau`: `substeps` RK4 steps of T/substeps.
-  /// Real-time safe: no allocation, no exceptions, exactly 4·substeps model evaluations.
+  /// Advances one sample T under the held torque `tau`. RK4: exactly 4·substeps model
+  /// evaluations; Dormand–Prince: 1 + 6 per step attempt, at most 1 + 6·max_steps.
+  /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const V3& tau) noexcept {
-    const Scalar h = dt_ / Scalar(substeps_);
+    const auto accel = [this, &tau](const V3& th, const V3& w, V3& a) noexcept {
+      KinematicsData<Scalar> k;
+      return robot_.forward_dynamics(th, w, tau, &friction_, a, k);
+    };
     V3 th = theta_, w = dtheta_;
-    for (int i = 0; i < substeps_; ++i) {
-      V3 a1, a2, a3, a4;
-      if (Status s = accel(th, w, tau, a1); s != Status::kOk) return s;
-      const V3 w2 = w + (h / 2) * a1;
-      if (Status s = accel(th + (h / 2) * w, w2, tau, a2); s != Status::kOk) return s;
-      const V3 w3 = w + (h / 2) * a2;
-      if (Status s = accel(th + (h / 2) * w2, w3, tau, a3); s != Status::kOk) return s;
-      const V3 w4 = w + h * a3;
-      if (Status s = accel(th + h * w3, w4, tau, a4); s != Status::kOk) return s;
-      th = th + (h / 6) * (w + 2 * w2 + 2 * w3 + w4);
-      w = w + (h / 6) * (a1 + 2 * a2 + 2 * a3 + a4);
-    }
+    const Status s = config_.integrator == Integrator::kRk4
+                         ? rk4_interval<Scalar, kJoints>(accel, th, w, dt_, config_.substeps, stats_)
+                         : dopri_.advance(accel, th, w, dt_, stats_);
+    if (s != Status::kOk) return s;
     theta_ = th;
     dtheta_ = w;
     return Status::kOk;
@@ -65,17 +107,23 @@ class Plant {
   const V3& theta() const noexcept { return theta_; }
   const V3& dtheta() const noexcept { return dtheta_; }
   const DeltaRobot<Scalar>& robot() const noexcept { return robot_; }
+  const Config& config() const noexcept { return config_; }
+  /// Model evaluations and steps of every step() since construction.
+  const IntegratorStats& stats() const noexcept { return stats_; }
 
  private:
-  Status accel(const V3& th, const V3& w, const V3& tau, V3& a) const noexcept {
-    KinematicsData<Scalar> k;
-    return robot_.forward_dynamics(th, w, tau, &friction_, a, k);
+  static Config rk4_config(int substeps) {
+    Config c;
+    c.substeps = substeps;
+    return c;
   }
 
   DeltaRobot<Scalar> robot_;
   Friction<Scalar> friction_;
   Scalar dt_;
-  int substeps_;
+  Config config_;
+  DormandPrince<Scalar, kJoints> dopri_;
+  IntegratorStats stats_;
   V3 theta_ = V3::Zero();
   V3 dtheta_ = V3::Zero();
 };

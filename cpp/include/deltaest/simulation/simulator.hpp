@@ -51,7 +51,7 @@ struct SimulationConfig {
   TrajectoryConfig<Scalar> trajectory;
   Scalar duration = Scalar(10);  ///< [s]
   Scalar dt = Scalar(1e-3);      ///< sample time T [s]
-  int substeps = 100;            ///< RK4 steps per sample (h = 10 µs at T = 1 ms)
+  PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (RK4, 100 substeps)
   std::uint64_t seed = 1;
 };
 
@@ -61,6 +61,7 @@ struct SimulationResult {
   using Channel = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
   Eigen::VectorXd t;
   Channel theta, theta_d, dtheta, tau, zeta, zeta_hat_akf, zeta_hat_lfdm, zeta_hat_amb, lam, p, p_d;
+  IntegratorStats plant_stats;  ///< the plant's model evaluations and steps over the run
 };
 
 /// Runs the experiment. Throws std::invalid_argument for an invalid configuration or a

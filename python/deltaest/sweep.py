@@ -1,0 +1,547 @@
+"""Parameter sweeps: many closed-loop runs of one scenario with some keys varied, on Dask.
+
+A sweep specification (a TOML file or the same dict) has up to three tables::
+
+    [scenario]            # the base scenario, as in a scenario file (or: scenario = "file.toml")
+    duration = 4.0
+    compensate = "akf"
+
+    [grid]                # dotted scenario keys with the values to try (all combinations)
+    "akf.n_r" = [1e3, 1e4, 1e5]
+    compensate = ["akf", "amb"]
+
+    [random]              # `runs` draws; each dotted key with its distribution
+    runs = 20
+    seed = 1
+    "robot.mp" = { uniform = [0.1, 0.4] }
+    "model.la" = { normal = [0.18, 0.002] }     # mean, standard deviation
+    "akf.n_q" = { loguniform = [1e3, 1e5] }
+
+The points are the grid's combinations times the random draws (either may be absent). Unless
+``seed`` is itself swept or given in [scenario], run i takes the noise seed derived from the root
+seed ([random].seed, else 1) and i, so the whole sweep is reproducible.
+
+Each run yields one row: the swept keys (columns named by their dotted key), ``seed``, the
+metrics (the MSE of eq. 38 per estimator and joint, the RMS tracking error per joint, the plant's
+model evaluations per sample), ``key`` (a hash of the resolved scenario, which makes a rerun
+skip the runs already done), ``error`` (empty, or why the run failed: the sweep goes on) and
+``seconds``. Runs go to a Dask cluster: a ``LocalCluster`` of worker processes by default, or
+an existing scheduler (``scheduler=`` or the ``DASK_SCHEDULER_ADDRESS`` environment variable).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .scenario import SECTIONS, TOP_LEVEL, Scenario
+from .simulation import ESTIMATORS, simulate
+
+DISTRIBUTIONS = ("uniform", "normal", "loguniform")
+JOURNAL = "runs.jsonl"  # one JSON object per finished run: the resumable record
+DEFAULT_ROOT_SEED = 1
+
+
+def metric_columns() -> list[str]:
+    """The metric columns of a results row, in order."""
+    cols = [f"mse_{name}_{j}" for name in ESTIMATORS for j in (1, 2, 3)]
+    cols += [f"tracking_rms_{j}" for j in (1, 2, 3)]
+    cols += ["plant_evaluations_per_sample"]
+    return cols
+
+
+# --------------------------------------------------------------------------------------------
+# The specification
+# --------------------------------------------------------------------------------------------
+
+
+def _check_key(dotted: str, where: str) -> tuple[str, ...]:
+    parts = tuple(dotted.split("."))
+    if len(parts) == 1 and parts[0] in TOP_LEVEL:
+        return parts
+    if len(parts) == 2 and parts[0] in SECTIONS and parts[1] in SECTIONS[parts[0]]:
+        return parts
+    raise ValueError(
+        f"[{where}] {dotted!r} is not a scenario key: give a top-level key "
+        f"({', '.join(sorted(TOP_LEVEL))}) or SECTION.KEY with a section of "
+        f"{', '.join(sorted(SECTIONS))}"
+    )
+
+
+def set_key(config: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set the scenario value at ``dotted`` ("key" or "section.key") in ``config``."""
+    parts = dotted.split(".")
+    if len(parts) == 1:
+        config[parts[0]] = value
+    else:
+        config.setdefault(parts[0], {})[parts[1]] = value
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A random sweep value: uniform on [a, b], normal with mean a and deviation b, or
+    log-uniform on [a, b] (a, b > 0)."""
+
+    kind: str
+    a: float
+    b: float
+
+    def draw(self, rng: np.random.Generator) -> float:
+        if self.kind == "uniform":
+            return float(rng.uniform(self.a, self.b))
+        if self.kind == "normal":
+            return float(rng.normal(self.a, self.b))
+        return float(math.exp(rng.uniform(math.log(self.a), math.log(self.b))))
+
+
+def _distribution(dotted: str, spec: Any) -> Distribution:
+    where = f"[random] {dotted!r}"
+    if not (isinstance(spec, Mapping) and len(spec) == 1):
+        raise ValueError(
+            f"{where} must be one distribution, e.g. {{ uniform = [0.1, 0.4] }}; got {spec!r}"
+        )
+    ((kind, args),) = spec.items()
+    if kind not in DISTRIBUTIONS:
+        raise ValueError(f"{where}: distribution must be one of {DISTRIBUTIONS}, got {kind!r}")
+    if not (
+        isinstance(args, Sequence)
+        and len(args) == 2
+        and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in args)
+        and all(math.isfinite(x) for x in args)
+    ):
+        raise ValueError(f"{where}: {kind} takes two finite numbers, got {args!r}")
+    a, b = float(args[0]), float(args[1])
+    if kind == "uniform" and not a <= b:
+        raise ValueError(f"{where}: uniform needs low <= high, got {args!r}")
+    if kind == "normal" and not b >= 0.0:
+        raise ValueError(f"{where}: normal needs a standard deviation >= 0, got {b!r}")
+    if kind == "loguniform" and not 0.0 < a <= b:
+        raise ValueError(f"{where}: loguniform needs 0 < low <= high, got {args!r}")
+    return Distribution(kind, a, b)
+
+
+@dataclass
+class SweepSpec:
+    """A parsed sweep specification (see the module docstring)."""
+
+    scenario: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, list[Any]] = field(default_factory=dict)
+    random: dict[str, Distribution] = field(default_factory=dict)
+    runs: int = 0  # random draws (0: no [random] table)
+    seed: int = DEFAULT_ROOT_SEED
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base_dir: Path | None = None) -> SweepSpec:
+        unknown = set(data) - {"scenario", "grid", "random"}
+        if unknown:
+            raise ValueError(
+                f"unknown sweep table(s) {sorted(unknown)}; a sweep has [scenario], [grid], "
+                "[random]"
+            )
+        scenario = data.get("scenario", {})
+        if isinstance(scenario, (str, Path)):  # a scenario file, relative to the spec
+            path = Path(scenario)
+            if base_dir is not None and not path.is_absolute():
+                path = base_dir / path
+            scenario = Scenario.from_file(path).to_dict()
+        if not isinstance(scenario, Mapping):
+            raise ValueError("[scenario] must be a table or the path of a scenario file")
+        scenario = Scenario(scenario).to_dict()  # validates the keys
+
+        grid_in = data.get("grid", {})
+        if not isinstance(grid_in, Mapping):
+            raise ValueError("[grid] must be a table of dotted keys with lists of values")
+        grid: dict[str, list[Any]] = {}
+        for dotted, values in grid_in.items():
+            _check_key(dotted, "grid")
+            if not isinstance(values, list) or not values:
+                raise ValueError(f"[grid] {dotted!r} must be a non-empty list, got {values!r}")
+            grid[dotted] = list(values)
+
+        random_in = dict(data.get("random", {}))
+        runs, seed = 0, DEFAULT_ROOT_SEED
+        dists: dict[str, Distribution] = {}
+        if random_in:
+            runs = random_in.pop("runs", None)
+            if not (isinstance(runs, int) and not isinstance(runs, bool) and runs >= 1):
+                raise ValueError(f"[random] runs must be a whole number >= 1, got {runs!r}")
+            seed = random_in.pop("seed", DEFAULT_ROOT_SEED)
+            if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+                raise ValueError(f"[random] seed must be a whole number >= 0, got {seed!r}")
+            for dotted, spec in random_in.items():
+                _check_key(dotted, "random")
+                if dotted in grid:
+                    raise ValueError(f"{dotted!r} is in both [grid] and [random]")
+                dists[dotted] = _distribution(dotted, spec)
+        return cls(scenario, grid, dists, runs, seed)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> SweepSpec:
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except OSError as exc:
+            raise ValueError(f"cannot read sweep file {path}: {exc.strerror}") from exc
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{path}: not valid TOML: {exc}") from exc
+        try:
+            return cls.from_dict(data, base_dir=path.parent)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from exc
+
+    @property
+    def swept(self) -> list[str]:
+        """The varied keys, grid first, in the order given."""
+        return [*self.grid, *self.random]
+
+    def points(self) -> list[dict[str, Any]]:
+        """The value of every swept key (and ``seed``) for each run, in run order."""
+        combos = list(itertools.product(*self.grid.values())) if self.grid else [()]
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed))
+        draws = [
+            {k: d.draw(rng) for k, d in self.random.items()} for _ in range(self.runs)
+        ] or [{}]
+        seed_given = "seed" in self.scenario or "seed" in self.grid or "seed" in self.random
+        out = []
+        for i, (combo, draw) in enumerate(itertools.product(combos, draws)):
+            point = {**dict(zip(self.grid, combo, strict=True)), **draw}
+            if not seed_given:
+                point["seed"] = derived_seed(self.seed, i)
+            out.append(point)
+        return out
+
+    def scenario_of(self, point: Mapping[str, Any]) -> dict[str, Any]:
+        """The base scenario with the point's values set."""
+        config = json.loads(json.dumps(self.scenario))  # a deep copy of plain data
+        for dotted, value in point.items():
+            set_key(config, dotted, value)
+        return config
+
+
+def derived_seed(root: int, index: int) -> int:
+    """The noise seed of run ``index``: a 63-bit word of NumPy's SeedSequence([root, index])."""
+    word = np.random.SeedSequence([root, index]).generate_state(1, np.uint64)[0]
+    return int(word >> np.uint64(1))
+
+
+def scenario_key(config: Mapping[str, Any]) -> str:
+    """A hash of the resolved scenario (every value, defaults included): equal keys, equal runs."""
+    try:
+        resolved = Scenario(config).resolved().to_dict()
+    except ValueError:
+        resolved = dict(config)  # a scenario the core refuses: keyed by what was asked
+    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------------------------
+# One run (executed on the workers)
+# --------------------------------------------------------------------------------------------
+
+
+def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
+    """Simulate one scenario and return its metrics, or ``error`` with the reason."""
+    start = time.perf_counter()
+    try:
+        result = simulate(dict(config))
+    except (ValueError, RuntimeError) as exc:
+        return {"error": f"{type(exc).__name__}: {exc}", "seconds": time.perf_counter() - start}
+    row: dict[str, Any] = {}
+    for name, mse in result.mse().items():
+        for j in range(3):
+            row[f"mse_{name}_{j + 1}"] = float(mse[j])
+    rms = result.tracking_rms()
+    for j in range(3):
+        row[f"tracking_rms_{j + 1}"] = float(rms[j])
+    row["plant_evaluations_per_sample"] = result.plant_evaluations / max(result.t.size - 1, 1)
+    row["error"] = ""
+    row["seconds"] = time.perf_counter() - start
+    return row
+
+
+# --------------------------------------------------------------------------------------------
+# The sweep
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class SweepResult:
+    """The rows of a sweep, one per run in run order, and where they were written."""
+
+    columns: list[str]
+    rows: list[dict[str, Any]]
+    out: Path | None = None
+    skipped: int = 0  # runs taken from an earlier, interrupted sweep
+    files: list[Path] = field(default_factory=list)
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        return [r for r in self.rows if r.get("error")]
+
+
+def _read_journal(path: Path) -> dict[str, dict[str, Any]]:
+    done: dict[str, dict[str, Any]] = {}
+    if not path.exists():
+        return done
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # a line cut short when the sweep was killed
+        if isinstance(row, dict) and "key" in row and not row.get("error"):
+            done[row["key"]] = row
+    return done
+
+
+class _Progress:
+    """tqdm when it is installed, else one line per run on stderr."""
+
+    def __init__(self, total: int, initial: int, enabled: bool) -> None:
+        self.bar = None
+        self.enabled = enabled
+        self.done, self.total = initial, total
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, initial=initial, unit="run", file=sys.stderr)
+            except ImportError:
+                pass
+
+    def update(self, row: Mapping[str, Any]) -> None:
+        self.done += 1
+        if self.bar is not None:
+            self.bar.update(1)
+        elif self.enabled:
+            state = "failed" if row.get("error") else "ok"
+            print(f"[{self.done}/{self.total}] {state}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise RuntimeError(
+            "sweeps run on Dask distributed, which is not installed: "
+            "pip install 'deltaest[dask]'"
+        ) from exc
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if address:
+        return Client(address), None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=":0",  # any free port: never collide with another cluster's 8787
+    )
+    return Client(cluster), cluster
+
+
+def _execute(
+    todo: list[tuple[int, dict[str, Any]]],
+    serial: bool,
+    workers: int | None,
+    scheduler: str | None,
+) -> Iterator[tuple[int, dict[str, Any]]]:
+    if serial:
+        for i, config in todo:
+            yield i, run_point(config)
+        return
+    if not todo:
+        return
+    client, cluster = _client(workers, scheduler)
+    try:
+        from dask.distributed import as_completed
+
+        futures = {client.submit(run_point, config, pure=False): i for i, config in todo}
+        for future in as_completed(futures):
+            i = futures[future]
+            try:
+                row = future.result()
+            except Exception as exc:  # the worker died or the task could not run
+                row = {"error": f"{type(exc).__name__}: {exc}", "seconds": float("nan")}
+            yield i, row
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def sweep(
+    spec: SweepSpec | Mapping[str, Any] | str | Path,
+    out: str | Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    serial: bool = False,
+    progress: bool = False,
+    figure: bool = True,
+) -> SweepResult:
+    """Run every point of ``spec`` and collect one row per run.
+
+    ``spec`` is a :class:`SweepSpec`, its dict or a TOML file. With ``out``, rows are journaled
+    to ``out/runs.jsonl`` as they finish (a rerun skips the runs already done without error) and
+    ``out/results.csv`` (``results.parquet`` with pyarrow) and ``out/summary.png`` are written.
+    ``workers`` sizes the LocalCluster (default: the CPU count); ``scheduler`` (or
+    DASK_SCHEDULER_ADDRESS) uses an existing cluster instead; ``serial`` runs in this process.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = (
+            SweepSpec.from_file(spec)
+            if isinstance(spec, (str, Path))
+            else SweepSpec.from_dict(spec)
+        )
+    points = spec.points()
+    configs = [spec.scenario_of(p) for p in points]
+    keys = [scenario_key(c) for c in configs]
+    columns = [*spec.swept, *(["seed"] if "seed" not in spec.swept else [])]
+    columns += ["key", *metric_columns(), "error", "seconds"]
+
+    out_dir = Path(out) if out is not None else None
+    journal = None
+    done: dict[str, dict[str, Any]] = {}
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        done = _read_journal(out_dir / JOURNAL)
+        journal = (out_dir / JOURNAL).open("a")
+
+    rows: list[dict[str, Any] | None] = [None] * len(points)
+    todo: list[tuple[int, dict[str, Any]]] = []
+    for i, key in enumerate(keys):
+        if key in done:
+            rows[i] = done[key]
+        else:
+            todo.append((i, configs[i]))
+    skipped = len(points) - len(todo)
+    bar = _Progress(len(points), skipped, progress)
+    try:
+        for i, metrics in _execute(todo, serial, workers, scheduler):
+            row = {**_plain(points[i]), "key": keys[i], **metrics}
+            rows[i] = row
+            if journal is not None:
+                journal.write(json.dumps(row, allow_nan=True) + "\n")
+                journal.flush()
+            bar.update(row)
+    finally:
+        bar.close()
+        if journal is not None:
+            journal.close()
+
+    full = [{**_plain(p), **(r or {}), "key": k} for p, r, k in zip(points, rows, keys, strict=True)]
+    result = SweepResult(columns, full, out_dir, skipped)
+    if out_dir is not None:
+        result.files = write_results(result, out_dir, spec.swept, figure=figure)
+    return result
+
+
+def _plain(point: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: (json.dumps(v) if isinstance(v, (list, dict)) else v) for k, v in point.items()}
+
+
+def write_results(
+    result: SweepResult, out: Path, swept: Sequence[str], *, figure: bool = True
+) -> list[Path]:
+    """results.csv (and results.parquet when pyarrow is there) and summary.png in ``out``."""
+    files = [out / "results.csv"]
+    with files[0].open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=result.columns, extrasaction="ignore")
+        writer.writeheader()
+        for row in result.rows:
+            writer.writerow({c: row.get(c, "") for c in result.columns})
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        pass
+    else:
+        table = pa.table(
+            {c: [_parquet_value(r.get(c)) for r in result.rows] for c in result.columns}
+        )
+        pq.write_table(table, out / "results.parquet")
+        files.append(out / "results.parquet")
+    if figure and result.rows:
+        files.append(summary_figure(result, swept, out / "summary.png"))
+    return files
+
+
+def _parquet_value(value: Any) -> Any:
+    return None if value is None or value == "" else value
+
+
+def summary_figure(result: SweepResult, swept: Sequence[str], path: Path) -> Path:
+    """Mean MSE over the joints of each estimator against each swept key (log scale)."""
+    from matplotlib.figure import Figure
+
+    keys = [k for k in swept if _numeric([r.get(k) for r in result.rows])] or ["run"]
+    fig = Figure(figsize=(4.5 * len(keys), 3.6), layout="constrained")
+    ok = [r for r in result.rows if not r.get("error") and "mse_akf_1" in r]
+    for ax, key in zip(fig.subplots(1, len(keys), squeeze=False)[0], keys, strict=True):
+        x = [r.get(key) for r in ok] if key != "run" else list(range(len(ok)))
+        for name in ESTIMATORS:
+            y = [np.mean([r[f"mse_{name}_{j}"] for j in (1, 2, 3)]) for r in ok]
+            ax.scatter(x, y, s=14, label=name.upper())
+        ax.set_yscale("log")
+        if key != "run" and x and min(x) > 0 and max(x) >= 100 * min(x):
+            ax.set_xscale("log")
+        ax.set_xlabel(key)
+        ax.set_ylabel("MSE, mean over joints [(N·m)²]")
+        ax.grid(True, alpha=0.3)
+    fig.axes[0].legend()
+    n_failed = len(result.rows) - len(ok)
+    fig.suptitle(f"{len(ok)} runs" + (f", {n_failed} failed" if n_failed else ""))
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def _numeric(values: Sequence[Any]) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def load_results(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of a results.csv, numbers as floats."""
+    rows = []
+    with Path(path).open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            rows.append({k: _number(v) for k, v in row.items()})
+    return rows
+
+
+def _number(text: str) -> Any:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+__all__ = [
+    "Distribution",
+    "SweepResult",
+    "SweepSpec",
+    "derived_seed",
+    "load_results",
+    "metric_columns",
+    "run_point",
+    "scenario_key",
+    "set_key",
+    "sweep",
+    "write_results",
+]
