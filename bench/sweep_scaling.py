@@ -24,9 +24,12 @@ def _warm() -> bool:
 
 
 def timed_sweep(spec: dict, workers: int) -> float:
-    with LocalCluster(
-        n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=":0"
-    ) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=":0"
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         client.run(_warm)
         start = time.perf_counter()
         result = sw.sweep(spec, scheduler=cluster.scheduler_address, figure=False)
@@ -48,8 +51,10 @@ def main() -> None:
     }
     one = timed_sweep(spec, 1)
     two = timed_sweep(spec, 2)
-    print(f"{args.runs} runs of {args.duration:g} s: 1 worker {one:.2f} s, 2 workers {two:.2f} s, "
-          f"ratio {one / two:.2f}")
+    print(
+        f"{args.runs} runs of {args.duration:g} s: 1 worker {one:.2f} s, 2 workers {two:.2f} s, "
+        f"ratio {one / two:.2f}"
+    )
 
 
 if __name__ == "__main__":

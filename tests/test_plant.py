@@ -28,7 +28,9 @@ def _oscillator(omega: float, zeta: float, u: float):
         sig, wd = -zeta * omega, omega * math.sqrt(1 - zeta**2)
         a, b = y[0] - xe, (y[1] - sig * (y[0] - xe)) / wd
         e, c, s = math.exp(sig * t), math.cos(wd * t), math.sin(wd * t)
-        return np.array([xe + e * (a * c + b * s), e * (sig * (a * c + b * s) + wd * (b * c - a * s))])
+        return np.array(
+            [xe + e * (a * c + b * s), e * (sig * (a * c + b * s) + wd * (b * c - a * s))]
+        )
 
     return f, exact
 

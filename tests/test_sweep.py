@@ -17,6 +17,7 @@ import pytest
 
 import deltaest as de
 from deltaest import sweep as sw
+from deltaest.cli import main
 
 pytest.importorskip("dask.distributed")
 
@@ -50,6 +51,21 @@ def test_points_are_the_grid_times_the_draws_with_derived_seeds() -> None:
     assert config["akf"]["n_r"] == 1e5 and config["compensate"] == "akf"
     assert config["robot"]["mp"] == points[5]["robot.mp"] and config["seed"] == seeds[5]
     assert config["duration"] == 0.3
+
+
+def test_keys_joined_by_commas_vary_together() -> None:
+    spec = sw.SweepSpec.from_dict(
+        {"grid": {"sensors.velocity_noise_var,sensors.accel_noise_var": [[1e-5, 2e-5], [1, 2]]}}
+    )
+    assert spec.swept == ["sensors.velocity_noise_var", "sensors.accel_noise_var"]
+    points = spec.points()
+    assert [(p["sensors.velocity_noise_var"], p["sensors.accel_noise_var"]) for p in points] == [
+        (1e-5, 2e-5),
+        (1, 2),
+    ]
+    assert spec.scenario_of(points[1])["sensors"] == {"velocity_noise_var": 1, "accel_noise_var": 2}
+    with pytest.raises(ValueError, match="each value must be a list of 2"):
+        sw.SweepSpec.from_dict({"grid": {"robot.mp,robot.la": [[0.1, 0.2], [0.3]]}})
 
 
 def test_distributions_draw_what_they_say() -> None:
@@ -184,21 +200,52 @@ def test_sweep_through_a_real_scheduler_and_worker(tmp_path: Path) -> None:
     worker = None
     try:
         worker = subprocess.Popen(
-            [dask, "worker", address, "--host", "127.0.0.1", "--nworkers", "1",
-             "--nthreads", "1", "--no-dashboard"],
+            [
+                dask,
+                "worker",
+                address,
+                "--host",
+                "127.0.0.1",
+                "--nworkers",
+                "1",
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+            ],
             **common,
         )
         _wait_for_workers(address, 1)
         spec = tmp_path / "spec.toml"
         spec.write_text(
-            "[scenario]\nduration = 0.2\nsubsteps = 10\ncompensate = \"akf\"\n"
-            "[grid]\n\"akf.n_r\" = [1e4, 1e5]\n"
+            '[scenario]\nduration = 0.2\nsubsteps = 10\ncompensate = "akf"\n'
+            '[grid]\n"akf.n_r" = [1e4, 1e5]\n'
         )
         out = tmp_path / "out"
-        result = sw.sweep(spec, out, scheduler=address, figure=False)
+        cli = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "deltaest",
+                "sweep",
+                str(spec),
+                "--out",
+                str(out),
+                "--scheduler",
+                address,
+                "--no-figures",
+                "--no-progress",
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=False,
+        )
+        assert cli.returncode == 0, cli.stderr
+        assert "2 runs (0 from an earlier sweep), 0 failed" in cli.stdout
         serial = sw.sweep(spec, serial=True, figure=False)
-        assert [r["mse_akf_1"] for r in result.rows] == [r["mse_akf_1"] for r in serial.rows]
-        assert len(_rows(out / "results.csv")) == 2
+        rows = _rows(out / "results.csv")
+        assert [float(r["mse_akf_1"]) for r in rows] == [r["mse_akf_1"] for r in serial.rows]
+        assert [r["key"] for r in rows] == [r["key"] for r in serial.rows]
     finally:
         for proc in (worker, scheduler):
             if proc is not None:
@@ -210,3 +257,28 @@ def test_sweep_through_a_real_scheduler_and_worker(tmp_path: Path) -> None:
                 except subprocess.TimeoutExpired:
                     proc.kill()
                     proc.wait()
+
+
+def test_cli_sweep_refuses_a_bad_spec_and_a_missing_scheduler(tmp_path: Path, capsys) -> None:
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[grid]\n"akf.nr" = [1e4]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out")]) == 2
+    assert "'akf.nr' is not a scenario key" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+    spec.write_text("[scenario]\nduration = 0.1\n")
+    import dask
+
+    with dask.config.set({"distributed.comm.timeouts.connect": "3s"}):
+        code = main(
+            [
+                "sweep",
+                str(spec),
+                "--out",
+                str(tmp_path / "o2"),
+                "--scheduler",
+                "tcp://127.0.0.1:9",
+                "--no-progress",
+            ]
+        )
+    assert code == 2
+    assert capsys.readouterr().err.strip()

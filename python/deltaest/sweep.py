@@ -9,6 +9,8 @@ A sweep specification (a TOML file or the same dict) has up to three tables::
     [grid]                # dotted scenario keys with the values to try (all combinations)
     "akf.n_r" = [1e3, 1e4, 1e5]
     compensate = ["akf", "amb"]
+    # keys joined by commas vary together: each value is a list with one entry per key
+    "sensors.velocity_noise_var,sensors.accel_noise_var" = [[1e-5, 1e-5], [1e-1, 1e-1]]
 
     [random]              # `runs` draws; each dotted key with its distribution
     runs = 20
@@ -158,17 +160,27 @@ class SweepSpec:
                 path = base_dir / path
             scenario = Scenario.from_file(path).to_dict()
         if not isinstance(scenario, Mapping):
-            raise ValueError("[scenario] must be a table or the path of a scenario file")
+            # A bad spec is a bad value, reported as ValueError like every other input.
+            raise ValueError("[scenario] must be a table or the path of a scenario file")  # noqa: TRY004
         scenario = Scenario(scenario).to_dict()  # validates the keys
 
         grid_in = data.get("grid", {})
         if not isinstance(grid_in, Mapping):
-            raise ValueError("[grid] must be a table of dotted keys with lists of values")
+            raise ValueError("[grid] must be a table of dotted keys with lists of values")  # noqa: TRY004
         grid: dict[str, list[Any]] = {}
         for dotted, values in grid_in.items():
-            _check_key(dotted, "grid")
+            keys = dotted.split(",")
+            for key in keys:
+                _check_key(key, "grid")
             if not isinstance(values, list) or not values:
                 raise ValueError(f"[grid] {dotted!r} must be a non-empty list, got {values!r}")
+            if len(keys) > 1 and not all(
+                isinstance(v, list) and len(v) == len(keys) for v in values
+            ):
+                raise ValueError(
+                    f"[grid] {dotted!r} sets {len(keys)} keys together: each value must be a "
+                    f"list of {len(keys)}, got {values!r}"
+                )
             grid[dotted] = list(values)
 
         random_in = dict(data.get("random", {}))
@@ -183,7 +195,7 @@ class SweepSpec:
                 raise ValueError(f"[random] seed must be a whole number >= 0, got {seed!r}")
             for dotted, spec in random_in.items():
                 _check_key(dotted, "random")
-                if dotted in grid:
+                if dotted in {k for g in grid for k in g.split(",")}:
                     raise ValueError(f"{dotted!r} is in both [grid] and [random]")
                 dists[dotted] = _distribution(dotted, spec)
         return cls(scenario, grid, dists, runs, seed)
@@ -204,20 +216,22 @@ class SweepSpec:
 
     @property
     def swept(self) -> list[str]:
-        """The varied keys, grid first, in the order given."""
-        return [*self.grid, *self.random]
+        """The varied keys, grid first, in the order given (keys set together one by one)."""
+        return [key for dotted in self.grid for key in dotted.split(",")] + [*self.random]
 
     def points(self) -> list[dict[str, Any]]:
         """The value of every swept key (and ``seed``) for each run, in run order."""
         combos = list(itertools.product(*self.grid.values())) if self.grid else [()]
         rng = np.random.default_rng(np.random.SeedSequence(self.seed))
-        draws = [
-            {k: d.draw(rng) for k, d in self.random.items()} for _ in range(self.runs)
-        ] or [{}]
-        seed_given = "seed" in self.scenario or "seed" in self.grid or "seed" in self.random
+        draws = [{k: d.draw(rng) for k, d in self.random.items()} for _ in range(self.runs)] or [{}]
+        seed_given = "seed" in self.scenario or "seed" in self.swept
         out = []
         for i, (combo, draw) in enumerate(itertools.product(combos, draws)):
-            point = {**dict(zip(self.grid, combo, strict=True)), **draw}
+            point: dict[str, Any] = {}
+            for dotted, value in zip(self.grid, combo, strict=True):
+                keys = dotted.split(",")
+                point.update(zip(keys, value if len(keys) > 1 else [value], strict=True))
+            point.update(draw)
             if not seed_given:
                 point["seed"] = derived_seed(self.seed, i)
             out.append(point)
@@ -339,8 +353,7 @@ def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:
         raise RuntimeError(
-            "sweeps run on Dask distributed, which is not installed: "
-            "pip install 'deltaest[dask]'"
+            "sweeps run on Dask distributed, which is not installed: pip install 'deltaest[dask]'"
         ) from exc
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
     if address:
@@ -377,7 +390,9 @@ def _execute(
             i = futures[future]
             try:
                 row = future.result()
-            except Exception as exc:  # the worker died or the task could not run
+            # Whatever the cluster raises (a killed worker, a task that could not be sent) is
+            # that run's failure: recorded, and the sweep goes on.
+            except Exception as exc:  # noqa: BLE001
                 row = {"error": f"{type(exc).__name__}: {exc}", "seconds": float("nan")}
             yield i, row
     finally:
@@ -446,7 +461,9 @@ def sweep(
         if journal is not None:
             journal.close()
 
-    full = [{**_plain(p), **(r or {}), "key": k} for p, r, k in zip(points, rows, keys, strict=True)]
+    full = [
+        {**_plain(p), **(r or {}), "key": k} for p, r, k in zip(points, rows, keys, strict=True)
+    ]
     result = SweepResult(columns, full, out_dir, skipped)
     if out_dir is not None:
         result.files = write_results(result, out_dir, spec.swept, figure=figure)

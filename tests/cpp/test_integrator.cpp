@@ -182,7 +182,7 @@ TEST(IntegratorFriction, DormandPrinceEqualsFineRk4OnSteepFriction) {
     u = V3(40 * std::sin(7 * t), 30 * std::sin(11 * t + 1), 20 * std::cos(5 * t));
     const V3 w_before = w_rk;
     ASSERT_EQ(dp.advance(accel, th_dp, w_dp, kT, s_dp), Status::kOk);
-    ASSERT_EQ(rk4_interval<double, 3>(accel, th_rk, w_rk, kT, 1000, s_rk), Status::kOk);
+    ASSERT_EQ((rk4_interval<double, 3>(accel, th_rk, w_rk, kT, 1000, s_rk)), Status::kOk);
     crossings += int((w_before.array() * w_rk.array() < 0).count());
     worst = std::max(worst, (th_dp - th_rk).cwiseAbs().maxCoeff());
   }

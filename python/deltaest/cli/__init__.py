@@ -1,13 +1,16 @@
-"""The ``deltaest`` command: ``reproduce`` the paper's section 6, or ``simulate`` one scenario.
+"""The ``deltaest`` command: ``reproduce`` the paper's section 6, ``simulate`` one scenario, or
+``sweep`` many.
 
     deltaest reproduce [--out DIR] [--force] [--seed N] [--duration S] [--jobs N]
                        [--no-evidence] [--no-figures]
     deltaest simulate [--scenario FILE] [--compensate M] [--trajectory K] [--duration S]
                       [--seed N] [--velocity-noise-var V] [--accel-noise-var V]
                       [--set section.key=value ...] [--out DIR] [--force] [--no-figures]
+    deltaest sweep SPEC.toml --out DIR [--workers N | --scheduler ADDRESS] [--no-figures]
+                   [--no-progress]
     deltaest --version
 
-One module per command (:mod:`.reproduce`, :mod:`.simulate`), each with ``add_arguments`` and
+One module per command (:mod:`.reproduce`, :mod:`.simulate`, :mod:`.sweep`), each with ``add_arguments`` and
 a thin ``run``; what they share is in :mod:`.utils`. Bad options, scenarios or output
 directories print one line naming the problem and exit with status 2.
 """
@@ -18,9 +21,9 @@ import argparse
 from collections.abc import Sequence
 
 from .. import __version__
-from . import reproduce, simulate, utils
+from . import reproduce, simulate, sweep, utils
 
-COMMANDS = {"reproduce": reproduce, "simulate": simulate}
+COMMANDS = {"reproduce": reproduce, "simulate": simulate, "sweep": sweep}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0)
     if args.command is None:
-        return utils.fail("no command given; use 'reproduce' or 'simulate' (see --help)")
+        return utils.fail("no command given; use 'reproduce', 'simulate' or 'sweep' (see --help)")
     try:
         return COMMANDS[args.command].run(args)
     except utils.CliError as exc:

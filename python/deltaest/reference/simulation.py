@@ -156,9 +156,7 @@ class DormandPrince:
         ]
     )
     B5 = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
-    B4 = np.array(
-        [5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40]
-    )
+    B4 = np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
 
     def __init__(self, tolerance: float = 1e-8, max_steps: int = 1000) -> None:
         if not (math.isfinite(tolerance) and 16 * np.finfo(float).eps <= tolerance < 1.0):
