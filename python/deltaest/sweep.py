@@ -24,7 +24,8 @@ The points are the grid's combinations times the random draws (either may be abs
 seed ([random].seed, else 1) and i, so the whole sweep is reproducible.
 
 Each run yields one row: the swept keys (columns named by their dotted key), ``seed``, the
-metrics (the MSE of eq. 38 per estimator and joint, the RMS tracking error per joint, the plant's
+metrics (the MSE of eq. 38 per estimator and joint, the RMS tracking error per joint over the
+whole run and over its steady part, t ≥ steady_after of deltaest.paper.metrics, the plant's
 model evaluations per sample), ``key`` (a hash of the resolved scenario, which makes a rerun
 skip the runs already done), ``error`` (empty, or why the run failed: the sweep goes on) and
 ``seconds``. Runs go to a Dask cluster: a ``LocalCluster`` of worker processes by default, or
@@ -49,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from .paper.metrics import Windows
 from .scenario import SECTIONS, TOP_LEVEL, Scenario
 from .simulation import ESTIMATORS, simulate
 
@@ -61,6 +63,7 @@ def metric_columns() -> list[str]:
     """The metric columns of a results row, in order."""
     cols = [f"mse_{name}_{j}" for name in ESTIMATORS for j in (1, 2, 3)]
     cols += [f"tracking_rms_{j}" for j in (1, 2, 3)]
+    cols += [f"tracking_rms_steady_{j}" for j in (1, 2, 3)]
     cols += ["plant_evaluations_per_sample"]
     return cols
 
@@ -269,6 +272,7 @@ def scenario_key(config: Mapping[str, Any]) -> str:
 def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
     """Simulate one scenario and return its metrics, or ``error`` with the reason."""
     start = time.perf_counter()
+    dt = float(config.get("dt", 1e-3))
     try:
         result = simulate(dict(config))
     except (ValueError, RuntimeError) as exc:
@@ -278,8 +282,10 @@ def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
         for j in range(3):
             row[f"mse_{name}_{j + 1}"] = float(mse[j])
     rms = result.tracking_rms()
+    steady = result.tracking_rms(after=Windows.for_duration(float(result.t.size) * dt).steady_after)
     for j in range(3):
         row[f"tracking_rms_{j + 1}"] = float(rms[j])
+        row[f"tracking_rms_steady_{j + 1}"] = float(steady[j])
     row["plant_evaluations_per_sample"] = result.plant_evaluations / max(result.t.size - 1, 1)
     row["error"] = ""
     row["seconds"] = time.perf_counter() - start

@@ -679,35 +679,30 @@ TYPED_TEST(Realtime, ControlLoopStepAllocatesNothing) {
 }
 
 TYPED_TEST(Realtime, PlantStepAllocatesNothing) {
-  // The plant under PD control following the recorded reference (100 s of motion). The number of
-  // RK4 substeps only repeats the same loop body (4 model evaluations each), so 10 substeps
-  // prove what the experiments' 100 would, in a tenth of the time.
-  Plant<TypeParam> plant(this->robot, this->friction, TypeParam(1e-3), kPlantSubsteps);
-  ASSERT_EQ(plant.set_state(this->at(0).theta, this->at(0).dtheta), Status::kOk);
-  PdController<TypeParam> pd;
-  typename TestFixture::V3 tau = this->at(0).tau_prev;
-  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
-    this->ok += plant.step(tau) == Status::kOk;
-    pd.step(this->at(k + 1).theta_d - plant.theta(), tau);
-    consume(plant.theta());
-  }));
-}
-
-TYPED_TEST(Realtime, PlantStepDormandPrinceAllocatesNothing) {
-  // The adaptive plant over the same motion: step-size control, rejections and the sample
-  // boundaries all run inside the checked calls.
-  PlantConfig<TypeParam> config;
-  config.integrator = Integrator::kDormandPrince;
-  Plant<TypeParam> plant(this->robot, this->friction, TypeParam(1e-3), config);
-  ASSERT_EQ(plant.set_state(this->at(0).theta, this->at(0).dtheta), Status::kOk);
-  PdController<TypeParam> pd;
-  typename TestFixture::V3 tau = this->at(0).tau_prev;
-  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
-    this->ok += plant.step(tau) == Status::kOk;
-    pd.step(this->at(k + 1).theta_d - plant.theta(), tau);
-    consume(plant.theta());
-  }));
-  EXPECT_GT(plant.stats().rejected, 0) << "the run must exercise rejected steps too";
+  // The plant under PD control following the recorded reference (100 s of motion), with each
+  // integrator. The number of RK4 substeps only repeats the same loop body (4 model evaluations
+  // each), so 10 substeps prove what the experiments' 100 would, in a tenth of the time. The
+  // adaptive plant runs its step-size control, rejections and sample boundaries inside the
+  // checked calls.
+  for (const Integrator integrator : {Integrator::kRk4, Integrator::kDormandPrince}) {
+    SCOPED_TRACE(integrator == Integrator::kRk4 ? "RK4" : "Dormand-Prince");
+    this->ok = 0;
+    PlantConfig<TypeParam> config;
+    config.integrator = integrator;
+    config.substeps = kPlantSubsteps;
+    Plant<TypeParam> plant(this->robot, this->friction, TypeParam(1e-3), config);
+    ASSERT_EQ(plant.set_state(this->at(0).theta, this->at(0).dtheta), Status::kOk);
+    PdController<TypeParam> pd;
+    typename TestFixture::V3 tau = this->at(0).tau_prev;
+    EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+      this->ok += plant.step(tau) == Status::kOk;
+      pd.step(this->at(k + 1).theta_d - plant.theta(), tau);
+      consume(plant.theta());
+    }));
+    if (integrator == Integrator::kDormandPrince) {
+      EXPECT_GT(plant.stats().rejected, 0) << "the run must exercise rejected steps too";
+    }
+  }
 }
 
 TYPED_TEST(Realtime, TrajectoryAndNoiseAllocateNothing) {
