@@ -12,7 +12,8 @@ include(GoogleTest)
 
 # Each test file runs its suites for double and float.
 #   deltaest_cpp_tests       the model, the estimators and the plant integrators (test_model.cpp,
-#                            test_estimators.cpp, test_integrator.cpp)
+#                            test_estimators.cpp, test_integrator.cpp), inputs at the edges
+#                            (test_robustness.cpp)
 #   deltaest_realtime_tests  test_realtime.cpp alone: it compiles Eigen with the runtime
 #                            allocation check, and the linker keeps one copy of each inline Eigen
 #                            function per program. Linked together with other test files, an
@@ -25,5 +26,6 @@ function(deltaest_add_test_executable name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp)
+deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp
+                             test_robustness.cpp)
 deltaest_add_test_executable(deltaest_realtime_tests test_realtime.cpp)

@@ -6,8 +6,8 @@
 // Allocation is detected three independent ways, all armed only around the calls under test:
 //  1. counting replacements of the global operator new / new[] / delete / delete[] (plain,
 //     sized, aligned and nothrow forms) in this test binary;
-//  2. on glibc, counting replacements of malloc / calloc / realloc / free / aligned_alloc /
-//     posix_memalign / memalign that forward to glibc's __libc_* entry points. Eigen's heap path
+//  2. on glibc (without AddressSanitizer), counting replacements of malloc / calloc / realloc /
+//     free / aligned_alloc / posix_memalign / memalign that forward to glibc's __libc_* entry points. Eigen's heap path
 //     (internal::aligned_malloc) calls std::malloc, not operator new, so (1) alone would miss a
 //     dynamic-size Eigen temporary;
 //  3. Eigen's own runtime check: EIGEN_RUNTIME_NO_MALLOC, defined before any Eigen include, and
@@ -82,7 +82,18 @@ void record_eigen_assert(const char* expr, const char* /*file*/, int /*line*/) n
 
 }  // namespace
 
-#if defined(__GLIBC__)
+// AddressSanitizer brings its own malloc and free; replacing them as well would hand memory that
+// its runtime allocated (its strdup, for one) to glibc's free. Under ASan (-DDELTAEST_SANITIZE)
+// detector (2) is therefore left out; (1) and (3) stay, and ASan watches the heap itself.
+#if defined(__SANITIZE_ADDRESS__)
+#define DELTAEST_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DELTAEST_TEST_ASAN 1
+#endif
+#endif
+
+#if defined(__GLIBC__) && !defined(DELTAEST_TEST_ASAN)
 // glibc's malloc entry points under their internal names: the replacements below forward to them.
 extern "C" {
 void* __libc_malloc(std::size_t size) noexcept;
@@ -132,6 +143,7 @@ void* raw_aligned_alloc(std::size_t size, std::size_t alignment) noexcept {
 }
 void raw_free(void* ptr) noexcept { __libc_free(ptr); }
 constexpr bool kCountsMalloc = true;
+constexpr const char* kMallocNotCounted = "";
 }  // namespace
 #else
 namespace {
@@ -142,6 +154,12 @@ void* raw_aligned_alloc(std::size_t size, std::size_t alignment) noexcept {
 }
 void raw_free(void* ptr) noexcept { std::free(ptr); }
 constexpr bool kCountsMalloc = false;
+#if defined(DELTAEST_TEST_ASAN)
+constexpr const char* kMallocNotCounted =
+    "malloc is not replaced under AddressSanitizer, which provides malloc itself";
+#else
+constexpr const char* kMallocNotCounted = "malloc is counted on glibc only";
+#endif
 }  // namespace
 #endif
 
@@ -467,7 +485,7 @@ TEST(AllocationProbe, CountsMallocAndEigenDynamicTemporaries) {
 TEST(AllocationProbe, CountsAllocationsMadeInsideSharedLibraries) {
   // strdup allocates inside libc.so: the replacement malloc is seen from there too (glibc), the
   // same way operator new is seen from inside libstdc++.so.
-  if (!kCountsMalloc) GTEST_SKIP() << "malloc is counted on glibc only";
+  if (!kCountsMalloc) GTEST_SKIP() << kMallocNotCounted;
   AllocationProbe probe;
   char* copy = strdup("allocated by libc");
   g_escape = copy;

@@ -34,9 +34,15 @@ template <typename Scalar> struct Tolerance;
 template <> struct Tolerance<double> {
   /// Relative threshold below which a configuration counts as singular (docs/conventions.md).
   static constexpr double kSingular = 1e-9;
+  /// The serial (arm–forearm) test's threshold on |b_i|/(|a_i| La), the sine of the angle
+  /// between forearm and arm tangent: 16√ε = 2⁻²². Near alignment IK's acos sits at a double
+  /// root and FK's discriminant at zero, so angles are resolved only to about √(2ε); a smaller
+  /// value is rounding noise, not a regular pose (docs/conventions.md).
+  static constexpr double kSerialSingular = 0x1p-22;
 };
 template <> struct Tolerance<float> {
   static constexpr float kSingular = 1e-5f;
+  static constexpr float kSerialSingular = 16 * 3.4526698e-4f;  ///< 16√ε, ε = 2⁻²³
 };
 
 }  // namespace deltaest

@@ -19,6 +19,9 @@ Array = NDArray[np.float64]
 
 #: Relative threshold of the singularity tests (docs/conventions.md, "Singularities").
 SINGULARITY_EPS = 1e-9
+# The serial test's threshold on |b_i|/(|a_i| La): 16√ε = 2⁻²². Near arm–forearm alignment IK's
+# acos has a double root, so angles are resolved only to about √(2ε) (docs/conventions.md).
+SERIAL_SINGULARITY_EPS = 2.0**-22
 
 #: Chain angles φ_i = 0°, 120°, 240° about z.
 CHAIN_ANGLES = np.array([0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0])
@@ -272,7 +275,8 @@ def kinematics(params: DeltaParams, theta: ArrayLike) -> Kinematics:
     """FK, constraint gradients and Jacobian at θ, with the singularity tests.
 
     a_iᵀ ṗ = b_i θ̇_i, so ṗ = J θ̇ with J = A⁻¹ B. Parallel singularity:
-    |det A| ≤ ε |a_1||a_2||a_3|; serial singularity: |b_i| ≤ ε |a_i| La (ε = 1e-9).
+    |det A| ≤ ε |a_1||a_2||a_3| (ε = 1e-9); serial singularity: |b_i| ≤ ε_s |a_i| La
+    (ε_s = 2⁻²², SERIAL_SINGULARITY_EPS).
     """
     theta = as_vector(theta, 3, "theta")
     c, c_d, c_dd = _sphere_centres(params, theta)
@@ -287,7 +291,7 @@ def kinematics(params: DeltaParams, theta: ArrayLike) -> Kinematics:
             f"(|det A|={abs(det_a):.3g})"
         )
     for i in range(3):
-        if abs(b[i]) <= SINGULARITY_EPS * a_norms[i] * params.la:
+        if abs(b[i]) <= SERIAL_SINGULARITY_EPS * a_norms[i] * params.la:
             raise ValueError(
                 f"singular configuration theta={theta.tolist()}: serial singularity of chain "
                 f"{i + 1} (arm and forearm aligned, b={b[i]:.3g})"

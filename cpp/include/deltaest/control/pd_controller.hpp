@@ -43,15 +43,20 @@ class PdController {
     if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
   }
 
-  /// One sample: tracking error e = θ_d − θ [rad] → torque [N·m].
+  /// One sample: tracking error e = θ_d − θ [rad] → torque [N·m]. Returns kNonFiniteInput for
+  /// a NaN/inf error and kNumericalFailure when the torque overflows (a finite but huge e); τ
+  /// and the state are then unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const V3& e, V3& tau) noexcept {
     if (!e.allFinite()) return Status::kNonFiniteInput;
     const V3 e_prev = started_ ? e_prev_ : e;
-    d_ = pole_ * d_ + config_.n * config_.kd.cwiseProduct(e - e_prev);
+    const V3 d = pole_ * d_ + config_.n * config_.kd.cwiseProduct(e - e_prev);
+    const V3 out = config_.kp.cwiseProduct(e) + d;
+    if (!out.allFinite()) return Status::kNumericalFailure;  // then d is not finite either
+    d_ = d;
     e_prev_ = e;
     started_ = true;
-    tau = config_.kp.cwiseProduct(e) + d_;
+    tau = out;
     return Status::kOk;
   }
 

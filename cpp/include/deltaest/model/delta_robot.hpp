@@ -190,7 +190,9 @@ Status DeltaRobot<Scalar>::constraint_jacobians(const Centres& k, const V3& p, M
     A.row(i) = a.transpose();
     b(i) = a.dot(k.d1[i]);
     const Scalar an = a.norm();
-    if (!(std::abs(b(i)) > eps * an * params_.la)) return Status::kSingular;  // serial
+    if (!(std::abs(b(i)) > Tolerance<Scalar>::kSerialSingular * an * params_.la)) {
+      return Status::kSingular;  // serial: arm and forearm aligned
+    }
     row_norms *= an;
   }
   // A⁻¹ = [a₂×a₃, a₃×a₁, a₁×a₂]/det A (columns). Every row has length Lb, so once the parallel
