@@ -14,7 +14,7 @@ import time
 
 from dask.distributed import Client, LocalCluster
 
-from deltaest import sweep as sw
+from deltaest import sweeps as sw
 
 
 def _warm() -> bool:

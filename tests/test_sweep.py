@@ -1,4 +1,4 @@
-"""Sweeps on Dask (deltaest.sweep): the specification, derived seeds, a 2-worker LocalCluster
+"""Sweeps on Dask (deltaest.sweeps, de.sweep): the specification, derived seeds, a 2-worker LocalCluster
 against the serial run, resuming, failures recorded, and a real `dask scheduler` + `dask worker`
 pair of processes on 127.0.0.1."""
 
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import deltaest as de
-from deltaest import sweep as sw
+from deltaest import sweeps as sw
 from deltaest.cli import main
 
 pytest.importorskip("dask.distributed")

@@ -24,6 +24,7 @@ from ._core import (
 )
 from .scenario import Scenario
 from .simulation import SimulationResult, simulate
+from .sweeps import sweep
 
 __all__ = [
     "Akf",
@@ -41,4 +42,5 @@ __all__ = [
     "__version__",
     "adaptive_gain",
     "simulate",
+    "sweep",
 ]

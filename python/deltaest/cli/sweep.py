@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .. import sweep as sweeps
+from .. import sweeps
 from . import utils
 
 HELP = "run a parameter sweep on Dask"
