@@ -28,6 +28,11 @@ set(DELTAEST_ARCH_FLAGS "" CACHE STRING
   "Instruction-set flags for the controller the library is built for, e.g. -march=x86-64-v3 or \
 -mcpu=cortex-a53; empty (the default) keeps the compiler's portable baseline")
 
+option(DELTAEST_SANITIZE
+  "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer (GCC or Clang); the \
+first report aborts the program" OFF)
+option(DELTAEST_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (Clang only)" OFF)
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -41,6 +46,28 @@ if(NOT Eigen3_FOUND)
 endif()
 
 include(GNUInstallDirs)
+
+# ---- sanitizer and fuzzing builds (docs/realtime.md, "Sanitizers and fuzzing") -------------
+# Directory-wide, so the library, the tests and the harnesses are all instrumented alike.
+if(DELTAEST_SANITIZE OR DELTAEST_BUILD_FUZZERS)
+  if(DELTAEST_BUILD_PYTHON)
+    message(FATAL_ERROR "DELTAEST_SANITIZE and DELTAEST_BUILD_FUZZERS need DELTAEST_BUILD_PYTHON=OFF")
+  endif()
+  set(_deltaest_sanitizers address,undefined)
+  add_compile_options(-fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fno-sanitize-recover=all)
+endif()
+if(DELTAEST_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DELTAEST_BUILD_FUZZERS needs Clang (libFuzzer), e.g. CXX=clang++-14")
+  endif()
+  # Coverage instrumentation everywhere; only the harnesses link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,${_deltaest_sanitizers})
+  add_link_options(-fsanitize=${_deltaest_sanitizers})
+elseif(DELTAEST_SANITIZE)
+  add_compile_options(-fsanitize=${_deltaest_sanitizers})
+  add_link_options(-fsanitize=${_deltaest_sanitizers})
+endif()
 
 configure_file(cpp/include/deltaest/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/deltaest/version.hpp @ONLY)
@@ -88,6 +115,9 @@ endif()
 if(DELTAEST_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
+endif()
+if(DELTAEST_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 if(DELTAEST_BUILD_BENCH)
   add_subdirectory(bench)

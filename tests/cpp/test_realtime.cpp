@@ -7,9 +7,9 @@
 //  1. counting replacements of the global operator new / new[] / delete / delete[] (plain,
 //     sized, aligned and nothrow forms) in this test binary;
 //  2. on glibc (without AddressSanitizer), counting replacements of malloc / calloc / realloc /
-//     free / aligned_alloc / posix_memalign / memalign that forward to glibc's __libc_* entry points. Eigen's heap path
-//     (internal::aligned_malloc) calls std::malloc, not operator new, so (1) alone would miss a
-//     dynamic-size Eigen temporary;
+//     free / aligned_alloc / posix_memalign / memalign that forward to glibc's __libc_* entry
+//     points. Eigen's heap path (internal::aligned_malloc) calls std::malloc, not operator new,
+//     so (1) alone would miss a dynamic-size Eigen temporary;
 //  3. Eigen's own runtime check: EIGEN_RUNTIME_NO_MALLOC, defined before any Eigen include, and
 //     Eigen::internal::set_is_malloc_allowed(false) while armed. That check is an eigen_assert,
 //     which NDEBUG (the Release build) compiles out, so this TU defines eigen_assert to record

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses of tests/fuzz (clang++-14, AddressSanitizer,
+# UndefinedBehaviorSanitizer) and runs each for a while (docs/realtime.md, "Sanitizers and
+# fuzzing").
+#
+#   scripts/fuzz.sh [--seconds N] [--smoke] [--no-build] [HARNESS...]
+#
+# Default: every harness for 300 s, on a corpus kept in fuzz-corpus/<harness>/ (git-ignored,
+# seeded on first use) that grows from run to run; inputs that fail are written to
+# fuzz-corpus/crashes/. Rerun one with  build/fuzz/tests/fuzz/<harness> <file>.
+# --smoke: a short run of each (default 5 s) on a fresh copy of the seeds, for the test command.
+# --no-build: run the harnesses already in $FUZZ_BUILD_DIR (default build/fuzz).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+seconds=300
+smoke=no
+build_first=yes
+harnesses=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seconds) seconds=$2; shift 2 ;;
+    --smoke) smoke=yes; seconds=5; shift ;;
+    --no-build) build_first=no; shift ;;
+    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
+    *) harnesses+=("$1"); shift ;;
+  esac
+done
+
+build=${FUZZ_BUILD_DIR:-build/fuzz}
+if [ "$build_first" = yes ]; then
+  CXX=${FUZZ_CXX:-clang++-14} cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+    -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DDELTAEST_BUILD_FUZZERS=ON -DDELTAEST_BUILD_PYTHON=OFF \
+    > "$build.log" 2>&1 || { cat "$build.log"; exit 1; }
+  rm -f "$build.log"
+  cmake --build "$build" -j 2 --target deltaest_fuzzers
+fi
+if [ ${#harnesses[@]} -eq 0 ]; then
+  read -r -a harnesses < "$build/tests/fuzz/harnesses.txt"
+fi
+
+# Seed inputs, the same for every harness (each reads the bytes its own way, fuzz_input.hpp):
+# the first byte picks double (odd) or float (even), the second the model or tuning (even: the
+# paper's); then numbers, each a selector byte ≥ 48 and two bytes: 0x7fff is the centre of
+# the argument's typical range, 0xffff its upper end; selector bytes 0–31 are special values.
+write_seeds() {
+  local dir=$1 i
+  mkdir -p "$dir"
+  local centre='' edge='' specials=''
+  for i in $(seq 1 120); do centre+='\xff\x7f\xff'; edge+='\xff\xff\xff'; done
+  for i in $(seq 0 31); do specials+="$(printf '\\x%02x' "$i")"'\xff\x7f\xff'; done
+  printf '\x01\x00'"$centre" > "$dir/double_centre"
+  printf '\x00\x00'"$centre" > "$dir/float_centre"
+  printf '\x01\x01'"$centre" > "$dir/double_tuned"
+  printf '\x01\x00'"$edge" > "$dir/double_edge"
+  printf '\x01\x00'"$specials$centre" > "$dir/double_specials"
+  printf '\x00\x00'"$specials$centre" > "$dir/float_specials"
+}
+
+if [ "$smoke" = yes ]; then
+  corpus_root=$build/smoke-corpus
+  crashes=$build/crashes
+  rm -rf "$corpus_root"
+else
+  corpus_root=fuzz-corpus
+  crashes=fuzz-corpus/crashes
+fi
+mkdir -p "$crashes"
+
+export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+printf '%-24s %12s %10s %8s\n' harness executions 'exec/s' corpus
+failed=()
+for h in "${harnesses[@]}"; do
+  corpus=$corpus_root/$h
+  [ -d "$corpus" ] || write_seeds "$corpus"
+  log=$build/$h.log
+  if "$build/tests/fuzz/$h" "$corpus" -max_total_time="$seconds" -max_len=4096 -timeout=10 \
+      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$crashes/$h-" > "$log" 2>&1; then
+    execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
+    printf '%-24s %12s %10s %8s\n' "$h" "$execs" "$rate" "$(ls "$corpus" | wc -l)"
+  else
+    printf '%-24s FAILED, log: %s\n' "$h" "$log"
+    tail -n 40 "$log"
+    failed+=("$h")
+  fi
+done
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "fuzzing found failures in: ${failed[*]} (inputs in $crashes/)"
+  exit 1
+fi
