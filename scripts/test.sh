@@ -33,5 +33,27 @@ else
   echo "== C++ tests, -march=x86-64-v3: skipped, this CPU lacks part of x86-64-v3"
 fi
 
+# ---- embedded targets (docs/embedded.md) ----------------------------------------------------
+# firmware_tests: the core built for a Cortex-M7 (float, -fno-exceptions -fno-rtti), the replay
+# of a recorded closed-loop run and the 1 kHz interrupt example under qemu-system-arm -M
+# mps2-an500, compared with the host float build; the images' symbols (no heap, no exceptions).
+firmware_tests() {
+  echo "== Firmware tests: Cortex-M7 under QEMU (mps2-an500)"
+  cmake -S tests/firmware -B build/firmware -G Ninja > build-firmware.log \
+    || { cat build-firmware.log; exit 1; }
+  rm -f build-firmware.log
+  cmake --build build/firmware -j 2
+  ctest --test-dir build/firmware --output-on-failure
+}
+# aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64.
+aarch64_tests() {
+  echo "== C++ tests, aarch64 Linux under qemu-aarch64"
+  cpp_tests build/cpp-tests-aarch64 --toolchain cmake/toolchains/aarch64-linux-gnu.cmake \
+    -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest
+}
+firmware_tests
+aarch64_tests
+# ---- end of embedded targets ----------------------------------------------------------------
+
 echo "== Python tests"
 "$DELTAEST_PYTHON" -m pytest tests -q

@@ -16,6 +16,10 @@ set(CMAKE_C_COMPILER aarch64-linux-gnu-gcc)
 set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
 
 set(DELTAEST_AARCH64_SYSROOT /usr/aarch64-linux-gnu CACHE PATH "Target libraries for qemu-aarch64")
+# GCC's notes that the AAPCS64 passing of some aggregates changed in GCC 10 concern mixing objects
+# compiled by older compilers, not this build.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
+
 set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64 -L ${DELTAEST_AARCH64_SYSROOT})
 
 # Libraries and headers from the target's prefix only, so that no x86-64 library is picked up;
