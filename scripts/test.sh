@@ -45,11 +45,20 @@ firmware_tests() {
   cmake --build build/firmware -j 2
   ctest --test-dir build/firmware --output-on-failure
 }
-# aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64.
+# aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64:
+# deltaest_cpp_tests (model, estimators, double and float). deltaest_realtime_tests is left to the
+# x86-64 stages: each of its test processes first records a 2 s closed loop with 100 RK4
+# substeps per sample, minutes per test under emulation (docs/embedded.md).
 aarch64_tests() {
-  echo "== C++ tests, aarch64 Linux under qemu-aarch64"
-  cpp_tests build/cpp-tests-aarch64 --toolchain cmake/toolchains/aarch64-linux-gnu.cmake \
-    -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest
+  local dir=build/cpp-tests-aarch64
+  echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests)"
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    --toolchain cmake/toolchains/aarch64-linux-gnu.cmake -DDELTAEST_BUILD_TESTS=ON \
+    -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest > build-aarch64.log \
+    || { cat build-aarch64.log; exit 1; }
+  rm -f build-aarch64.log
+  cmake --build "$dir" -j 2 --target deltaest_cpp_tests
+  ctest --test-dir "$dir" --output-on-failure -j 2 -E '^(Realtime|AllocationProbe|deltaest_realtime_tests)'
 }
 firmware_tests
 aarch64_tests

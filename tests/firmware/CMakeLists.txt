@@ -9,7 +9,7 @@
 # outputs as constant data, and the test image that replays it. The toolchain defaults to
 # cmake/toolchains/arm-none-eabi-cortex-m7.cmake. Tests: the image under QEMU, and
 # its symbols (no heap, no exception runtime), and the same for the 1 kHz interrupt example of
-# examples/firmware. Target `footprint` prints the size table.
+# examples/firmware. Target `footprint` prints the flash table of docs/embedded.md.
 cmake_minimum_required(VERSION 3.18)
 if(NOT CMAKE_TOOLCHAIN_FILE)
   set(CMAKE_TOOLCHAIN_FILE
@@ -23,7 +23,6 @@ if(NOT CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR STREQUAL "arm")
 endif()
 set(DELTAEST_FIRMWARE_SAMPLES 2000 CACHE STRING "Samples (1 ms each) of the recorded run")
 find_program(DELTAEST_QEMU_SYSTEM_ARM qemu-system-arm REQUIRED)
-find_program(DELTAEST_ARM_SIZE arm-none-eabi-size REQUIRED)
 
 set(DELTAEST_CORE_ONLY ON)
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../.. deltaest EXCLUDE_FROM_ALL)
@@ -112,23 +111,9 @@ add_test(NAME firmware_no_heap_check_fires
                  -DIMAGE=$<TARGET_FILE:deltaest_firmware_heap_probe>
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 
-# ---- footprint: `cmake --build build/firmware --target footprint` prints the size table -------
-set(_footprint_parts baseline akf akf_decoupled lfdm amb pd control_step)
-set(_footprint_images "")
-list(LENGTH _footprint_parts _n)
-math(EXPR _last "${_n} - 1")
-foreach(i RANGE ${_last})
-  list(GET _footprint_parts ${i} part)
-  deltaest_firmware_image(deltaest_footprint_${part} footprint.cpp)
-  target_compile_definitions(deltaest_footprint_${part} PRIVATE DELTAEST_FOOTPRINT_PART=${i})
-  target_link_libraries(deltaest_footprint_${part} PRIVATE deltaest::deltaest)
-  set_target_properties(deltaest_footprint_${part} PROPERTIES EXCLUDE_FROM_ALL ON)
-  list(APPEND _footprint_images "${part}=$<TARGET_FILE:deltaest_footprint_${part}>")
-endforeach()
+# ---- footprint: `cmake --build build/firmware --target footprint` prints the flash table --------
 add_custom_target(footprint
-  COMMAND ${CMAKE_COMMAND} -DSIZE=${DELTAEST_ARM_SIZE} -DNM=${CMAKE_NM}
-          "-DIMAGES=${_footprint_images}" -P ${CMAKE_CURRENT_SOURCE_DIR}/footprint.cmake
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/footprint.py ${DELTAEST_ARM_OBJDUMP}
+          ${CMAKE_NM} $<TARGET_FILE:deltaest_firmware_test>
+  DEPENDS deltaest_firmware_test
   VERBATIM)
-foreach(part IN LISTS _footprint_parts)
-  add_dependencies(footprint deltaest_footprint_${part})
-endforeach()

@@ -19,10 +19,11 @@ import sys
 SOFT_DOUBLE = re.compile(r"^(__aeabi_(d\w+|[ilfu]\w*2d|l2d|ul2d)|__\w+df[23]|__extendsfdf2|__truncdfsf2"
                          r"|__float\w*df|__fix\w*df\w*)$")
 LIBM_DOUBLE = re.compile(r"^(sin|cos|tan|asin|acos|atan|atan2|exp|expm1|log|log1p|pow|sqrt|hypot|"
-                         r"sinh|cosh|tanh|fmod|cbrt|__ieee754_\w+|__kernel_\w+)$")
+                         r"sinh|cosh|tanh|fmod|cbrt|__(?:ieee754|kernel)_\w+(?<!f))$")  # ...f: the float ones
 FUNC = re.compile(r"^([0-9a-f]+) <(.+)>:$")
 CALL = re.compile(r"\s(bl|blx|b(?:eq|ne|cs|cc|hs|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)?(?:\.w|\.n)?)"
-                  r"\s+[0-9a-f]+ <([^>+]+)>")
+                  r"\s+[0-9a-f]+ <(.+)>$")
+LOCAL = re.compile(r"\+0x[0-9a-f]+$")  # a branch inside a function: <name+0x1a>
 INDIRECT = re.compile(r"\sblx\s+r\d+|\sbx\s+r(?!14|lr)\d+")
 
 
@@ -42,7 +43,7 @@ def main(objdump: str, image: str, roots: list[str], expect_double: bool = False
         if current is None:
             continue
         c = CALL.search(line)
-        if c and c.group(2) != current:
+        if c and c.group(2) != current and not LOCAL.search(c.group(2)):
             calls[current].add(c.group(2))
         if ".f64" in line:
             problems[current].append("double-precision instruction: " + line.strip())

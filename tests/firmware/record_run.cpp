@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   const deltaest::SimulationConfig<float> defaults;  // plant, friction, sensors, trajectory
   const float dt = firmware::Components::kDt;
   const deltaest::Friction<float> friction(defaults.friction);
-  deltaest::Plant<float> plant(c.robot, friction, dt, defaults.substeps);
+  deltaest::Plant<float> plant(c.robot, friction, dt, defaults.plant);
   const deltaest::Trajectory<float> trajectory(c.robot, defaults.trajectory);
   V3 theta0;
   check(trajectory.initial_theta(theta0), "initial pose");
