@@ -61,22 +61,27 @@ struct Components {
   }
 
   static V3 vec(const float (&v)[3]) noexcept { return V3(v[0], v[1], v[2]); }
+  /// z = [θ_m; θ̇_m], filled entry by entry.
+  static deltaest::MeasVec<float> measurement(const Inputs& in) noexcept {
+    deltaest::MeasVec<float> z;
+    for (int i = 0; i < 3; ++i) {
+      z(i) = in.theta[i];
+      z(3 + i) = in.dtheta[i];
+    }
+    return z;
+  }
   static void put(const V3& v, float (&out)[3]) noexcept {
     for (int i = 0; i < 3; ++i) out[i] = v(i);
   }
 
   // One component each, so that the target can measure their stacks apart.
   deltaest::Status step_akf(const Inputs& in, Outputs& out) noexcept {
-    deltaest::MeasVec<float> z;
-    z << vec(in.theta), vec(in.dtheta);
-    const deltaest::Status s = akf.step(z, vec(in.tau_prev));
+    const deltaest::Status s = akf.step(measurement(in), vec(in.tau_prev));
     put(akf.estimate(), out.value[kAkf]);
     return s;
   }
   deltaest::Status step_akf_decoupled(const Inputs& in, Outputs& out) noexcept {
-    deltaest::MeasVec<float> z;
-    z << vec(in.theta), vec(in.dtheta);
-    const deltaest::Status s = akf_decoupled.step(z, vec(in.tau_prev));
+    const deltaest::Status s = akf_decoupled.step(measurement(in), vec(in.tau_prev));
     put(akf_decoupled.estimate(), out.value[kAkfDecoupled]);
     return s;
   }
