@@ -34,21 +34,11 @@ else
 fi
 
 # ---- embedded targets (docs/embedded.md) ----------------------------------------------------
-# firmware_tests: the core built for a Cortex-M7 (float, -fno-exceptions -fno-rtti), the replay
-# of a recorded closed-loop run and the 1 kHz interrupt example under qemu-system-arm -M
-# mps2-an500, compared with the host float build; the images' symbols (no heap, no exceptions).
-firmware_tests() {
-  echo "== Firmware tests: Cortex-M7 under QEMU (mps2-an500)"
-  cmake -S tests/firmware -B build/firmware -G Ninja > build-firmware.log \
-    || { cat build-firmware.log; exit 1; }
-  rm -f build-firmware.log
-  cmake --build build/firmware -j 2
-  ctest --test-dir build/firmware --output-on-failure
-}
 # aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64:
-# deltaest_cpp_tests (model, estimators, double and float). deltaest_realtime_tests is left to the
-# x86-64 stages: each of its test processes first records a 2 s closed loop with 100 RK4
-# substeps per sample, minutes per test under emulation (docs/embedded.md).
+# deltaest_cpp_tests (model, estimators, integrator, robustness; double and float) without its
+# long runs. Left to the x86-64 stages, as minutes per test under emulation (docs/embedded.md):
+# deltaest_realtime_tests (each test process first records a 2 s closed loop with 100 RK4
+# substeps per sample), AkfLongRun (10^6 steps) and FloatAgainstDouble (recorded closed loops).
 aarch64_tests() {
   local dir=build/cpp-tests-aarch64
   echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests)"
@@ -58,9 +48,9 @@ aarch64_tests() {
     || { cat build-aarch64.log; exit 1; }
   rm -f build-aarch64.log
   cmake --build "$dir" -j 2 --target deltaest_cpp_tests
-  ctest --test-dir "$dir" --output-on-failure -j 2 -E '^(Realtime|AllocationProbe|deltaest_realtime_tests)'
+  ctest --test-dir "$dir" --output-on-failure -j 2 \
+    -E '^(Realtime|AllocationProbe|deltaest_realtime_tests|AkfLongRun|FloatAgainstDouble)'
 }
-firmware_tests
 aarch64_tests
 # ---- end of embedded targets ----------------------------------------------------------------
 

@@ -154,20 +154,18 @@ extern "C" int firmware_main() {
     firmware::write_int(static_cast<long long>(stack[j]));
   }
   firmware::write("\n");
-  firmware::write("state [bytes]: AKF ");
-  firmware::write_int(sizeof components.akf);
-  firmware::write(", AKF (decoupled) ");
-  firmware::write_int(sizeof components.akf_decoupled);
-  firmware::write(", LFDM ");
-  firmware::write_int(sizeof components.lfdm);
-  firmware::write(", AMB ");
-  firmware::write_int(sizeof components.amb);
-  firmware::write(", PD ");
-  firmware::write_int(sizeof components.pd);
-  firmware::write(", control loop ");
-  firmware::write_int(sizeof components.loop);
-  firmware::write(", robot model ");
-  firmware::write_int(sizeof components.robot);
+  const std::size_t state[] = {sizeof components.akf, sizeof components.akf_decoupled,
+                               sizeof components.lfdm,  sizeof components.amb,
+                               sizeof components.pd,    sizeof components.loop,
+                               sizeof components.robot};
+  const char* const state_names[] = {"AKF", "AKF (decoupled)", "LFDM", "AMB", "PD",
+                                     "control loop", "robot model"};
+  for (int j = 0; j < 7; ++j) {
+    firmware::write(j == 0 ? "state [bytes]: " : ", ");
+    firmware::write(state_names[j]);
+    firmware::write(" ");
+    firmware::write_int(static_cast<long long>(state[j]));
+  }
   firmware::write("\n");
   if (check.failures > 0) {
     firmware::write_int(check.failures);
