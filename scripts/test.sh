@@ -35,10 +35,10 @@ fi
 
 # ---- embedded targets (docs/embedded.md) ----------------------------------------------------
 # aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64:
-# deltaest_cpp_tests (model, estimators, integrator, robustness; double and float) without its
-# long runs. Left to the x86-64 stages, as minutes per test under emulation (docs/embedded.md):
-# deltaest_realtime_tests (each test process first records a 2 s closed loop with 100 RK4
-# substeps per sample), AkfLongRun (10^6 steps) and FloatAgainstDouble (recorded closed loops).
+# deltaest_cpp_tests (model, estimators, integrator, robustness; double and float) without
+# AkfLongRun (10^6 steps). Left to the x86-64 stages, as minutes per test under emulation
+# (docs/embedded.md): AkfLongRun and deltaest_realtime_tests (each of its test processes first
+# records a 2 s closed loop with 100 RK4 substeps per sample; FloatAgainstDouble is there too).
 aarch64_tests() {
   local dir=build/cpp-tests-aarch64
   echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests)"
