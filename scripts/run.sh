@@ -4,4 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/venv.sh
-"$DELTAEST_VENV/bin/deltaest" reproduce --out results "$@"
+# results/ is this script's own output: --force replaces an earlier run there.
+"$DELTAEST_VENV/bin/deltaest" reproduce --out results --force "$@"

@@ -118,11 +118,11 @@ def invalid_forms(values: np.ndarray) -> list[Callable[[], Any]]:
     return [
         lambda: v[:-1],
         lambda: np.append(v, 1.0),
-        lambda: [],
+        list,
         lambda: np.float64(v[0]),
         lambda: np.array(v[0]),
         lambda: float(v[0]),
-        lambda: int(1),
+        lambda: 1,
         lambda: v.reshape(-1, 1),
         lambda: v.reshape(1, -1),
         lambda: np.stack([v, v]),
