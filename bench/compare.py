@@ -4,6 +4,8 @@
 Measured in one process, on the same 9-state model and the same recorded measurements:
 
 * the C++ AKF step through the binding (``de.Akf(de.AkfConfig()).step(z, u)``, from Python),
+* the batch ``de.Akf(...).run(z, u)``, all samples in one call (per sample; target: within 1.2×
+  of BM_AkfStep),
 * the NumPy reference step (``deltaest.reference.Akf(...).step(z, u)``),
 * filterpy's ``KalmanFilter`` predict + update with F = A_d, B = B_d, H = [I6 0] and the AKF's
   initial Q, R, P held fixed (the filter most Python users would reach for),
@@ -177,6 +179,17 @@ def time_binding(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.
     import deltaest as de
 
     return _time_step_filter(lambda: de.Akf(de.AkfConfig()), z, u, repeats)
+
+
+def time_batch(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
+    """Median per-sample time of ``de.Akf(...).run(z, u)``: all samples in one call, the loop in
+    C++ (the batch estimation of docs/logs.md)."""
+    import deltaest as de
+
+    def run_once() -> np.ndarray:
+        return de.Akf(de.AkfConfig()).run(z, u)[-1]
+
+    return _median_per_step(run_once, len(z), repeats)
 
 
 def time_reference(z: np.ndarray, u: np.ndarray, repeats: int) -> tuple[float, np.ndarray]:
@@ -438,12 +451,15 @@ def main(argv: list[str] | None = None) -> int:
     say("measuring Python-level filter steps …")
     z, u = recorded_measurements(args.samples)
     t_bind, est_bind = time_binding(z, u, args.repeats)
+    t_run, est_run = time_batch(z, u, args.repeats)
     t_ref, est_ref = time_reference(z, u, args.repeats)
     t_fp, est_fp = time_filterpy(z, u, args.repeats)
     result["python"] = {
         "samples": len(z),
         "repeats": args.repeats,
         "binding_akf_step_ns": t_bind * 1e9,
+        "binding_akf_run_per_sample_ns": t_run * 1e9,
+        "final_estimate_run_equals_step": bool(np.array_equal(est_run, est_bind)),
         "reference_akf_step_ns": t_ref * 1e9,
         "filterpy_predict_update_ns": t_fp * 1e9,
         "final_estimate_binding_minus_reference": float(np.max(np.abs(est_bind - est_ref))),
@@ -522,6 +538,13 @@ def main(argv: list[str] | None = None) -> int:
             "×",
         ),
         target(
+            "Akf.run from Python, per sample, within 1.2× of BM_AkfStep",
+            ratio(t_run * 1e9, akf),
+            1.2,
+            "<",
+            "×",
+        ),
+        target(
             "one full control step, code path with warm caches (BM_ControlStepPath max) < 5 us",
             control_path.get("max_ns"),
             CONTROL_BUDGET_NS,
@@ -582,6 +605,10 @@ def main(argv: list[str] | None = None) -> int:
         )
     py = result["python"]
     say(f"  {'Python → C++ binding de.Akf.step':<52} {fmt_ns(py['binding_akf_step_ns']):>12}")
+    say(
+        f"  {'Python → C++ batch de.Akf.run, per sample':<52} "
+        f"{fmt_ns(py['binding_akf_run_per_sample_ns']):>12}"
+    )
     say(f"  {'NumPy reference ref.Akf.step':<52} {fmt_ns(py['reference_akf_step_ns']):>12}")
     say(
         f"  {'filterpy KalmanFilter predict+update':<52} "

@@ -301,6 +301,9 @@ void bind_simulation(py::module_& m) {
         out["plant_evaluations"] = r.plant_stats.evaluations;
         out["plant_steps"] = r.plant_stats.accepted;
         out["plant_rejected"] = r.plant_stats.rejected;
+        out["theta_m"] = channel(r.theta_m);
+        out["dtheta_m"] = channel(r.dtheta_m);
+        out["accel_m"] = channel(r.accel_m);
         return out;
       },
       py::arg("config"),

@@ -8,6 +8,7 @@ namespace py = pybind11;
 namespace deltaest::python {
 void bind_model(py::module_& m);
 void bind_estimation(py::module_& m);
+void bind_batch(py::module_& m);  // after bind_estimation: adds run() to its classes
 void bind_simulation(py::module_& m);
 }  // namespace deltaest::python
 
@@ -16,5 +17,6 @@ PYBIND11_MODULE(_core, m) {
   m.attr("__version__") = DELTAEST_VERSION;
   deltaest::python::bind_model(m);
   deltaest::python::bind_estimation(m);
+  deltaest::python::bind_batch(m);
   deltaest::python::bind_simulation(m);
 }

@@ -87,7 +87,8 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   SimulationResult r;
   r.t = Eigen::VectorXd::LinSpaced(n, 0.0, double(n - 1)) * double(cfg.dt);
   for (auto* c : {&r.theta, &r.theta_d, &r.dtheta, &r.tau, &r.zeta, &r.zeta_hat_akf,
-                  &r.zeta_hat_lfdm, &r.zeta_hat_amb, &r.lam, &r.p, &r.p_d}) {
+                  &r.zeta_hat_lfdm, &r.zeta_hat_amb, &r.lam, &r.p, &r.p_d, &r.theta_m,
+                  &r.dtheta_m, &r.accel_m}) {
     c->setZero(n, 3);
   }
 
@@ -146,6 +147,9 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     r.lam.row(k) = loop.lambda().template cast<double>().transpose();
     r.p.row(k) = kin.p.template cast<double>().transpose();
     r.p_d.row(k) = ref.p.template cast<double>().transpose();
+    r.theta_m.row(k) = in.theta.template cast<double>().transpose();
+    r.dtheta_m.row(k) = in.dtheta.template cast<double>().transpose();
+    r.accel_m.row(k) = in.accel.template cast<double>().transpose();
     theta_m_prev = in.theta;
   }
   r.plant_stats = plant.stats();

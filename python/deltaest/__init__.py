@@ -22,6 +22,9 @@ from ._core import (
     __version__,
     adaptive_gain,
 )
+from .estimation import EstimationResult, estimate
+from .identify import FrictionFit, identify_friction
+from .logs import Log, LogError, load_log, save_log
 from .scenario import Scenario
 from .simulation import SimulationResult, simulate
 from .sweeps import sweep
@@ -33,14 +36,22 @@ __all__ = [
     "Amb",
     "DeltaParams",
     "DeltaRobot",
+    "EstimationResult",
     "Friction",
+    "FrictionFit",
     "FrictionParams",
     "Lfdm",
+    "Log",
+    "LogError",
     "PdController",
     "Scenario",
     "SimulationResult",
     "__version__",
     "adaptive_gain",
+    "estimate",
+    "identify_friction",
+    "load_log",
+    "save_log",
     "simulate",
     "sweep",
 ]

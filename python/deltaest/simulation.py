@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .logs import Log, make_log, save_log
 from .scenario import Scenario
 
 ESTIMATORS = ("akf", "lfdm", "amb")
@@ -25,6 +26,9 @@ CHANNELS = (
     "lam",
     "p",
     "p_d",
+    "theta_m",
+    "dtheta_m",
+    "accel_m",
 )
 
 
@@ -34,8 +38,10 @@ class SimulationResult:
     theta, dtheta: true joint state; theta_d: desired angles; tau: torque applied from t_k;
     zeta: true disturbance τ − Īθ̈ (eq. 2); zeta_hat_akf / _lfdm / _amb: the three estimates,
     which all observe the same run; lam: λ of eq. (35); p, p_d: actual and desired platform
-    position. plant_evaluations, plant_steps, plant_rejected: the plant integrator's model
-    evaluations, accepted and rejected steps over the run (docs/simulation.md).
+    position; theta_m, dtheta_m, accel_m: the measured signals the estimators see (encoder
+    angles, the velocity pseudo-measurement, the accelerometer reading). plant_evaluations,
+    plant_steps, plant_rejected: the plant integrator's model evaluations, accepted and
+    rejected steps over the run (docs/simulation.md).
     """
 
     t: np.ndarray
@@ -50,6 +56,9 @@ class SimulationResult:
     lam: np.ndarray
     p: np.ndarray
     p_d: np.ndarray
+    theta_m: np.ndarray
+    dtheta_m: np.ndarray
+    accel_m: np.ndarray
     plant_evaluations: int
     plant_steps: int
     plant_rejected: int
@@ -83,6 +92,21 @@ class SimulationResult:
 
     def save_npz(self, path: str | Path) -> None:
         np.savez_compressed(path, **self.arrays())
+
+    def to_log(self) -> Log:
+        """The run as a log of docs/logs.md: θ_m, θ̇_m, a_m, the torque held over the interval
+        before each sample (zero before the first) and the true ζ as ground truth."""
+        tau_held = np.vstack([np.zeros((1, 3)), self.tau[:-1]])
+        dt = float(self.scenario.get("dt", 1e-3))
+        return make_log(
+            self.t, self.theta_m, tau_held, self.dtheta_m, self.accel_m, self.zeta, dt=dt,
+            source="<simulation>",
+        )
+
+    def save_log(self, path: str | Path) -> Path:
+        """Write :meth:`to_log` as CSV, NPZ or Parquet (by the suffix); ``de.estimate`` of the
+        file reproduces this run's estimates bit for bit (with its robot model and tuning)."""
+        return save_log(self.to_log(), path)
 
     def __repr__(self) -> str:
         return (

@@ -228,6 +228,9 @@ RESULT_KEYS = (
     "lam",
     "p",
     "p_d",
+    "theta_m",
+    "dtheta_m",
+    "accel_m",
 )
 
 
@@ -370,6 +373,9 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         rec["lam"][k] = lam
         rec["p"][k] = kin.p
         rec["p_d"][k] = traj.task(t_k)[0]
+        rec["theta_m"][k] = theta_m
+        rec["dtheta_m"][k] = dtheta_m
+        rec["accel_m"][k] = accel_m
         tau_prev = tau
         theta_m_prev = theta_m
     return rec

@@ -62,6 +62,8 @@ struct SimulationResult {
   Eigen::VectorXd t;
   Channel theta, theta_d, dtheta, tau, zeta, zeta_hat_akf, zeta_hat_lfdm, zeta_hat_amb, lam, p, p_d;
   IntegratorStats plant_stats;  ///< the plant's model evaluations and steps over the run
+  /// The measured signals the estimators see: θ_m, θ̇_m and the accelerometer reading a_m.
+  Channel theta_m, dtheta_m, accel_m;
 };
 
 /// Runs the experiment. Throws std::invalid_argument for an invalid configuration or a

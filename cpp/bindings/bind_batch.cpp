@@ -1,0 +1,283 @@
+// bind_batch.cpp — `run(...)` for every estimator: the arguments of `step` with a leading axis of
+// N samples, the loop in C++ with the GIL released. Each sample calls the same `step` as the
+// per-sample binding, so the results are bit-identical to N calls of `step`. A sample whose step
+// fails stops the run with ValueError naming its index; the estimator is then left as it was
+// after the last good sample (a failed step changes nothing). Attached to the classes that
+// bind_estimation.cpp registers, so it must run after it.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+#include "convert.hpp"
+#include "deltaest/estimation/akf.hpp"
+#include "deltaest/estimation/akf_decoupled.hpp"
+#include "deltaest/estimation/amb.hpp"
+#include "deltaest/estimation/lfdm.hpp"
+
+namespace deltaest::python {
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
+
+/// `obj` as a C-contiguous float64 array of shape (n, cols), n taken from the first one (n < 0).
+Array batch(const py::handle& obj, const char* name, py::ssize_t cols, py::ssize_t& n) {
+  Array arr;
+  try {
+    arr = Array::ensure(obj);
+  } catch (const py::error_already_set&) {
+    arr = Array();
+  }
+  if (!arr) {
+    throw py::value_error(std::string(name) + " must be an array of numbers, got " +
+                          std::string(py::repr(obj)));
+  }
+  if (arr.ndim() != 2 || arr.shape(1) != cols || (n >= 0 && arr.shape(0) != n)) {
+    std::string shape = "(";
+    for (py::ssize_t d = 0; d < arr.ndim(); ++d) {
+      shape += std::to_string(arr.shape(d)) + (d + 1 < arr.ndim() ? ", " : "");
+    }
+    shape += arr.ndim() == 1 ? ",)" : ")";
+    throw py::value_error(std::string(name) + " must have shape (" +
+                          (n >= 0 ? std::to_string(n) : std::string("N")) + ", " +
+                          std::to_string(cols) + "), got " + shape);
+  }
+  n = arr.shape(0);
+  return arr;
+}
+
+Array empty(py::ssize_t n, py::ssize_t cols) {
+  return cols == 0 ? Array(n) : Array({n, cols});
+}
+
+/// Raises ValueError for the sample that failed, after the GIL is back.
+void check_sample(const std::string& what, py::ssize_t failed, Status status,
+                  const std::string& hint = {}) {
+  if (failed < 0) return;
+  throw py::value_error(what + ": sample " + std::to_string(failed) + ": " +
+                        to_string(status) + (hint.empty() ? "" : " (" + hint + ")") +
+                        (failed == 0 ? std::string("; the estimator is left as before the run")
+                                     : "; the estimator is left as after sample " +
+                                           std::to_string(failed - 1)));
+}
+
+template <int N>
+Eigen::Map<const Eigen::Matrix<double, N, 1>> row(const double* base, py::ssize_t k) {
+  return Eigen::Map<const Eigen::Matrix<double, N, 1>>(base + k * N);
+}
+
+template <typename Filter>
+void def_akf_run(py::handle cls_handle, const char* name) {
+  auto cls = py::reinterpret_borrow<py::class_<Filter>>(cls_handle);
+  const std::string what = std::string(name) + ".run";
+  cls.def(
+      "run",
+      [what](Filter& f, const py::object& z, const py::object& u, const py::object& dropped,
+             bool state, bool innovations, const py::object& truth) -> py::object {
+        py::ssize_t n = -1;
+        const Array za = batch(z, "z", kMeasurements, n);
+        const Array ua = batch(u, "u", kJoints, n);
+        const bool has_dropped = !dropped.is_none(), has_truth = !truth.is_none();
+        BoolArray da;  // (a default-constructed array is an empty one, not a null handle)
+        if (has_dropped) {
+          da = BoolArray::ensure(dropped);
+          if (!da || da.ndim() != 1 || da.shape(0) != n) {
+            throw py::value_error("dropped must be a boolean array of shape (" +
+                                  std::to_string(n) + ",)");
+          }
+        }
+        Array ta;
+        if (has_truth) ta = batch(truth, "truth", kStates, n);
+        Array zeta = empty(n, kJoints), x, p_diag, innov, nis, nees;
+        if (state) {
+          x = empty(n, kStates);
+          p_diag = empty(n, kStates);
+        }
+        if (innovations) {
+          innov = empty(n, kMeasurements);
+          nis = empty(n, 0);
+        }
+        if (has_truth) nees = empty(n, 0);
+
+        const double* zp = za.data();
+        const double* up = ua.data();
+        const bool* dp = has_dropped ? da.data() : nullptr;
+        const double* tp = has_truth ? ta.data() : nullptr;
+        double* out = zeta.mutable_data();
+        double* xp = state ? x.mutable_data() : nullptr;
+        double* pp = state ? p_diag.mutable_data() : nullptr;
+        double* ip = innovations ? innov.mutable_data() : nullptr;
+        double* sp = innovations ? nis.mutable_data() : nullptr;
+        double* ep = has_truth ? nees.mutable_data() : nullptr;
+        constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+        py::ssize_t failed = -1;
+        Status status = Status::kOk;
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            const Vec3<double> uk = row<kJoints>(up, k);
+            const bool drop = dp != nullptr && dp[k];
+            if (innovations) {
+              // The innovation and its predicted covariance S = H P⁻ Hᵀ + R(k−1) from the
+              // filter's own prediction, on a copy (R(k−1): the R carried into the step).
+              Filter pred = f;
+              double* ik = ip + k * kMeasurements;
+              if (drop || pred.predict(uk) != Status::kOk) {
+                for (int i = 0; i < kMeasurements; ++i) ik[i] = kNaN;
+                sp[k] = kNaN;
+              } else {
+                const MeasVec<double> e = row<kMeasurements>(zp, k) - pred.x().template head<kMeasurements>();
+                MeasMat<double> S = pred.P().template topLeftCorner<kMeasurements, kMeasurements>();
+                S.diagonal() += f.r_diag();
+                const Eigen::LDLT<MeasMat<double>> ldlt(S);
+                for (int i = 0; i < kMeasurements; ++i) ik[i] = e(i);
+                sp[k] = ldlt.info() == Eigen::Success ? e.dot(ldlt.solve(e)) : kNaN;
+              }
+            }
+            status = drop ? f.predict(uk) : f.step(row<kMeasurements>(zp, k), uk);
+            if (status != Status::kOk) {
+              failed = k;
+              break;
+            }
+            Eigen::Map<Vec3<double>>(out + k * kJoints) = f.estimate();
+            if (state) {
+              Eigen::Map<StateVec<double>>(xp + k * kStates) = f.x();
+              Eigen::Map<StateVec<double>>(pp + k * kStates) = f.P().diagonal();
+            }
+            if (tp != nullptr) {
+              // NEES over the entries of the truth that are known (NaN = unknown): the other
+              // rows and columns of P become the identity and their error 0.
+              StateVec<double> dx = StateVec<double>::Zero();
+              StateMat<double> P = f.P();
+              int dof = 0;
+              for (int i = 0; i < kStates; ++i) {
+                const double truth_i = tp[k * kStates + i];
+                if (truth_i == truth_i) {
+                  dx(i) = truth_i - f.x()(i);
+                  ++dof;
+                } else {
+                  P.row(i).setZero();
+                  P.col(i).setZero();
+                  P(i, i) = 1.0;
+                }
+              }
+              const Eigen::LDLT<StateMat<double>> ldlt(P);
+              ep[k] = dof > 0 && ldlt.info() == Eigen::Success ? dx.dot(ldlt.solve(dx)) : kNaN;
+            }
+          }
+        }
+        const std::string hint = status == Status::kNumericalFailure
+                                     ? f.config().short_window_warning()
+                                     : std::string();
+        check_sample(what, failed, status, hint);
+        if (!state && !innovations && !has_truth) return std::move(zeta);
+        py::dict result;
+        result["zeta_hat"] = zeta;
+        if (state) {
+          result["x"] = x;
+          result["p_diag"] = p_diag;
+        }
+        if (innovations) {
+          result["innovation"] = innov;
+          result["nis"] = nis;
+        }
+        if (has_truth) result["nees"] = nees;
+        return std::move(result);
+      },
+      py::arg("z"), py::arg("u"), py::arg("dropped") = py::none(), py::kw_only(),
+      py::arg("state") = false, py::arg("innovations") = false, py::arg("truth") = py::none(),
+      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
+      "of step (or of predict where dropped[k] is True). z: (N, 6) [rad, rad/s]; u: (N, 3) "
+      "[N m], the torque held over the interval before each sample. Returns zeta_hat (N, 3), "
+      "or, when any of the options is set, a dict with 'zeta_hat' and: state=True 'x' (N, 9) "
+      "and 'p_diag' (N, 9), the posterior after each sample; innovations=True 'innovation' "
+      "(N, 6), e = z - H x_prior, and 'nis' (N,), e^T S^-1 e with S = H P_prior H^T + R(k-1), "
+      "NaN at dropped samples; truth (N, 9) the true state (NaN where unknown) gives 'nees' "
+      "(N,), the NEES over the known entries. A sample that fails raises ValueError naming its "
+      "index; the filter is then left as after the sample before it.");
+}
+
+}  // namespace
+
+void bind_batch(py::module_& m) {
+  def_akf_run<Akf<double>>(m.attr("Akf"), "Akf");
+  def_akf_run<AkfDecoupled<double>>(m.attr("AkfDecoupled"), "AkfDecoupled");
+
+  auto lfdm = py::reinterpret_borrow<py::class_<Lfdm<double>>>(m.attr("Lfdm"));
+  lfdm.def(
+      "run",
+      [](Lfdm<double>& f, const py::object& dtheta, const py::object& tau) {
+        py::ssize_t n = -1;
+        const Array va = batch(dtheta, "dtheta", kJoints, n);
+        const Array ta = batch(tau, "tau", kJoints, n);
+        Array zeta = empty(n, kJoints);
+        const double* vp = va.data();
+        const double* tp = ta.data();
+        double* out = zeta.mutable_data();
+        py::ssize_t failed = -1;
+        Status status = Status::kOk;
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            status = f.step(row<kJoints>(vp, k), row<kJoints>(tp, k));
+            if (status != Status::kOk) {
+              failed = k;
+              break;
+            }
+            Eigen::Map<Vec3<double>>(out + k * kJoints) = f.estimate();
+          }
+        }
+        check_sample("Lfdm.run", failed, status);
+        return zeta;
+      },
+      py::arg("dtheta"), py::arg("tau"),
+      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
+      "of step. dtheta, tau: (N, 3). Returns zeta_f (N, 3) [N m]. A sample that fails raises "
+      "ValueError naming its index; the filter is then left as after the sample before it.");
+
+  auto amb = py::reinterpret_borrow<py::class_<Amb<double>>>(m.attr("Amb"));
+  amb.def(
+      "run",
+      [](Amb<double>& f, const py::object& theta, const py::object& dtheta,
+         const py::object& accel, const py::object& tau) {
+        py::ssize_t n = -1;
+        const Array tha = batch(theta, "theta", kJoints, n);
+        const Array va = batch(dtheta, "dtheta", kJoints, n);
+        const Array aa = batch(accel, "accel", kJoints, n);
+        const Array ta = batch(tau, "tau", kJoints, n);
+        Array zeta = empty(n, kJoints);
+        const double *thp = tha.data(), *vp = va.data(), *ap = aa.data(), *tp = ta.data();
+        double* out = zeta.mutable_data();
+        py::ssize_t failed = -1;
+        Status status = Status::kOk;
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t k = 0; k < n; ++k) {
+            status = f.step(row<kJoints>(thp, k), row<kJoints>(vp, k), row<kJoints>(ap, k),
+                            row<kJoints>(tp, k));
+            if (status != Status::kOk) {
+              failed = k;
+              break;
+            }
+            Eigen::Map<Vec3<double>>(out + k * kJoints) = f.estimate();
+          }
+        }
+        check_sample("Amb.run", failed, status);
+        return zeta;
+      },
+      py::arg("theta"), py::arg("dtheta"), py::arg("accel"), py::arg("tau"),
+      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
+      "of step. theta, dtheta, accel, tau: (N, 3). Returns zeta_hat (N, 3) [N m]. A sample "
+      "that fails raises ValueError naming its index; the estimate is then that of the sample "
+      "before it.");
+}
+
+}  // namespace deltaest::python

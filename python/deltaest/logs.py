@@ -1,0 +1,699 @@
+"""Recorded logs: the one schema of docs/logs.md, its readers and writers, and the timing checks.
+
+A log holds, per sample k, the time t_k [s], the measured joint angles θ_k [rad] and the torque
+τ_k [N·m] held over the interval [t_(k−1), t_k] before the sample; optionally the measured joint
+velocities θ̇_k [rad/s] (absent: the backward difference of θ, the paper's pseudo-measurement),
+the platform acceleration a_k in the base frame [m/s²] and, for a log that comes from a
+simulation, the true disturbance ζ_k [N·m].
+
+    log = load_log("run.csv")                       # CSV, NPZ, Parquet or a ROS 2 bag (.mcap)
+    log = load_log("robot.csv", columns={"theta1": "joint_a_pos"}, angle_unit="deg")
+    save_log(log, "copy.parquet")
+
+Every problem with a file is a :class:`LogError` whose one-line message names the file, the row
+and the column.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Column groups of the schema: name → the columns, in order. ``t``, ``theta`` and ``tau`` are
+#: required; each optional group is present with all its columns or not at all.
+GROUPS: dict[str, tuple[str, ...]] = {
+    "t": ("t",),
+    "theta": ("theta1", "theta2", "theta3"),
+    "tau": ("tau1", "tau2", "tau3"),
+    "dtheta": ("dtheta1", "dtheta2", "dtheta3"),
+    "accel": ("ax", "ay", "az"),
+    "zeta": ("zeta1", "zeta2", "zeta3"),
+}
+REQUIRED = ("t", "theta", "tau")
+OPTIONAL = ("dtheta", "accel", "zeta")
+COLUMNS: tuple[str, ...] = tuple(c for cols in GROUPS.values() for c in cols)
+UNITS = {"t": "s", "theta": "rad", "tau": "N m", "dtheta": "rad/s", "accel": "m/s^2", "zeta": "N m"}
+FORMATS = {".csv": "csv", ".npz": "npz", ".parquet": "parquet", ".pq": "parquet", ".mcap": "mcap"}
+#: Default tolerance on the jitter of the sample times, as a fraction of the sample time T.
+JITTER = 0.1
+#: Where a reader puts the sample time a file records.
+DT_KEY = "<dt>"
+#: Standard gravity of the default robot (Table 2), subtracted when the accelerometer includes it.
+GRAVITY = 9.8
+
+
+class LogError(ValueError):
+    """A log that cannot be used. ``path``, ``row`` (0-based data row, or None), ``column``
+    (schema or file column name, or None) say where; the message says all of it in one line."""
+
+    def __init__(
+        self, message: str, *, path: str = "", row: int | None = None, column: str | None = None,
+        line: int | None = None,
+    ) -> None:
+        where = [path] if path else []
+        if row is not None:
+            where.append(f"row {row}" + (f" (line {line})" if line is not None else ""))
+        if column is not None:
+            where.append(f"column {column}")
+        super().__init__(", ".join(where) + (": " if where else "") + message)
+        self.path, self.row, self.column, self.line = path, row, column, line
+        self.field = column or "log"
+
+
+@dataclass(frozen=True, eq=False)
+class Log:
+    """One log on the sample grid t_0 + index·dt (rows missing from the grid are dropped samples).
+
+    t (n,) [s]; theta, tau (n, 3); dtheta, accel, zeta (n, 3) or None; dt the sample time T [s];
+    index (n,) the grid sample of each row (index[0] = 0, strictly increasing); source the file.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    tau: np.ndarray
+    dtheta: np.ndarray | None
+    accel: np.ndarray | None
+    zeta: np.ndarray | None
+    dt: float
+    index: np.ndarray
+    source: str = "<arrays>"
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Rows in the log (samples present)."""
+        return int(self.t.size)
+
+    @property
+    def samples(self) -> int:
+        """Samples of the grid the log spans, dropped ones included."""
+        return int(self.index[-1]) + 1
+
+    @property
+    def dropped(self) -> int:
+        """Samples missing from the grid (gaps of whole samples)."""
+        return self.samples - self.n
+
+    def velocity(self) -> np.ndarray:
+        """θ̇_m: the logged velocities, or the backward difference (θ_k − θ_prev)/(Δk·T) of the
+        angles (0 at the first row, the robot taken at rest), as the simulator forms it."""
+        if self.dtheta is not None:
+            return self.dtheta
+        v = np.zeros_like(self.theta)
+        steps = np.diff(self.index).astype(np.float64)[:, None]
+        v[1:] = (self.theta[1:] - self.theta[:-1]) / (steps * self.dt)
+        return v
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The schema's columns present in this log, name → (n,) float64."""
+        out: dict[str, np.ndarray] = {"t": self.t}
+        for group in ("theta", "tau", *OPTIONAL):
+            values = getattr(self, group)
+            if values is not None:
+                for j, name in enumerate(GROUPS[group]):
+                    out[name] = values[:, j]
+        return out
+
+    def __repr__(self) -> str:
+        extra = [g for g in OPTIONAL if getattr(self, g) is not None]
+        return (
+            f"Log({self.source!r}, n={self.n}, dt={self.dt:g}, dropped={self.dropped},"
+            f" optional={extra})"
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# Building a log from columns: the checks
+# ---------------------------------------------------------------------------------------------
+
+
+def _nominal_dt(t: np.ndarray) -> float:
+    """The median interval, rounded to 6 significant digits (so that t_k = k·T from a
+    simulation gives T exactly, and a logger's 0.99987 ms stays 0.99987 ms)."""
+    d = np.diff(t)
+    d = d[d > 0]
+    if d.size == 0:
+        return math.nan
+    med = float(np.median(d))
+    return float(f"{med:.6g}")
+
+
+def make_log(
+    t: Any,
+    theta: Any,
+    tau: Any,
+    dtheta: Any = None,
+    accel: Any = None,
+    zeta: Any = None,
+    *,
+    dt: float | None = None,
+    jitter: float = JITTER,
+    source: str = "<arrays>",
+    lines: Sequence[int] | None = None,
+    names: Mapping[str, str] | None = None,
+    meta: Mapping[str, Any] | None = None,
+) -> Log:
+    """A :class:`Log` from arrays in the schema's units, after every check of docs/logs.md.
+
+    ``dt``: the sample time T [s]; None infers it (the median interval, 6 significant digits).
+    ``jitter``: the largest accepted deviation of an interval from a whole number of samples,
+    as a fraction of T. ``lines``: file line of each row, ``names``: the file's name of each
+    schema column, both for messages. Raises :class:`LogError`
+    naming the row and column of a non-finite value, a wrong shape, a time that does not
+    increase, repeats, or deviates from the grid by more than the tolerance.
+    """
+    def line_of(row: int) -> int | None:
+        return None if lines is None else int(lines[row])
+
+    def col(name: str) -> str:
+        shown = (names or {}).get(name, name)
+        return name if shown == name else f"{shown} ({name})"
+
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1 or t.size < 2:
+        raise LogError(f"needs at least two samples, got {t.size}", path=source, column="t")
+    n = t.size
+    groups: dict[str, np.ndarray | None] = {}
+    for name, values in (("theta", theta), ("tau", tau), ("dtheta", dtheta), ("accel", accel),
+                         ("zeta", zeta)):
+        if values is None:
+            if name in REQUIRED:
+                raise LogError("is missing", path=source, column=name)
+            groups[name] = None
+            continue
+        a = np.asarray(values, dtype=np.float64)
+        if a.shape != (n, 3):
+            raise LogError(f"must have shape ({n}, 3), got {a.shape}", path=source, column=name)
+        groups[name] = a
+    for name, a in (("t", t[:, None]), *groups.items()):
+        if a is None:
+            continue
+        bad = ~np.isfinite(a)
+        if bad.any():
+            row, c = (int(i) for i in np.argwhere(bad)[0])
+            raise LogError(
+                f"must be finite, got {float(a[row, c])}", path=source, row=row,
+                column=col(GROUPS[name][c]), line=line_of(row),
+            )
+    if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
+        raise LogError(f"jitter must be in [0, 0.5), got {jitter!r}", path=source)
+    d = np.diff(t)
+    nonpos = np.flatnonzero(d <= 0)
+    if nonpos.size:
+        row = int(nonpos[0]) + 1
+        what = "repeats the time of the row before" if d[row - 1] == 0 else "goes back in time"
+        raise LogError(
+            f"t = {float(t[row])} s {what} (t = {float(t[row - 1])} s)", path=source, row=row, column=col("t"),
+            line=line_of(row),
+        )
+    if dt is None:
+        dt = _nominal_dt(t)
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise LogError(f"dt must be a finite positive number, got {dt!r}", path=source)
+    dt = float(dt)
+    steps = np.rint(d / dt)
+    off = np.abs(d - steps * dt) > jitter * dt
+    off |= steps < 1
+    if off.any():
+        row = int(np.flatnonzero(off)[0]) + 1
+        raise LogError(
+            f"interval {d[row - 1]:.6g} s from the row before is not a whole number of samples"
+            f" of T = {dt:g} s within the jitter tolerance {jitter:g}·T",
+            path=source, row=row, column=col("t"), line=line_of(row),
+        )
+    index = np.concatenate([[0], np.cumsum(steps.astype(np.int64))])
+    return Log(t=t, dt=dt, index=index, source=source, meta=dict(meta or {}), **groups)
+
+
+# ---------------------------------------------------------------------------------------------
+# Readers: each returns {file column: (n,) float64} plus the file line of each row (or None)
+# ---------------------------------------------------------------------------------------------
+
+
+def _file_dt(value: Any, path: Path) -> float:
+    """The sample time a file records (``# dt = …`` in CSV, ``dt`` in NPZ/Parquet metadata)."""
+    try:
+        dt = float(value)
+    except (TypeError, ValueError):
+        dt = math.nan
+    if not (math.isfinite(dt) and dt > 0):
+        raise LogError(f"the recorded sample time dt must be a positive number, got {value!r}",
+                       path=str(path))
+    return dt
+
+
+def _read_csv(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LogError(f"cannot read: {exc}", path=str(path)) from exc
+    recorded: dict[str, np.ndarray] = {}
+    for ln in text.splitlines():
+        if not ln.lstrip().startswith("#"):
+            if ln.strip():
+                break
+            continue
+        key, sep, value = ln.lstrip("# \t").partition("=")
+        if sep and key.strip() == "dt":
+            recorded[DT_KEY] = np.array(_file_dt(value.strip(), path))
+    numbered = [
+        (i + 1, ln) for i, ln in enumerate(text.splitlines())
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
+    if not numbered:
+        raise LogError("is empty (no header row)", path=str(path))
+    header = [h.strip() for h in next(csv.reader([numbered[0][1]]))]
+    dupes = sorted({h for h in header if header.count(h) > 1})
+    if dupes:
+        raise LogError(f"header names {dupes} more than once", path=str(path), row=None)
+    _require_columns(header, wanted, str(path))
+    use = [header.index(c) for c in wanted]
+    rows = numbered[1:]
+    lines = np.array([ln for ln, _ in rows], dtype=np.int64)
+    data: np.ndarray | None = None
+    try:
+        data = np.loadtxt(
+            io.StringIO("\n".join(r for _, r in rows)), delimiter=",", usecols=use,
+            dtype=np.float64, ndmin=2, comments=None,
+        )
+    except ValueError:
+        data = None
+    if data is None or data.shape != (len(rows), len(wanted)):
+        _locate_csv_error(path, header, rows, use)
+        raise LogError("cannot be parsed as comma-separated numbers", path=str(path))
+    return {**recorded, **{c: data[:, i] for i, c in enumerate(wanted)}}, lines
+
+
+def _locate_csv_error(
+    path: Path, header: list[str], rows: list[tuple[int, str]], use: list[int]
+) -> None:
+    """Raises the LogError for the first row that np.loadtxt refused."""
+    for row, (line, text) in enumerate(rows):
+        cells = next(csv.reader([text]))
+        if len(cells) != len(header):
+            raise LogError(
+                f"has {len(cells)} fields, the header {len(header)}", path=str(path), row=row,
+                line=line,
+            )
+        for i in use:
+            try:
+                float(cells[i])
+            except ValueError:
+                raise LogError(
+                    f"not a number: {cells[i].strip()!r}", path=str(path), row=row,
+                    column=header[i], line=line,
+                ) from None
+
+
+def _read_npz(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], None]:
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            arrays = {k: f[k] for k in f.files}
+    except (OSError, ValueError) as exc:
+        raise LogError(f"not a readable NPZ file: {exc}", path=str(path)) from exc
+    _require_columns(list(arrays), wanted, str(path))
+    out = {}
+    if "dt" in arrays and "dt" not in wanted:
+        out[DT_KEY] = np.array(_file_dt(arrays["dt"], path))
+    for c in wanted:
+        a = arrays[c]
+        if a.ndim != 1 or not np.issubdtype(a.dtype, np.number):
+            raise LogError(
+                f"must be a 1-D numeric array, got {a.dtype} of shape {a.shape}", path=str(path),
+                column=c,
+            )
+        out[c] = a.astype(np.float64)
+    _same_length({k: v for k, v in out.items() if k != DT_KEY}, str(path))
+    return out, None
+
+
+def _read_parquet(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], None]:
+    try:
+        import pyarrow.parquet as pq
+    except ImportError as exc:
+        raise LogError(
+            "reading Parquet needs pyarrow: pip install 'deltaest[parquet]'", path=str(path)
+        ) from exc
+    try:
+        table = pq.read_table(path)
+    except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
+        raise LogError(f"not a readable Parquet file: {exc}", path=str(path)) from exc
+    _require_columns(table.column_names, wanted, str(path))
+    out = {}
+    recorded = (table.schema.metadata or {}).get(b"dt")
+    if recorded is not None:
+        out[DT_KEY] = np.array(_file_dt(recorded.decode(errors="replace"), path))
+    for c in wanted:
+        col = table.column(c)
+        if col.null_count:
+            row = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+            raise LogError("is empty (null)", path=str(path), row=row, column=c)
+        try:
+            out[c] = col.to_numpy().astype(np.float64)
+        except (TypeError, ValueError) as exc:
+            raise LogError(f"must be numeric, got {col.type}", path=str(path), column=c) from exc
+    return out, None
+
+
+def _require_columns(available: Sequence[str], wanted: Sequence[str], path: str) -> None:
+    for c in wanted:
+        if c not in available:
+            raise LogError(
+                f"is missing; the file has {sorted(available)}", path=path, column=c
+            )
+
+
+def _same_length(arrays: Mapping[str, np.ndarray], path: str) -> None:
+    sizes = {c: a.size for c, a in arrays.items()}
+    first = next(iter(sizes))
+    for c, s in sizes.items():
+        if s != sizes[first]:
+            raise LogError(
+                f"has {s} rows, column {first} has {sizes[first]}", path=path, column=c
+            )
+
+
+# ---------------------------------------------------------------------------------------------
+# ROS 2 bags (MCAP): sensor_msgs/JointState and sensor_msgs/Imu
+# ---------------------------------------------------------------------------------------------
+
+
+def _stamp_ns(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def _read_mcap(
+    path: Path,
+    *,
+    joint_topic: str,
+    imu_topic: str | None,
+    joints: Sequence[str] | None,
+) -> tuple[dict[str, np.ndarray], None, dict[str, Any]]:
+    """The bag's JointState and Imu messages as schema columns (``ax..az`` on the JointState
+    stamps, linearly interpolated from the Imu stamps). t starts at 0; meta["t0_ns"] keeps the
+    first stamp."""
+    try:
+        from mcap.exceptions import McapError
+        from mcap_ros2.reader import read_ros2_messages
+    except ImportError as exc:
+        raise LogError(
+            "reading ROS 2 bags needs mcap-ros2-support: pip install 'deltaest[ros2]'",
+            path=str(path),
+        ) from exc
+    topics = [joint_topic] + ([imu_topic] if imu_topic else [])
+    js_t: list[int] = []
+    pos: list[list[float]] = []
+    vel: list[list[float]] = []
+    eff: list[list[float]] = []
+    imu_t: list[int] = []
+    acc: list[tuple[float, float, float]] = []
+    names: list[str] | None = list(joints) if joints is not None else None
+    try:
+        for m in read_ros2_messages(str(path), topics=topics):
+            msg = m.ros_msg
+            if m.channel.topic == joint_topic:
+                row = len(js_t)
+                if names is None:
+                    if len(msg.name) < 3:
+                        raise LogError(
+                            f"JointState names {list(msg.name)}: fewer than three joints",
+                            path=str(path), row=row, column=joint_topic,
+                        )
+                    names = list(msg.name[:3])
+                idx = []
+                for nm in names:
+                    if nm not in msg.name:
+                        raise LogError(
+                            f"JointState has no joint {nm!r} (it has {list(msg.name)})",
+                            path=str(path), row=row, column=joint_topic,
+                        )
+                    idx.append(list(msg.name).index(nm))
+                for what, values, out, needed in (
+                    ("position", msg.position, pos, True),
+                    ("effort", msg.effort, eff, True),
+                    ("velocity", msg.velocity, vel, False),
+                ):
+                    if len(values) == 0 and not needed:
+                        continue
+                    if len(values) != len(msg.name):
+                        raise LogError(
+                            f"JointState.{what} has {len(values)} entries for"
+                            f" {len(msg.name)} names", path=str(path), row=row,
+                            column=f"{joint_topic}.{what}",
+                        )
+                    out.append([float(values[i]) for i in idx])
+                js_t.append(_stamp_ns(msg))
+            else:
+                a = msg.linear_acceleration
+                imu_t.append(_stamp_ns(msg))
+                acc.append((float(a.x), float(a.y), float(a.z)))
+    except McapError as exc:
+        raise LogError(f"not a readable MCAP file: {exc}", path=str(path)) from exc
+    if not js_t:
+        raise LogError(f"has no messages on topic {joint_topic!r}", path=str(path))
+    if vel and len(vel) != len(js_t):
+        raise LogError(
+            "JointState.velocity is given in some messages and empty in others", path=str(path),
+            column=f"{joint_topic}.velocity",
+        )
+    t0 = js_t[0]
+    t = (np.array(js_t, dtype=np.int64) - t0) * 1e-9
+    cols: dict[str, np.ndarray] = {"t": t}
+    for group, values in (("theta", pos), ("tau", eff), ("dtheta", vel)):
+        if values:
+            arr = np.array(values, dtype=np.float64)
+            for j, c in enumerate(GROUPS[group]):
+                cols[c] = arr[:, j]
+    if acc:
+        ti = (np.array(imu_t, dtype=np.int64) - t0) * 1e-9
+        order = np.argsort(ti, kind="stable")
+        ti, av = ti[order], np.array(acc, dtype=np.float64)[order]
+        span = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+        if ti[0] > t[0] + span or ti[-1] < t[-1] - span:
+            raise LogError(
+                f"the Imu messages cover t = {ti[0]:.6g}..{ti[-1]:.6g} s of the JointState span"
+                f" 0..{t[-1]:.6g} s", path=str(path), column=imu_topic,
+            )
+        for j, c in enumerate(GROUPS["accel"]):
+            cols[c] = np.interp(t, ti, av[:, j])
+    return cols, None, {"t0_ns": t0, "joints": names}
+
+
+# ---------------------------------------------------------------------------------------------
+# load_log / save_log
+# ---------------------------------------------------------------------------------------------
+
+
+def _format(path: Path, fmt: str | None) -> str:
+    if fmt is not None:
+        if fmt not in set(FORMATS.values()):
+            raise LogError(f"format must be one of {sorted(set(FORMATS.values()))}, got {fmt!r}")
+        return fmt
+    try:
+        return FORMATS[path.suffix.lower()]
+    except KeyError:
+        raise LogError(
+            f"unknown log format {path.suffix!r}; use one of {sorted(FORMATS)} or format=...",
+            path=str(path),
+        ) from None
+
+
+def parse_mapping(items: Iterable[str]) -> dict[str, str]:
+    """``["theta1=joint_a_pos", ...]`` (the command line's ``--map``) as a column mapping."""
+    out: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise LogError(f"--map expects SCHEMA=FILE_COLUMN, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def load_log(
+    path: str | Path,
+    *,
+    columns: Mapping[str, str] | None = None,
+    format: str | None = None,
+    torque: str = "held",
+    angle_unit: str = "rad",
+    counts_per_rev: float | None = None,
+    accel_includes_gravity: bool = False,
+    gravity: float = GRAVITY,
+    dt: float | None = None,
+    jitter: float = JITTER,
+    joint_topic: str = "/joint_states",
+    imu_topic: str | None = "/imu",
+    joints: Sequence[str] | None = None,
+) -> Log:
+    """Read a log (docs/logs.md) into the schema's units, with the checks of :func:`make_log`.
+
+    ``columns`` maps schema names to the file's names (``{"theta1": "joint_a_pos"}``).
+    ``torque``: ``"held"`` — the torque of a row was held over the interval before it (the
+    schema); ``"at_sample"`` — it was applied from that row on, so it is shifted one row later
+    and the first row, whose preceding torque is unknown, is dropped.
+    ``angle_unit``: ``"rad"`` or ``"deg"`` for θ and θ̇; ``counts_per_rev``: θ and θ̇ are
+    encoder counts (and counts/s) of that many counts per revolution.
+    ``accel_includes_gravity``: the accelerometer reads specific force (at rest +g upwards, as
+    most do and as sensor_msgs/Imu specifies); ``gravity`` [m/s²] is then taken off a_z (the
+    base frame has z up, docs/conventions.md). Its axes must be those of the base frame.
+    ``dt``, ``jitter``: see :func:`make_log`. ROS 2 bags: ``joint_topic`` (JointState: position,
+    velocity, effort), ``imu_topic`` (Imu: linear_acceleration; None to ignore), ``joints`` the
+    three joint names in order (default: the first three of the first message).
+    """
+    path = Path(path)
+    fmt = _format(path, format)
+    if not path.is_file():
+        raise LogError("no such file", path=str(path))
+    if torque not in ("held", "at_sample"):
+        raise LogError(f"torque must be 'held' or 'at_sample', got {torque!r}", path=str(path))
+    scale = _angle_scale(angle_unit, counts_per_rev, str(path))
+    mapping = dict(columns or {})
+    for key in mapping:
+        if key not in COLUMNS:
+            raise LogError(
+                f"column mapping names {key!r}, not a schema column ({', '.join(COLUMNS)})",
+                path=str(path),
+            )
+    meta: dict[str, Any] = {"format": fmt}
+    if fmt == "mcap":
+        if mapping:
+            raise LogError("a column mapping does not apply to ROS 2 bags; use the topic"
+                           " and joint options", path=str(path))
+        cols, lines, extra = _read_mcap(
+            path, joint_topic=joint_topic, imu_topic=imu_topic, joints=joints
+        )
+        meta.update(extra)
+        file_name = {c: c for c in cols}
+    else:
+        file_name = {c: mapping.get(c, c) for c in COLUMNS}
+        available = _column_names(path, fmt)
+        present = [
+            c for c in COLUMNS
+            if _group_of(c) in REQUIRED or _group_present(_group_of(c), file_name, available,
+                                                          str(path))
+        ]
+        reader: Callable[..., tuple[dict[str, np.ndarray], Any]] = {
+            "csv": _read_csv, "npz": _read_npz, "parquet": _read_parquet,
+        }[fmt]
+        raw, lines = reader(path, [file_name[c] for c in present])
+        cols = {c: raw[file_name[c]] for c in present}
+        if dt is None and DT_KEY in raw:
+            dt = float(raw[DT_KEY])
+            meta["dt_recorded"] = dt
+    _same_length(cols, str(path))
+
+    def group(name: str) -> np.ndarray | None:
+        names = GROUPS[name]
+        if names[0] not in cols:
+            return None
+        return np.column_stack([cols[c] for c in names])
+
+    t = cols["t"]
+    theta, tau, dtheta, accel, zeta = (group(g) for g in ("theta", "tau", "dtheta", "accel", "zeta"))
+    assert theta is not None and tau is not None
+    theta = theta * scale
+    if dtheta is not None:
+        dtheta = dtheta * scale
+    if accel is not None and accel_includes_gravity:
+        accel = accel - np.array([0.0, 0.0, gravity])
+    if torque == "at_sample":
+        if t.size < 3:
+            raise LogError("needs at least three rows with torque='at_sample'", path=str(path))
+        t, theta, tau = t[1:], theta[1:], tau[:-1]
+        dtheta, accel, zeta = (None if a is None else a[1:] for a in (dtheta, accel, zeta))
+        lines = None if lines is None else lines[1:]
+    meta.update(torque=torque, angle_unit=angle_unit, counts_per_rev=counts_per_rev,
+                accel_includes_gravity=accel_includes_gravity)
+    return make_log(
+        t, theta, tau, dtheta, accel, zeta, dt=dt, jitter=jitter, source=str(path),
+        lines=lines, names=file_name, meta=meta,
+    )
+
+
+def _group_of(column: str) -> str:
+    return next(g for g, cols in GROUPS.items() if column in cols)
+
+
+def _group_present(
+    group: str, file_name: Mapping[str, str], available: Sequence[str], path: str
+) -> bool:
+    names = [file_name[c] for c in GROUPS[group]]
+    found = [n in available for n in names]
+    if any(found) and not all(found):
+        missing = [c for c, f in zip(GROUPS[group], found, strict=True) if not f]
+        raise LogError(
+            f"is missing while {[n for n, f in zip(names, found, strict=True) if f]} is given;"
+            f" the columns of {group} come together", path=path, column=missing[0],
+        )
+    return all(found)
+
+
+def _column_names(path: Path, fmt: str) -> list[str]:
+    """The column names of a CSV, NPZ or Parquet file, without reading the data."""
+    try:
+        if fmt == "csv":
+            with path.open(newline="") as f:
+                for ln in f:
+                    if ln.strip() and not ln.lstrip().startswith("#"):
+                        return [h.strip() for h in next(csv.reader([ln]))]
+            return []
+        if fmt == "npz":
+            with np.load(path, allow_pickle=False) as f:
+                return list(f.files)
+        import pyarrow.parquet as pq
+
+        return list(pq.read_schema(path).names)
+    except ImportError as exc:
+        raise LogError(
+            "reading Parquet needs pyarrow: pip install 'deltaest[parquet]'", path=str(path)
+        ) from exc
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise LogError(f"cannot read {fmt.upper()}: {exc}", path=str(path)) from exc
+
+
+def _angle_scale(unit: str, counts_per_rev: float | None, path: str) -> float:
+    if counts_per_rev is not None:
+        if not (isinstance(counts_per_rev, (int, float)) and counts_per_rev > 0
+                and math.isfinite(counts_per_rev)):
+            raise LogError(f"counts_per_rev must be positive, got {counts_per_rev!r}", path=path)
+        return 2 * math.pi / counts_per_rev
+    if unit == "rad":
+        return 1.0
+    if unit == "deg":
+        return math.pi / 180
+    raise LogError(f"angle_unit must be 'rad' or 'deg', got {unit!r}", path=path)
+
+
+def save_log(log: Log, path: str | Path, *, format: str | None = None) -> Path:
+    """Write ``log`` in the schema: CSV (17 significant digits, so that it reads back bit for
+    bit), NPZ or Parquet, chosen by the suffix unless ``format`` is given. The sample time T is
+    recorded too (a ``# dt = …`` line, an NPZ array ``dt``, Parquet metadata), so that the log
+    reads back with exactly the same T."""
+    path = Path(path)
+    fmt = _format(path, format)
+    cols = log.columns()
+    if fmt == "csv":
+        data = np.column_stack(list(cols.values()))
+        header = f"# deltaest log (docs/logs.md)\n# dt = {log.dt!r}\n" + ",".join(cols)
+        np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.17g")
+    elif fmt == "npz":
+        np.savez_compressed(path, dt=np.array(log.dt), **cols)
+    elif fmt == "parquet":
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError as exc:
+            raise LogError("writing Parquet needs pyarrow: pip install 'deltaest[parquet]'",
+                           path=str(path)) from exc
+        pq.write_table(pa.table(cols).replace_schema_metadata({"dt": repr(log.dt)}), path)
+    else:
+        raise LogError("writing ROS 2 bags is not supported; write CSV, NPZ or Parquet",
+                       path=str(path))
+    return path
