@@ -1,4 +1,4 @@
-"""Writes adept_cycle.csv: 3.2 s (two cycles) of the industrial Adept cycle, PD alone, sampled at
+"""Writes adept_cycle.csv: 2.4 s (one and a half cycles) of the industrial Adept cycle, PD alone, sampled at
 1 kHz with realistic sensors: 16-bit joint encoders (θ̇ is then the backward difference of the
 quantised angles, so the log has no dtheta columns), an accelerometer with noise (variance 0.001
 (m/s²)²) and a small bias, and the true disturbance ζ as ground truth.
@@ -14,7 +14,7 @@ import deltaest as de
 from deltaest.logs import make_log, save_log
 
 SCENARIO = {
-    "duration": 3.2,
+    "duration": 2.4,
     "compensate": "none",
     "seed": 7,
     "trajectory": {"kind": "adept", "start": "trajectory"},

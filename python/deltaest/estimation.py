@@ -134,17 +134,31 @@ class EstimationResult:
 
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        cols = self.columns()
-        written = [out / "estimates.csv"]
-        np.savetxt(written[0], np.column_stack(list(cols.values())), delimiter=",",
-                   header=",".join(cols), comments="", fmt="%.17g")
+        written = [self.write_csv(out / "estimates.csv")]
         if figures:
-            written.append(log_figures.estimates(self, out / "estimates.png"))
-            if self.zeta is not None:
-                written.append(log_figures.errors(self, out / "error.png"))
-            if "innovation" in self.akf:
-                written.append(log_figures.consistency(self, out / "consistency.png", after))
+            for name, fig in self.figures(after).items():
+                fig.savefig(out / name, dpi=log_figures.DPI)
+                written.append(out / name)
         return written
+
+    def write_csv(self, path: str | Path) -> Path:
+        """estimates.csv: :meth:`columns`, 17 significant digits."""
+        cols = self.columns()
+        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
+                   header=",".join(cols), comments="", fmt="%.17g")
+        return Path(path)
+
+    def figures(self, after: float = 0.0) -> dict[str, Any]:
+        """File name → figure: estimates.png, error.png (with a ground truth), consistency.png
+        (with the AKF)."""
+        from . import log_figures
+
+        out = {"estimates.png": log_figures.estimates(self)}
+        if self.zeta is not None:
+            out["error.png"] = log_figures.errors(self)
+        if "innovation" in self.akf:
+            out["consistency.png"] = log_figures.consistency(self, after)
+        return out
 
 
 def simulation_consistency(result: Any, after: float = 0.0) -> dict[str, Any]:

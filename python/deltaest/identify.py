@@ -280,15 +280,17 @@ def _notes(joints: list[JointFit]) -> list[str]:
         stribeck = g[0] * (np.tanh(g[1] * jf.v) - np.tanh(g[2] * jf.v))
         total = friction_torque(jf.v, g)
         small = np.sqrt(np.mean(stribeck**2)) < 0.02 * np.sqrt(np.mean(total**2))
+        unidentified = jf.unidentified
         if "gamma1" in jf.unidentified or small:
+            unidentified = [n for n in unidentified if n not in NAMES[:3]]
             notes.append(
                 f"joint {j}: the Stribeck term γ1(tanh γ2θ̇ − tanh γ3θ̇) vanishes in these data"
                 " (γ2 = γ3 or γ1 = 0 describe them as well), so γ1, γ2, γ3 are not"
                 " identifiable; the curve τ_F still is"
             )
-        if jf.unidentified:
+        if unidentified:
             notes.append(
-                f"joint {j}: {', '.join(jf.unidentified)} not determined by these data (the 95 %"
+                f"joint {j}: {', '.join(unidentified)} not determined by these data (the 95 %"
                 f" interval is wider than the value, or the data leave the direction free);"
                 f" the data visit θ̇ in [{lo:.3g}, {hi:.3g}] rad/s only"
             )

@@ -1,6 +1,6 @@
 """Figures of an estimation over a log (``deltaest estimate``): the estimates, the error against a
 ground truth, and the AKF's innovations with their consistency. Built on
-``matplotlib.figure.Figure`` (no pyplot state); each function writes one PNG and returns its path.
+``matplotlib.figure.Figure`` (no pyplot state); each function returns one figure.
 """
 
 from __future__ import annotations
@@ -30,12 +30,7 @@ def _every(n: int) -> int:
     return max(1, n // MAX_POINTS)
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
-    return path
-
-
-def estimates(res: EstimationResult, path: Path) -> Path:
+def estimates(res: EstimationResult) -> Figure:
     """ζ̂ per joint (rows) for every estimator, with the true ζ where the log has it."""
     fig = Figure(figsize=(10, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
@@ -51,10 +46,10 @@ def estimates(res: EstimationResult, path: Path) -> Path:
     axes[0].legend(loc="upper right", fontsize=8, ncol=4)
     axes[-1].set_xlabel("time since the first sample [s]")
     fig.suptitle(f"Disturbance estimates: {Path(res.log.source).name}")
-    return _save(fig, path)
+    return fig
 
 
-def errors(res: EstimationResult, path: Path) -> Path:
+def errors(res: EstimationResult) -> Figure:
     """ζ − ζ̂ per joint for every estimator (needs a ground truth)."""
     assert res.zeta is not None
     fig = Figure(figsize=(10, 7), layout="constrained")
@@ -69,10 +64,10 @@ def errors(res: EstimationResult, path: Path) -> Path:
     axes[0].legend(loc="upper right", fontsize=8, ncol=3)
     axes[-1].set_xlabel("time since the first sample [s]")
     fig.suptitle("Estimation error against the ground truth")
-    return _save(fig, path)
+    return fig
 
 
-def consistency(res: EstimationResult, path: Path, after: float = 0.0) -> Path:
+def consistency(res: EstimationResult, after: float = 0.0) -> Figure:
     """The AKF's innovations, its NIS against the χ²(6) bounds (and the NEES against χ²(3) with a
     ground truth), and the innovations' autocorrelation against ±1.96/√K."""
     keep = res.t >= res.t[0] + after
@@ -119,4 +114,4 @@ def consistency(res: EstimationResult, path: Path, after: float = 0.0) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle("AKF consistency: innovations, NIS, whiteness")
-    return _save(fig, path)
+    return fig

@@ -1,5 +1,5 @@
-"""The ``deltaest`` command: ``reproduce`` the paper's section 6, ``simulate`` one scenario, or
-``sweep`` many.
+"""The ``deltaest`` command: ``reproduce`` the paper's section 6, ``simulate`` one scenario,
+``sweep`` many, ``estimate`` over a recorded log or ``identify`` the friction from one.
 
     deltaest reproduce [--out DIR] [--force] [--seed N] [--duration S] [--jobs N]
                        [--no-evidence] [--no-figures]
@@ -8,9 +8,13 @@
                       [--set section.key=value ...] [--out DIR] [--force] [--no-figures]
     deltaest sweep SPEC.toml --out DIR [--workers N | --scheduler ADDRESS] [--no-figures]
                    [--no-progress]
+    deltaest estimate LOG [--robot ROBOT.toml] [--set section.key=value ...] [--map A=B ...]
+                      [--estimators LIST] [log options] [--out DIR] [--force] [--no-figures]
+    deltaest identify LOG [--robot ROBOT.toml] [--estimator amb|akf] [log options] [--out DIR]
     deltaest --version
 
-One module per command (:mod:`.reproduce`, :mod:`.simulate`, :mod:`.sweep`), each with ``add_arguments`` and
+One module per command (:mod:`.reproduce`, :mod:`.simulate`, :mod:`.sweep`, :mod:`.estimate`,
+:mod:`.identify`), each with ``add_arguments`` and
 a thin ``run``; what they share is in :mod:`.utils`. Bad options, scenarios or output
 directories print one line naming the problem and exit with status 2.
 """
@@ -21,9 +25,15 @@ import argparse
 from collections.abc import Sequence
 
 from .. import __version__
-from . import reproduce, simulate, sweep, utils
+from . import estimate, identify, reproduce, simulate, sweep, utils
 
-COMMANDS = {"reproduce": reproduce, "simulate": simulate, "sweep": sweep}
+COMMANDS = {
+    "reproduce": reproduce,
+    "simulate": simulate,
+    "sweep": sweep,
+    "estimate": estimate,
+    "identify": identify,
+}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0)
     if args.command is None:
-        return utils.fail("no command given; use 'reproduce', 'simulate' or 'sweep' (see --help)")
+        return utils.fail("no command given; use one of " + ", ".join(COMMANDS) + " (see --help)")
     try:
         return COMMANDS[args.command].run(args)
     except utils.CliError as exc:

@@ -10,6 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
+from ..consistency import summary_lines
+from ..estimation import simulation_consistency
 from ..paper.metrics import DEFINITIONS, Windows, run_metrics
 from ..paper.report import format_table, heading, mse_table
 from ..scenario import COMPENSATIONS, SECTIONS, TOP_LEVEL, TRAJECTORIES, TRAJECTORY_KEYS, Scenario
@@ -167,6 +169,7 @@ def simulate_results(result: SimulationResult, seconds: float) -> dict[str, Any]
         "scenario": result.scenario.resolved().to_dict(),
         "definitions": {**DEFINITIONS, **windows.__dict__},
         **{key: metrics[key] for key in REPORTED},
+        "akf_consistency": simulation_consistency(result, after=min(0.5, duration / 4)),
         "runtime_s": seconds,
     }
 
@@ -194,6 +197,8 @@ def summary(results: dict[str, Any]) -> str:
             format_table(["window", "joint 1", "joint 2", "joint 3"], rows),
             f"lambda start (min over t < {window:g} s): "
             + ", ".join(f"{v:.3f}" for v in results["lambda_start"]),
+            heading(f"AKF consistency, t ≥ {results['akf_consistency']['after']:g} s"),
+            *summary_lines(results["akf_consistency"]),
         ]
     )
 

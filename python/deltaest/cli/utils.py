@@ -49,9 +49,14 @@ EVIDENCE_FIGURE = "evidence_sensitivity.png"
 SIMULATE_FIGURES = ("tracking.png", "estimates.png", "lambda.png")
 SIMULATE_NPZ = "run.npz"
 RESULTS = "results.json"
-#: Every file name a run of either command writes.
+#: Files of ``estimate`` and ``identify``.
+ESTIMATE_FILES = ("estimates.csv", "summary.json", "estimates.png", "error.png", "consistency.png")
+IDENTIFY_FILES = ("friction.toml", "identify.json", "friction.png")
+#: Every file name a run of any command writes.
 RUN_FILES = frozenset(
     {
+        *ESTIMATE_FILES,
+        *IDENTIFY_FILES,
         *REPRODUCE_NPZ.values(),
         *REPRODUCE_FIGURES.values(),
         EVIDENCE_FIGURE,

@@ -1,0 +1,122 @@
+"""``deltaest estimate``: the estimators side by side over a recorded log (docs/logs.md).
+
+    deltaest estimate LOG [--robot ROBOT.toml] [--set akf.n_r=1e4 ...] [--estimators akf,lfdm]
+                      [--map theta1=joint_a_pos ...] [log options] [--out DIR]
+
+ROBOT.toml is scenario-like: [robot] (with [model] on top where given: the model the controller
+used) is the robot model, [akf] and [lfdm] the tuning. Writes estimates.csv, summary.json and
+figures. The log options here are shared with ``identify``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..consistency import summary_lines
+from ..estimation import ESTIMATORS, estimate
+from ..logs import Log, load_log, parse_mapping
+from ..scenario import Scenario
+from . import utils
+from .simulate import apply_override
+
+HELP = "run the estimators over a recorded log"
+DESCRIPTION = (
+    "Run the AKF, LFDM and AMB side by side over a log (CSV, NPZ, Parquet or a ROS 2 bag; "
+    "docs/logs.md) and write estimates.csv, summary.json and figures."
+)
+#: Seconds at the start of the log left out of the consistency report by default.
+WARMUP = 0.5
+
+
+def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None:
+    """The log, the robot and tuning, the reader's options and the output directory."""
+    parser.add_argument("log", type=Path, metavar="LOG", help=".csv, .npz, .parquet or .mcap")
+    parser.add_argument("--robot", type=Path, metavar="ROBOT.toml",
+                        help="scenario-like TOML/JSON: [robot] (and [model]), [akf], [lfdm]")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="override a value of ROBOT.toml")
+    parser.add_argument("--map", dest="mapping", action="append", default=[],
+                        metavar="SCHEMA=COLUMN", help="the file's name of a schema column")
+    parser.add_argument("--torque", choices=("held", "at_sample"), default="held",
+                        help="each row's torque was held over the interval before it (default)"
+                        " or applied from it on")
+    parser.add_argument("--angle-unit", choices=("rad", "deg"), default="rad",
+                        help="unit of theta and dtheta (default rad)")
+    parser.add_argument("--counts-per-rev", type=utils.positive_float, metavar="N",
+                        help="theta and dtheta are encoder counts of N per revolution")
+    parser.add_argument("--accel-includes-gravity", action="store_true",
+                        help="the accelerometer reads specific force (gravity included)")
+    parser.add_argument("--dt", type=utils.positive_float, metavar="S",
+                        help="sample time T (default: recorded in the file, else inferred)")
+    parser.add_argument("--jitter", type=utils.nonnegative_float, default=0.1, metavar="F",
+                        help="accepted timing jitter, a fraction of T (default 0.1)")
+    parser.add_argument("--joint-topic", default="/joint_states",
+                        help="ROS 2 bags: the sensor_msgs/JointState topic")
+    parser.add_argument("--imu-topic", default="/imu",
+                        help="ROS 2 bags: the sensor_msgs/Imu topic ('' for none)")
+    parser.add_argument("--joints", metavar="A,B,C",
+                        help="ROS 2 bags: the three joint names in order")
+    utils.add_output_arguments(parser, default_out)
+
+
+def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(robot keys, {akf, lfdm}) from --robot and --set."""
+    config: dict[str, Any] = {}
+    if args.robot is not None:
+        config = Scenario.from_file(args.robot).to_dict()
+    for assignment in args.overrides:
+        apply_override(config, assignment)
+    Scenario(config)
+    robot = {**config.get("robot", {}), **config.get("model", {})}
+    return robot, {k: v for k, v in config.items() if k in ("akf", "lfdm")}
+
+
+def log_from_args(args: argparse.Namespace) -> Log:
+    return load_log(
+        args.log, columns=parse_mapping(args.mapping), torque=args.torque,
+        angle_unit=args.angle_unit, counts_per_rev=args.counts_per_rev,
+        accel_includes_gravity=args.accel_includes_gravity, dt=args.dt, jitter=args.jitter,
+        joint_topic=args.joint_topic, imu_topic=args.imu_topic or None,
+        joints=None if not args.joints else [s.strip() for s in args.joints.split(",")],
+    )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_log_arguments(parser, "deltaest-estimate")
+    parser.add_argument("--estimators", metavar="LIST",
+                        help=f"comma-separated subset of {','.join(ESTIMATORS)} (default: all "
+                        "the log allows; the AMB needs ax, ay, az)")
+    parser.add_argument("--warmup", type=utils.nonnegative_float, default=WARMUP, metavar="S",
+                        help=f"seconds left out of the consistency report (default {WARMUP:g})")
+
+
+def run(args: argparse.Namespace) -> int:
+    robot, config = config_from_args(args)
+    estimators = None if not args.estimators else [s.strip() for s in args.estimators.split(",")]
+    log = log_from_args(args)
+    out = utils.prepare_out(args.out, args.force)
+    res = estimate(log, robot=robot, estimators=estimators, config=config, progress=True)
+    after = args.warmup if log.t[-1] - log.t[0] > 2 * args.warmup else 0.0
+    cols = res.columns()
+    files = [utils.write_atomic(out / "estimates.csv", res.write_csv)]
+    if not args.no_figures:
+        files += [utils.write_figure(out / name, fig) for name, fig in res.figures(after).items()]
+    summary = res.summary(after)
+    summary["files"] = [p.name for p in files] + ["summary.json"]
+    utils.write_json(out / "summary.json", summary)
+    print(f"{log.source}: {log.n} rows, T = {log.dt:g} s, {log.dropped} dropped samples, "
+          f"{len(cols) - 1} estimate columns ({', '.join(res.estimates)})")
+    if res.zeta is not None:
+        print("MSE against the log's ground truth, (N·m)^2, joints 1/2/3:")
+        for name, mse in res.mse().items():
+            print(f"  {name.upper():5s} " + " / ".join(f"{v:.3e}" for v in np.asarray(mse)))
+    if "innovation" in res.akf:
+        print(f"AKF consistency (t ≥ {after:g} s after the first sample):")
+        for line in summary_lines(summary["consistency"]):
+            print("  " + line)
+    print(f"wrote {len(files) + 1} files to {out}")
+    return 0
