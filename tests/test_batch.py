@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import deltaest as de
+from deltaest.reference.estimators import akf_matrices
 
 N = 300
 RNG = np.random.default_rng(3)
@@ -117,11 +118,7 @@ def test_innovations_nis_and_nees_from_first_principles(run_data) -> None:
     truth[:, :3] = np.nan  # θ unknown: NEES over θ̇ and ζ
     out = de.Akf(cfg).run(z, u, innovations=True, truth=truth, state=True)
     T, inertia = cfg.dt, cfg.inertia
-    A = np.eye(9)
-    A[0:3, 3:6] = T * np.eye(3)
-    A[3:6, 6:9] = -(T / inertia) * np.eye(3)
-    B = np.zeros((9, 3))
-    B[3:6] = (T / inertia) * np.eye(3)
+    A, B, _ = akf_matrices(T, inertia)  # eq. (8), the independent reference
     f = de.Akf(cfg)
     for k in range(N):
         xm = A @ f.x + B @ u[k]

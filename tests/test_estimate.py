@@ -10,6 +10,7 @@ import pytest
 import deltaest as de
 from deltaest.consistency import chi2_bounds, consistency
 from deltaest.logs import LogError, make_log
+from deltaest.reference.estimators import akf_matrices
 
 
 @pytest.mark.parametrize(
@@ -119,11 +120,7 @@ def _linear_gaussian(n: int, q: float, r: float, seed: int) -> tuple[np.ndarray,
     rng = np.random.default_rng(seed)
     cfg = de.AkfConfig()
     T, inertia = cfg.dt, cfg.inertia
-    A = np.eye(9)
-    A[0:3, 3:6] = T * np.eye(3)
-    A[3:6, 6:9] = -(T / inertia) * np.eye(3)
-    B = np.zeros((9, 3))
-    B[3:6] = (T / inertia) * np.eye(3)
+    A, B, _ = akf_matrices(T, inertia)  # eq. (8), the independent reference
     x = np.zeros(9)
     xs, zs = [], []
     u = 0.1 * np.sin(np.arange(n)[:, None] * 1e-2 + np.arange(3))

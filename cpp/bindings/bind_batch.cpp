@@ -74,6 +74,20 @@ Eigen::Map<const Eigen::Matrix<double, N, 1>> row(const double* base, py::ssize_
   return Eigen::Map<const Eigen::Matrix<double, N, 1>>(base + k * N);
 }
 
+/// `step(k)` for k = 0..n−1 with the GIL released, `estimate()` of each good sample into row k
+/// of `out` (n×3); stops at the first sample whose status is not kOk and returns its index (−1
+/// when all succeeded), with that status in `status`.
+template <typename Step, typename Estimate>
+py::ssize_t run_samples(py::ssize_t n, double* out, Status& status, Step step, Estimate estimate) {
+  py::gil_scoped_release release;
+  for (py::ssize_t k = 0; k < n; ++k) {
+    status = step(k);
+    if (status != Status::kOk) return k;
+    Eigen::Map<Vec3<double>>(out + k * kJoints) = estimate();
+  }
+  return -1;
+}
+
 template <typename Filter>
 void def_akf_run(py::handle cls_handle, const char* name) {
   auto cls = py::reinterpret_borrow<py::class_<Filter>>(cls_handle);
@@ -222,19 +236,11 @@ void bind_batch(py::module_& m) {
         const double* vp = va.data();
         const double* tp = ta.data();
         double* out = zeta.mutable_data();
-        py::ssize_t failed = -1;
         Status status = Status::kOk;
-        {
-          py::gil_scoped_release release;
-          for (py::ssize_t k = 0; k < n; ++k) {
-            status = f.step(row<kJoints>(vp, k), row<kJoints>(tp, k));
-            if (status != Status::kOk) {
-              failed = k;
-              break;
-            }
-            Eigen::Map<Vec3<double>>(out + k * kJoints) = f.estimate();
-          }
-        }
+        const py::ssize_t failed = run_samples(
+            n, out, status,
+            [&](py::ssize_t k) { return f.step(row<kJoints>(vp, k), row<kJoints>(tp, k)); },
+            [&] { return f.estimate(); });
         check_sample("Lfdm.run", failed, status);
         return zeta;
       },
@@ -256,20 +262,14 @@ void bind_batch(py::module_& m) {
         Array zeta = empty(n, kJoints);
         const double *thp = tha.data(), *vp = va.data(), *ap = aa.data(), *tp = ta.data();
         double* out = zeta.mutable_data();
-        py::ssize_t failed = -1;
         Status status = Status::kOk;
-        {
-          py::gil_scoped_release release;
-          for (py::ssize_t k = 0; k < n; ++k) {
-            status = f.step(row<kJoints>(thp, k), row<kJoints>(vp, k), row<kJoints>(ap, k),
+        const py::ssize_t failed = run_samples(
+            n, out, status,
+            [&](py::ssize_t k) {
+              return f.step(row<kJoints>(thp, k), row<kJoints>(vp, k), row<kJoints>(ap, k),
                             row<kJoints>(tp, k));
-            if (status != Status::kOk) {
-              failed = k;
-              break;
-            }
-            Eigen::Map<Vec3<double>>(out + k * kJoints) = f.estimate();
-          }
-        }
+            },
+            [&] { return f.estimate(); });
         check_sample("Amb.run", failed, status);
         return zeta;
       },
