@@ -117,9 +117,9 @@ class SimulationResult:
         )
 
 
-#: Memory one recorded sample takes: t and the 11 channels of 3 float64 (34 float64), held twice
-#: while the record is copied to NumPy.
-BYTES_PER_SAMPLE = 2 * 34 * 8
+#: Memory one recorded sample takes: t and the channels of 3 float64 each, held twice while the
+#: record is copied to NumPy.
+BYTES_PER_SAMPLE = 2 * (1 + 3 * len(CHANNELS)) * 8
 
 
 def check_memory(scenario: Scenario) -> None:
