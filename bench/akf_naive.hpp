@@ -23,10 +23,14 @@ class AkfNaive {
   using HMat = Eigen::Matrix<Scalar, kMeasurements, kStates>;
   using BMat = Eigen::Matrix<Scalar, kStates, kJoints>;
 
-  /// Throws std::invalid_argument naming the bad field when `config` fails validation.
-  explicit AkfNaive(const Config& config = Config()) : config_(config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
-    const Scalar T = config.dt, Ti = config.dt / config.inertia;
+  /// The paper's filter, as Akf().
+  AkfNaive()
+      : AkfNaive(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime)) {}
+
+  /// Throws ConfigException naming the bad field when Akf::validate() fails.
+  AkfNaive(const Config& config, Scalar inertia, Scalar dt) : config_(config) {
+    detail::require(Akf<Scalar>::validate(config, inertia, dt));
+    const Scalar T = dt, Ti = dt / inertia;
     const Mat3<Scalar> I3 = Mat3<Scalar>::Identity();
     // Eq. (8).
     A_.setIdentity();

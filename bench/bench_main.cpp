@@ -75,7 +75,7 @@ std::vector<Sample> record() {
   Plant<double> plant(robot, friction, kDt, kSubsteps);
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
-  ControlLoop<double> loop(robot, cc);
+  ControlLoop<double> loop(robot, kDt, cc);
   SplitMix64 rng(1);
   const double sigma_v = std::sqrt(0.001), sigma_a = std::sqrt(0.001);
   V3 theta0;
@@ -246,7 +246,7 @@ BENCHMARK(BM_AmbStep)->UseManualTime();
 ControlLoop<double> akf_control_loop() {
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
-  return ControlLoop<double>(DeltaRobot<double>(), cc);
+  return ControlLoop<double>(DeltaRobot<double>(), kDt, cc);
 }
 
 void BM_ControlStep(benchmark::State& state) {

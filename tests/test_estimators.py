@@ -53,7 +53,7 @@ AKF_VARIANTS = [
 
 @pytest.mark.parametrize(("cpp_cls", "ref_cls", "kw"), AKF_VARIANTS)
 def test_akf_equals_reference(loop_data, cpp_cls, ref_cls, kw) -> None:
-    cpp = cpp_cls(de.AkfConfig(**kw))
+    cpp = cpp_cls(de.AkfConfig(**kw), inertia=INERTIA, dt=DT)
     py = ref_cls(dt=DT, inertia=INERTIA, **kw)
     z = np.hstack([loop_data["theta"], loop_data["dtheta"]])
     ours = np.array([cpp.step(zk, uk) for zk, uk in zip(z, loop_data["tau"])])
@@ -293,13 +293,17 @@ def test_invalid_configuration_is_rejected() -> None:
         de.Lfdm(dt=0.0)
     # wrong types name the argument and the value; small values are printed readably
     with pytest.raises(ValueError, match=r"inertia must be a number, got \[0\.001, 0\.001"):
-        de.AkfConfig(inertia=[1e-3] * 3)
+        de.Akf(inertia=[1e-3] * 3)
     with pytest.raises(ValueError, match="inertia must be a number, got 'a'"):
         de.Lfdm(inertia="a")
     with pytest.raises(ValueError, match="r0 must be an array of numbers, got 'x'"):
         de.AkfConfig(r0="x")
-    with pytest.raises(ValueError, match=r"AkfConfig\.dt must be finite and positive, got -1e-09"):
-        de.AkfConfig(dt=-1e-9)
+    with pytest.raises(ValueError, match=r"^dt must be finite and positive, got -1e-09$"):
+        de.Akf(dt=-1e-9)
+    with pytest.raises(ValueError, match=r"^inertia must be finite and positive, got 0$"):
+        de.AkfDecoupled(de.AkfConfig(), inertia=0.0)
+    with pytest.raises(ValueError, match=r"^n_r must be finite and greater than 1, got 1$"):
+        de.AkfConfig(n_r=1.0)
 
 
 def test_short_window_failure_says_why(loop_data) -> None:

@@ -208,9 +208,9 @@ def test_singular_configuration_is_reported() -> None:
 
 @pytest.mark.parametrize("field", ["f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"])
 def test_invalid_parameter_names_the_value(field) -> None:
-    with pytest.raises(ValueError, match=f"'{field}'"):
+    with pytest.raises(ValueError, match=rf"^{field} must be finite and positive, got -1$"):
         de.DeltaRobot(de.DeltaParams(**{field: -1.0}))
-    with pytest.raises(ValueError, match=f"'{field}'"):
+    with pytest.raises(ValueError, match=rf"^{field} must be finite and positive, got nan$"):
         de.DeltaRobot(de.DeltaParams(**{field: float("nan")}))
 
 

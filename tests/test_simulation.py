@@ -125,7 +125,7 @@ def test_unreachable_trajectory_is_refused_before_the_run() -> None:
         ({"akf": {"n_rr": 3}}, "n_rr"),
         ({"durration": 3}, "durration"),
         ({"robot": {"la": -0.1}}, "la"),
-        ({"model": {"la": -0.1}}, "model: .*la"),
+        ({"model": {"la": -0.1}}, r"model\.la must be finite and positive, got -0\.1"),
         ({"model": {"lx": 0.2}}, "lx"),
         ({"duration": -1.0}, "duration"),
         ({"sensors": {"accel_noise_var": -1.0}}, "accel_noise_var"),
@@ -307,9 +307,7 @@ def test_model_reaches_the_trajectory_and_the_estimators() -> None:
     assert np.max(np.abs(run.theta_d - theta_d_plant)) > 1e-3  # the two are far apart
 
     def replay(inertia: float) -> np.ndarray:
-        config = de.AkfConfig()
-        config.inertia = inertia
-        akf = de.Akf(config)
+        akf = de.Akf(de.AkfConfig(), inertia=inertia, dt=dt)
         estimates, theta_prev, u = [], run.theta[0], np.zeros(3)
         for k in range(run.t.size):
             z = np.concatenate([run.theta[k], (run.theta[k] - theta_prev) / dt])

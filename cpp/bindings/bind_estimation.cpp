@@ -7,6 +7,7 @@
 #include <string>
 
 #include "convert.hpp"
+#include "deltaest/format.hpp"
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
@@ -54,9 +55,17 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
   const std::string step_what = std::string(name) + ".step";
   const std::string predict_what = std::string(name) + ".predict";
   py::class_<Filter>(m, name, doc)
-      .def(py::init<const AkfCfg&>(), py::arg("config") = AkfCfg(),
-           "Builds the filter at the configuration's initial values. Raises ValueError naming "
-           "the bad field when the configuration is invalid.")
+      .def(py::init([](const AkfCfg& c, const py::object& inertia, double dt) {
+             const double i = inertia.is_none()
+                                  ? DeltaRobot<double>().nominal_inertia()
+                                  : cast_or_raise<double>(inertia, "inertia", "a number");
+             return Filter(c, i, dt);
+           }),
+           py::arg("config") = AkfCfg(), py::kw_only(), py::arg("inertia") = py::none(),
+           py::arg("dt") = kPaperSampleTime,
+           "Builds the filter at the configuration's initial values for a robot of nominal "
+           "inertia `inertia` [kg m^2] (None: the default robot's, 4.0258e-3) sampled every "
+           "`dt` [s]. Raises ValueError naming the bad field when a value is invalid.")
       .def(
           "step",
           [step_what](Filter& f, const py::object& z, const py::object& u) {
@@ -64,7 +73,7 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
             const Vec3<double> uv = to_vec3(u, "u");
             const Status s = f.step(zv, uv);
             const std::string hint = s == Status::kNumericalFailure
-                                         ? f.config().short_window_warning()
+                                         ? short_window_warning(f.config())
                                          : std::string();
             check(s, hint.empty() ? step_what : step_what + " (" + hint + ")");
             return to_numpy(f.estimate());
@@ -107,6 +116,8 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
       .def_property_readonly(
           "config", [](const Filter& f) { return f.config(); },
           "A copy of the configuration the filter was built with.")
+      .def_property_readonly("inertia", &Filter::inertia, "Nominal inertia I [kg m^2].")
+      .def_property_readonly("dt", &Filter::dt, "Sampling time T [s].")
       .def("__repr__", [name](const Filter& f) {
         const AkfCfg& c = f.config();
         return std::string(name) + "(adaptive=" + (c.adaptive ? "True" : "False") +
@@ -121,17 +132,14 @@ void bind_estimation(py::module_& m) {
   // ---- AkfConfig ----------------------------------------------------------------------------
   py::class_<AkfCfg> cfg(
       m, "AkfConfig",
-      "Tuning and initial values of the AKF (defaults: paper Table 4, T = 1 ms, the nominal "
-      "inertia of the Table 2 robot). r0, q0, p0 are the diagonals of R(0), Q(0), P(0); every "
-      "vector may be given as one number, used for all its entries. The fields are validated "
-      "here and again when a filter is built from them.");
-  cfg.def(py::init([](double dt, const py::object& inertia, const py::object& r0,
-                      const py::object& q0, const py::object& p0, const py::object& x0,
-                      const py::object& e_bar0, const py::object& omega_bar0, double n_r,
-                      double n_q, bool adaptive) {
+      "Tuning and initial values of the AKF (defaults: paper Table 4); the filter takes the "
+      "sample time and the nominal inertia beside it. r0, q0, p0 are the diagonals of R(0), "
+      "Q(0), P(0); every vector may be given as one number, used for all its entries. The "
+      "fields are validated here and again when a filter is built from them.");
+  cfg.def(py::init([](const py::object& r0, const py::object& q0, const py::object& p0,
+                      const py::object& x0, const py::object& e_bar0,
+                      const py::object& omega_bar0, double n_r, double n_q, bool adaptive) {
             AkfCfg c;
-            c.dt = dt;
-            if (!inertia.is_none()) c.inertia = cast_or_raise<double>(inertia, "inertia", "a number");
             c.r0 = per_entry<kMeasurements>(r0, "r0");
             c.q0 = per_entry<kStates>(q0, "q0");
             c.p0 = per_entry<kStates>(p0, "p0");
@@ -141,23 +149,20 @@ void bind_estimation(py::module_& m) {
             c.n_r = n_r;
             c.n_q = n_q;
             c.adaptive = adaptive;
-            if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
+            if (const ConfigError e = c.validate(); !e.ok()) throw ConfigException(e);
             return c;
           }),
-          py::kw_only(), py::arg("dt") = 1e-3, py::arg("inertia") = py::none(),
-          py::arg("r0") = 0.1, py::arg("q0") = 0.001, py::arg("p0") = 100.0,
+          py::kw_only(), py::arg("r0") = 0.1, py::arg("q0") = 0.001, py::arg("p0") = 100.0,
           py::arg("x0") = 0.0, py::arg("e_bar0") = 0.0, py::arg("omega_bar0") = 0.0,
           py::arg("n_r") = 1e6, py::arg("n_q") = 1e6, py::arg("adaptive") = true,
-          "All arguments are keyword-only. inertia=None takes the nominal inertia of the "
-          "default robot (4.0258e-3 kg m^2). Raises ValueError naming a bad field.")
-      .def_readwrite("dt", &AkfCfg::dt, "Sampling time T [s].")
-      .def_readwrite("inertia", &AkfCfg::inertia, "Nominal inertia I of eq. (2) [kg m^2].")
+          "All arguments are keyword-only. Raises ValueError naming a bad field.")
       .def_readwrite("n_r", &AkfCfg::n_r, "N_R, memory of the R update, eqs. (12)-(15); > 1.")
       .def_readwrite("n_q", &AkfCfg::n_q, "N_Q, memory of the Q update, eqs. (12), (20)-(22); > 1.")
       .def_readwrite("adaptive", &AkfCfg::adaptive,
                      "Adapt Q and R (eqs. 12-25); False gives a plain Kalman filter.")
-      .def("validate", &AkfCfg::validate,
-           "Empty string when the fields are usable, otherwise a message naming the bad one.");
+      .def(
+          "validate", [](const AkfCfg& c) { return describe(c.validate()); },
+          "Empty string when the fields are usable, otherwise a message naming the bad one.");
   def_vector<kMeasurements>(cfg, "r0", &AkfCfg::r0,
                             "diag R(0), shape (6,) [rad^2 x3, (rad/s)^2 x3]; > 0.");
   def_vector<kStates>(cfg, "q0", &AkfCfg::q0,
@@ -170,8 +175,7 @@ void bind_estimation(py::module_& m) {
   def_vector<kStates>(cfg, "omega_bar0", &AkfCfg::omega_bar0,
                       "Initial mean state error omega_bar(0) of eq. (20), shape (9,).");
   cfg.def("__repr__", [](const AkfCfg& c) {
-    return "AkfConfig(dt=" + float_repr(c.dt) + ", inertia=" + float_repr(c.inertia) +
-           ", r0=" + vector_repr(c.r0) + ", q0=" + vector_repr(c.q0) + ", p0=" +
+    return "AkfConfig(r0=" + vector_repr(c.r0) + ", q0=" + vector_repr(c.q0) + ", p0=" +
            vector_repr(c.p0) + ", x0=" + vector_repr(c.x0) + ", e_bar0=" + vector_repr(c.e_bar0) +
            ", omega_bar0=" + vector_repr(c.omega_bar0) + ", n_r=" + float_repr(c.n_r) +
            ", n_q=" + float_repr(c.n_q) + ", adaptive=" + (c.adaptive ? "True" : "False") + ")";
@@ -199,10 +203,10 @@ void bind_estimation(py::module_& m) {
       .def(py::init([](const py::object& sigma, double dt, const py::object& inertia) {
              LfdmConfig<double> c;
              c.sigma = per_entry<kJoints>(sigma, "sigma");
-             c.dt = dt;
-             if (!inertia.is_none()) c.inertia = cast_or_raise<double>(inertia, "inertia", "a number");
-             if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
-             return LfdmD(c);
+             const double i = inertia.is_none()
+                                  ? DeltaRobot<double>().nominal_inertia()
+                                  : cast_or_raise<double>(inertia, "inertia", "a number");
+             return LfdmD(c, i, dt);
            }),
            py::arg("sigma") = 5.0, py::arg("dt") = 1e-3, py::arg("inertia") = py::none(),
            "sigma: filter constant(s) [1/s], one number or shape (3,); dt: sampling time T [s]; "
@@ -226,14 +230,11 @@ void bind_estimation(py::module_& m) {
       .def_property_readonly(
           "sigma", [](const LfdmD& f) { return to_numpy(f.config().sigma); },
           "Filter constants sigma, shape (3,) [1/s].")
-      .def_property_readonly(
-          "dt", [](const LfdmD& f) { return f.config().dt; }, "Sampling time T [s].")
-      .def_property_readonly(
-          "inertia", [](const LfdmD& f) { return f.config().inertia; },
-          "Nominal inertia I [kg m^2].")
+      .def_property_readonly("dt", &LfdmD::dt, "Sampling time T [s].")
+      .def_property_readonly("inertia", &LfdmD::inertia, "Nominal inertia I [kg m^2].")
       .def("__repr__", [](const LfdmD& f) {
-        return "Lfdm(sigma=" + vector_repr(f.config().sigma) + ", dt=" + float_repr(f.config().dt) +
-               ", inertia=" + float_repr(f.config().inertia) + ")";
+        return "Lfdm(sigma=" + vector_repr(f.config().sigma) + ", dt=" + float_repr(f.dt()) +
+               ", inertia=" + float_repr(f.inertia()) + ")";
       });
 
   // ---- Amb ----------------------------------------------------------------------------------

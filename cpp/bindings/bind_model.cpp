@@ -2,6 +2,7 @@
 #include <pybind11/pybind11.h>
 
 #include "convert.hpp"
+#include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "deltaest/model/friction.hpp"
 
@@ -47,7 +48,9 @@ void bind_model(py::module_& m) {
       .def_readwrite("im", &Params::im, "actuator inertia [kg m^2]")
       .def_readwrite("kg", &Params::kg, "gear ratio constant [-]")
       .def_readwrite("g", &Params::g, "gravity acceleration [m/s^2]")
-      .def("validate", &Params::validate, "Empty string when valid, otherwise what is wrong.")
+      .def(
+          "validate", [](const Params& p) { return describe(p.validate()); },
+          "Empty string when valid, otherwise what is wrong.")
       .def("__repr__", [](const Params& p) {
         return fields_repr("DeltaParams", {{"f", p.f}, {"r", p.r}, {"la", p.la},
                                                    {"lb", p.lb}, {"mp", p.mp}, {"me", p.me},
@@ -83,7 +86,9 @@ void bind_model(py::module_& m) {
       .DELTAEST_FRICTION_FIELD(gamma5)
       .DELTAEST_FRICTION_FIELD(gamma6)
 #undef DELTAEST_FRICTION_FIELD
-      .def("validate", &FParams::validate, "Empty string when valid, otherwise what is wrong.");
+      .def(
+          "validate", [](const FParams& p) { return describe(p.validate()); },
+          "Empty string when valid, otherwise what is wrong.");
 
   py::class_<Friction<double>>(m, "Friction", "Joint friction torque of eq. (36).")
       .def(py::init<const FParams&>(), py::arg("params") = FParams())

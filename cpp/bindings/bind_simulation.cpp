@@ -323,8 +323,7 @@ void bind_simulation(py::module_& m) {
              read_vec<3>(d, "kp", c.kp);
              read_vec<3>(d, "kd", c.kd);
              c.n = n;
-             c.dt = dt;
-             return PdController<double>(c);
+             return PdController<double>(c, dt);
            }),
            py::kw_only(), py::arg("kp") = 25.0, py::arg("kd") = 1.0, py::arg("n") = 100.0,
            py::arg("dt") = 1e-3)
@@ -347,7 +346,7 @@ void bind_simulation(py::module_& m) {
         d["k_t"] = k_t;
         read_vec<3>(d, "e_m", c.e_m);
         read_vec<3>(d, "k_t", c.k_t);
-        if (const std::string why = c.validate(); !why.empty()) throw py::value_error(why);
+        if (const ConfigError err = c.validate(); !err.ok()) throw ConfigException(err);
         return to_numpy(adaptive_gain(c, to_vec3(e, "e")));
       },
       py::arg("e"), py::arg("e_m") = 1.0, py::arg("k_t") = 0.3,

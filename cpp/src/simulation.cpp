@@ -14,7 +14,7 @@ namespace {
 template <typename Scalar>
 Vec3<Scalar> encoder(const Vec3<Scalar>& theta, int counts) noexcept {
   if (counts == 0) return theta;
-  const Scalar q = Scalar(2 * M_PI) / Scalar(counts);
+  const Scalar q = Scalar(2 * kPi) / Scalar(counts);
   return (q * (theta / q).array().round()).matrix();  // round half away from zero
 }
 
@@ -26,39 +26,21 @@ std::string format(const Eigen::MatrixBase<Derived>& v) {
   return os.str();
 }
 
-template <typename Scalar>
-void require(const std::string& why) {
-  if (!why.empty()) throw std::invalid_argument(why);
-}
-
 }  // namespace
 
 template <typename Scalar>
 SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   using V3 = Vec3<Scalar>;
-  if (!(std::isfinite(cfg.duration) && cfg.duration > 0)) {
-    throw std::invalid_argument("duration must be finite and positive");
-  }
-  if (!(std::isfinite(cfg.dt) && cfg.dt > 0)) throw std::invalid_argument("dt must be positive");
-  require<Scalar>(cfg.sensors.validate());
+  detail::require(cfg.validate());
 
   const DeltaRobot<Scalar> robot(cfg.robot);  // the plant
   // The controller's model: trajectory planning, the AMB's kinematics, Ī of every estimator.
-  const DeltaRobot<Scalar> model = [&] {
-    if (!cfg.model) return robot;
-    try {
-      return DeltaRobot<Scalar>(*cfg.model);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(std::string("model: ") + e.what());
-    }
-  }();
+  const DeltaRobot<Scalar> model = cfg.model ? DeltaRobot<Scalar>(*cfg.model) : robot;
   const Friction<Scalar> friction(cfg.friction);
   const Trajectory<Scalar> trajectory(model, cfg.trajectory);
   ControlLoopConfig<Scalar> control = cfg.control;
-  control.akf.dt = control.lfdm.dt = control.pd.dt = cfg.dt;
-  control.akf.inertia = control.lfdm.inertia = model.nominal_inertia();
   if (cfg.compensate_true) control.compensation = Compensation::kExternal;
-  ControlLoop<Scalar> loop(model, control);
+  ControlLoop<Scalar> loop(model, cfg.dt, control);
   Plant<Scalar> plant(robot, friction, cfg.dt, cfg.plant);
 
   const Eigen::Index n = static_cast<Eigen::Index>(std::llround(double(cfg.duration / cfg.dt)));
@@ -131,7 +113,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
       const std::string stage = loop.failed_stage();
       fail("control step (" + stage + ")", s,
            stage == "AKF" && s == Status::kNumericalFailure
-               ? cfg.control.akf.short_window_warning()
+               ? short_window_warning(cfg.control.akf)
                : std::string());
     }
 

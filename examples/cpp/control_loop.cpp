@@ -72,7 +72,7 @@ Summary run(Compensation compensation, double duration, bool paced) {
                                       TrajectoryConfig<double>::defaults(TrajectoryKind::kPaper));
   ControlLoopConfig<double> config;  // Table 4 AKF, σ = 5 LFDM, PD k_p = 25, k_d = 1, N = 100
   config.compensation = compensation;
-  ControlLoop<double> controller(robot, config);
+  ControlLoop<double> controller(robot, kDt, config);
   Plant<double> plant(robot, friction, kDt, SimulationConfig<double>().plant.substeps);  // h = 10 µs
   Sensors sensors(/*seed=*/1);
 

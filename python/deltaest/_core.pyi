@@ -81,8 +81,6 @@ class DeltaRobot:
     ) -> Array: ...
 
 class AkfConfig:
-    dt: float
-    inertia: float
     r0: Array
     q0: Array
     p0: Array
@@ -95,8 +93,6 @@ class AkfConfig:
     def __init__(
         self,
         *,
-        dt: float = 1e-3,
-        inertia: float | None = None,
         r0: ArrayLike = 0.1,
         q0: ArrayLike = 0.001,
         p0: ArrayLike = 100.0,
@@ -109,7 +105,9 @@ class AkfConfig:
     ) -> None: ...
 
 class Akf:
-    def __init__(self, config: AkfConfig = ...) -> None: ...
+    def __init__(
+        self, config: AkfConfig = ..., *, inertia: float | None = None, dt: float = 1e-3
+    ) -> None: ...
     def step(self, z: ArrayLike, u: ArrayLike) -> Array: ...
     def predict(self, u: ArrayLike) -> Array: ...
     def reset(self) -> None: ...
@@ -125,6 +123,10 @@ class Akf:
     def estimate(self) -> Array: ...
     @property
     def config(self) -> AkfConfig: ...
+    @property
+    def inertia(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
 
 class AkfDecoupled(Akf): ...
 

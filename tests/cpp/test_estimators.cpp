@@ -25,10 +25,12 @@
 #include <vector>
 
 #include "../../bench/akf_naive.hpp"  // the plain transcription (not installed)
+#include "deltaest/control/control_loop.hpp"
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
 #include "deltaest/estimation/lfdm.hpp"
+#include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "deltaest/simulation/noise.hpp"
 
@@ -47,6 +49,14 @@ template <> struct Tol<float> {
   static constexpr double kLfdm = 2e-4;
   static constexpr double kAmb = 2e-3;
 };
+
+/// The plant facts of these tests: Ī of the Table 2 robot and T = 1 ms.
+template <typename S>
+S table2_inertia() {
+  return DeltaRobot<S>().nominal_inertia();
+}
+template <typename S>
+constexpr S kT = S(1e-3);
 
 /// ‖a − b‖∞ / ‖b‖∞ (absolute when b = 0).
 template <typename A, typename B>
@@ -83,7 +93,7 @@ struct AkfData {
   std::vector<Vec3<double>> zeta;  // true ζ
 
   explicit AkfData(int n, std::uint64_t seed = 7) {
-    const double T = 1e-3, inertia = AkfConfig<double>().inertia;
+    const double T = 1e-3, inertia = table2_inertia<double>();
     Noise noise(seed);
     Vec3<double> prev = Vec3<double>::Zero();
     for (int k = 0; k < n; ++k) {
@@ -92,10 +102,10 @@ struct AkfData {
       Vec3<S> uk;
       Vec3<double> zeta_k;
       for (int j = 0; j < kJoints; ++j) {
-        const double w = 2 * M_PI * (0.5 + 0.2 * j), amp = 0.3;
+        const double w = 2 * kPi * (0.5 + 0.2 * j), amp = 0.3;
         const double theta = amp * std::sin(w * t + j);
         const double ddtheta = -amp * w * w * std::sin(w * t + j);
-        zeta_k(j) = 0.5 * std::sin(2 * M_PI * 0.3 * t + j) + 0.2 + 0.1 * j;
+        zeta_k(j) = 0.5 * std::sin(2 * kPi * 0.3 * t + j) + 0.2 + 0.1 * j;
         const double theta_m = theta + 1e-4 * noise();
         zk(j) = static_cast<S>(theta_m);
         zk(kJoints + j) = static_cast<S>(k == 0 ? 0.0 : (theta_m - prev(j)) / T);
@@ -150,9 +160,6 @@ TYPED_TEST_SUITE(EstimatorTest, Scalars);
 
 TEST(AkfConfig, DefaultsAreThoseOfThePaper) {
   const AkfConfig<double> c;
-  EXPECT_EQ(c.dt, 1e-3);
-  EXPECT_NEAR(c.inertia, 4.0258e-3, 1e-7);  // Table 2, docs/conventions.md
-  EXPECT_EQ(c.inertia, DeltaRobot<double>().nominal_inertia());
   EXPECT_TRUE((c.r0.array() == 0.1).all());      // Table 4: R(0) = 0.1 I6
   EXPECT_TRUE((c.q0.array() == 0.001).all());    // Q(0) = 0.001 I9
   EXPECT_TRUE((c.p0.array() == 100.0).all());    // P(0) = 100 I9
@@ -160,12 +167,35 @@ TEST(AkfConfig, DefaultsAreThoseOfThePaper) {
   EXPECT_EQ(c.n_r, 1e6);
   EXPECT_EQ(c.n_q, 1e6);
   EXPECT_TRUE(c.adaptive);
-  EXPECT_EQ(c.validate(), "");
+  EXPECT_TRUE(c.validate().ok());
   const LfdmConfig<double> l;
   EXPECT_TRUE((l.sigma.array() == 5.0).all());
-  EXPECT_EQ(l.dt, 1e-3);
-  EXPECT_EQ(l.inertia, c.inertia);
-  EXPECT_EQ(l.validate(), "");
+  EXPECT_TRUE(l.validate().ok());
+  // Default-constructed estimators: T = 1 ms and Ī of the Table 2 robot (docs/conventions.md).
+  const Akf<double> akf;
+  const AkfDecoupled<double> dec;
+  const Lfdm<double> lfdm;
+  EXPECT_EQ(akf.dt(), 1e-3);
+  EXPECT_NEAR(akf.inertia(), 4.0258e-3, 1e-7);
+  EXPECT_EQ(akf.inertia(), DeltaRobot<double>().nominal_inertia());
+  EXPECT_EQ(dec.dt(), 1e-3);
+  EXPECT_EQ(dec.inertia(), akf.inertia());
+  EXPECT_EQ(lfdm.dt(), 1e-3);
+  EXPECT_EQ(lfdm.inertia(), akf.inertia());
+}
+
+/// `e` reports `field` (entry `index`) with `value` (NaN matches NaN) and a requirement.
+template <typename S>
+void expect_error(const ConfigError& e, const char* field, int index, S value) {
+  EXPECT_EQ(e.status, Status::kInvalidConfig) << field;
+  EXPECT_STREQ(e.field, field);
+  EXPECT_EQ(e.index, index) << field;
+  if (std::isnan(value)) {
+    EXPECT_TRUE(std::isnan(e.value)) << field;
+  } else {
+    EXPECT_EQ(e.value, double(value)) << field;
+  }
+  EXPECT_STRNE(e.requirement, "") << field;
 }
 
 TYPED_TEST(EstimatorTest, InvalidAkfConfigIsRejectedNamingTheField) {
@@ -174,50 +204,161 @@ TYPED_TEST(EstimatorTest, InvalidAkfConfigIsRejectedNamingTheField) {
   const S inf = std::numeric_limits<S>::infinity();
   struct Case {
     const char* field;
-    void (*spoil)(AkfConfig<S>&, S, S);
+    int index;
+    S value;
+    void (*spoil)(AkfConfig<S>&, S);
   };
   const Case cases[] = {
-      {"dt", [](AkfConfig<S>& c, S, S) { c.dt = S(0); }},
-      {"dt", [](AkfConfig<S>& c, S n, S) { c.dt = n; }},
-      {"inertia", [](AkfConfig<S>& c, S, S) { c.inertia = S(-1); }},
-      {"n_r", [](AkfConfig<S>& c, S, S) { c.n_r = S(1); }},
-      {"n_q", [](AkfConfig<S>& c, S, S i) { c.n_q = i; }},
-      {"r0[4]", [](AkfConfig<S>& c, S, S) { c.r0(4) = S(0); }},
-      {"q0[8]", [](AkfConfig<S>& c, S, S) { c.q0(8) = S(-1e-3); }},
-      {"p0[0]", [](AkfConfig<S>& c, S, S i) { c.p0(0) = i; }},
-      {"x0[6]", [](AkfConfig<S>& c, S n, S) { c.x0(6) = n; }},
-      {"e_bar0[2]", [](AkfConfig<S>& c, S, S i) { c.e_bar0(2) = -i; }},
-      {"omega_bar0[3]", [](AkfConfig<S>& c, S n, S) { c.omega_bar0(3) = n; }},
+      {"n_r", -1, S(1), [](AkfConfig<S>& c, S v) { c.n_r = v; }},
+      {"n_q", -1, inf, [](AkfConfig<S>& c, S v) { c.n_q = v; }},
+      {"r0", 4, S(0), [](AkfConfig<S>& c, S v) { c.r0(4) = v; }},
+      {"q0", 8, S(-1e-3), [](AkfConfig<S>& c, S v) { c.q0(8) = v; }},
+      {"p0", 0, inf, [](AkfConfig<S>& c, S v) { c.p0(0) = v; }},
+      {"x0", 6, nan, [](AkfConfig<S>& c, S v) { c.x0(6) = v; }},
+      {"e_bar0", 2, -inf, [](AkfConfig<S>& c, S v) { c.e_bar0(2) = v; }},
+      {"omega_bar0", 3, nan, [](AkfConfig<S>& c, S v) { c.omega_bar0(3) = v; }},
   };
+  const S inertia = table2_inertia<S>(), T = kT<S>;
   for (const Case& c : cases) {
     AkfConfig<S> config;
-    c.spoil(config, nan, inf);
-    const std::string why = config.validate();
-    EXPECT_NE(why.find(std::string("AkfConfig.") + c.field), std::string::npos) << why;
-    EXPECT_THROW(Akf<S>{config}, std::invalid_argument) << c.field;
-    EXPECT_THROW(AkfDecoupled<S>{config}, std::invalid_argument) << c.field;
-    EXPECT_THROW(bench::AkfNaive<S>{config}, std::invalid_argument) << c.field;
+    c.spoil(config, c.value);
+    expect_error(config.validate(), c.field, c.index, c.value);
+    expect_error(Akf<S>::validate(config, inertia, T), c.field, c.index, c.value);
+    EXPECT_THROW((Akf<S>{config, inertia, T}), ConfigException) << c.field;
+    EXPECT_THROW((AkfDecoupled<S>{config, inertia, T}), ConfigException) << c.field;
+    EXPECT_THROW((bench::AkfNaive<S>{config, inertia, T}), ConfigException) << c.field;
+    try {
+      Akf<S> f(config, inertia, T);
+    } catch (const ConfigException& e) {  // the exception carries the error and its text
+      EXPECT_STREQ(e.error().field, c.field);
+      EXPECT_EQ(std::string(e.what()), describe(e.error()));
+    }
   }
+  // The plant facts, reported under the argument names.
+  expect_error(Akf<S>::validate(AkfConfig<S>(), S(-1), T), "inertia", -1, S(-1));
+  expect_error(Akf<S>::validate(AkfConfig<S>(), inertia, S(0)), "dt", -1, S(0));
+  expect_error(AkfDecoupled<S>::validate(AkfConfig<S>(), inertia, nan), "dt", -1, nan);
   AkfConfig<S> fine;
   fine.x0(0) = S(-3);  // any finite initial state is allowed
   fine.e_bar0(5) = S(-1);
-  EXPECT_EQ(fine.validate(), "");
-  EXPECT_NO_THROW(Akf<S>{fine});
+  EXPECT_TRUE(fine.validate().ok());
+  EXPECT_NO_THROW((Akf<S>{fine, inertia, T}));
+}
+
+TEST(ConfigError, DescribeNamesThePathAndTheValue) {
+  AkfConfig<double> akf;
+  akf.n_r = 1;
+  EXPECT_EQ(describe(akf.validate()), "n_r must be finite and greater than 1, got 1");
+  ControlLoopConfig<double> loop;
+  loop.akf = akf;
+  EXPECT_EQ(describe(loop.validate()), "akf.n_r must be finite and greater than 1, got 1");
+  loop = ControlLoopConfig<double>();
+  loop.gain.k_t(2) = 1.5;
+  EXPECT_EQ(describe(loop.validate()), "controller.k_t[2] must be in (0, 1], got 1.5");
+  loop = ControlLoopConfig<double>();
+  loop.lfdm.sigma(1) = -1e-9;
+  EXPECT_EQ(describe(loop.validate()), "lfdm.sigma[1] must be finite and positive, got -1e-09");
+  EXPECT_EQ(describe(ControlLoop<double>::validate(0.0, ControlLoopConfig<double>())),
+            "dt must be finite and positive, got 0");
+  EXPECT_EQ(describe(ConfigError{}), "");
+  EXPECT_STREQ(to_string(Status::kInvalidConfig), "configuration value is invalid");
+}
+
+/// A filter stepped a while; configure() with `bad` must return kInvalidConfig and leave it
+/// bit-identical, with `good` must rebuild it at its initial values.
+template <typename S, typename F>
+void expect_configure_is_atomic(const AkfConfig<S>& bad, const AkfConfig<S>& good) {
+  F f, twin;
+  const AkfData<S> data(50);
+  for (std::size_t k = 0; k < data.z.size(); ++k) {
+    ASSERT_EQ(f.step(data.z[k], data.u[k]), Status::kOk);
+    ASSERT_EQ(twin.step(data.z[k], data.u[k]), Status::kOk);
+  }
+  const S inertia = f.inertia(), T = f.dt();
+  EXPECT_EQ(f.configure(bad, inertia, T), Status::kInvalidConfig);
+  EXPECT_EQ(f.configure(good, S(-1), T), Status::kInvalidConfig);
+  EXPECT_EQ(f.configure(good, inertia, S(0)), Status::kInvalidConfig);
+  EXPECT_TRUE(Snapshot<S>(f) == Snapshot<S>(twin));
+  EXPECT_EQ(f.inertia(), inertia);
+  EXPECT_EQ(f.dt(), T);
+  ASSERT_EQ(f.step(data.z[0], data.u[0]), Status::kOk);  // still the same filter
+  ASSERT_EQ(twin.step(data.z[0], data.u[0]), Status::kOk);
+  EXPECT_TRUE(Snapshot<S>(f) == Snapshot<S>(twin));
+  ASSERT_EQ(f.configure(good, S(2) * inertia, S(2) * T), Status::kOk);
+  EXPECT_EQ(f.inertia(), S(2) * inertia);
+  EXPECT_EQ(f.dt(), S(2) * T);
+  EXPECT_TRUE(Snapshot<S>(f) == Snapshot<S>(F(good, S(2) * inertia, S(2) * T)));
+}
+
+TYPED_TEST(EstimatorTest, ConfigureValidatesAndLeavesTheFilterUnchangedOnFailure) {
+  using S = TypeParam;
+  AkfConfig<S> bad;
+  bad.n_q = S(0.5);
+  AkfConfig<S> good;
+  good.p0.setConstant(S(1));
+  expect_configure_is_atomic<S, Akf<S>>(bad, good);
+  expect_configure_is_atomic<S, AkfDecoupled<S>>(bad, good);
 }
 
 TYPED_TEST(EstimatorTest, InvalidLfdmConfigIsRejectedNamingTheField) {
   using S = TypeParam;
+  const S inertia = table2_inertia<S>(), T = kT<S>;
   LfdmConfig<S> c;
   c.sigma(1) = S(0);
-  EXPECT_NE(c.validate().find("LfdmConfig.sigma[1]"), std::string::npos);
-  EXPECT_THROW(Lfdm<S>{c}, std::invalid_argument);
-  c = LfdmConfig<S>();
-  c.dt = std::numeric_limits<S>::infinity();
-  EXPECT_NE(c.validate().find("LfdmConfig.dt"), std::string::npos);
-  c = LfdmConfig<S>();
-  c.inertia = S(0);
-  EXPECT_NE(c.validate().find("LfdmConfig.inertia"), std::string::npos);
-  EXPECT_THROW(Lfdm<S>{c}, std::invalid_argument);
+  expect_error(c.validate(), "sigma", 1, S(0));
+  EXPECT_THROW((Lfdm<S>{c, inertia, T}), ConfigException);
+  expect_error(Lfdm<S>::validate(LfdmConfig<S>(), inertia, std::numeric_limits<S>::infinity()),
+               "dt", -1, std::numeric_limits<S>::infinity());
+  expect_error(Lfdm<S>::validate(LfdmConfig<S>(), S(0), T), "inertia", -1, S(0));
+  EXPECT_THROW((Lfdm<S>{LfdmConfig<S>(), S(0), T}), ConfigException);
+  // configure(): unchanged on failure, rebuilt on success.
+  Lfdm<S> lfdm, twin;
+  const Vec3<S> v(S(0.1), S(-0.2), S(0.3)), tau(S(1), S(2), S(3));
+  ASSERT_EQ(lfdm.step(v, tau), Status::kOk);
+  ASSERT_EQ(twin.step(v, tau), Status::kOk);
+  EXPECT_EQ(lfdm.configure(c, inertia, T), Status::kInvalidConfig);
+  EXPECT_EQ(lfdm.configure(LfdmConfig<S>(), inertia, S(-1)), Status::kInvalidConfig);
+  ASSERT_EQ(lfdm.step(v, tau), Status::kOk);
+  ASSERT_EQ(twin.step(v, tau), Status::kOk);
+  EXPECT_EQ(lfdm.estimate(), twin.estimate());
+  EXPECT_EQ(lfdm.dt(), T);
+  LfdmConfig<S> other;
+  other.sigma.setConstant(S(7));
+  ASSERT_EQ(lfdm.configure(other, S(2) * inertia, T), Status::kOk);
+  EXPECT_TRUE(lfdm.estimate().isZero(0));  // at rest again
+  EXPECT_EQ(lfdm.config().sigma, other.sigma);
+  EXPECT_EQ(lfdm.inertia(), S(2) * inertia);
+}
+
+TYPED_TEST(EstimatorTest, ControlLoopTakesTheInertiaOfItsRobot) {
+  using S = TypeParam;
+  DeltaParams<S> p;
+  p.la = S(0.25);
+  p.ma = S(0.4);
+  const DeltaRobot<S> robot(p);
+  const S T = S(2e-3);
+  const ControlLoop<S> loop(robot, T, ControlLoopConfig<S>());
+  // Ī = k_G² I_m + La²(m_a/3 + m_e + 2m_b/3) of this robot (0.0121 kg·m²), not Table 2's.
+  const double expected = 0.01 * 0.01 * 81.6e-3 + 0.25 * 0.25 * (0.4 / 3 + 0.024 + 2 * 0.055 / 3);
+  EXPECT_NEAR(double(loop.inertia()), expected, 1e-6 * expected);
+  EXPECT_EQ(loop.akf().inertia(), robot.nominal_inertia());
+  EXPECT_EQ(loop.akf_decoupled().inertia(), robot.nominal_inertia());
+  EXPECT_EQ(loop.lfdm().inertia(), robot.nominal_inertia());
+  EXPECT_EQ(loop.amb().robot().nominal_inertia(), robot.nominal_inertia());
+  EXPECT_EQ(loop.akf().dt(), T);
+  EXPECT_EQ(loop.lfdm().dt(), T);
+  EXPECT_EQ(loop.pd().dt(), T);
+  EXPECT_THROW((ControlLoop<S>(robot, S(0), ControlLoopConfig<S>())), ConfigException);
+  ControlLoop<S> other;
+  ControlLoopConfig<S> bad;
+  bad.pd.kp(0) = S(-1);
+  EXPECT_EQ(other.configure(robot, T, bad), Status::kInvalidConfig);
+  EXPECT_EQ(other.dt(), kT<S>);  // unchanged: still the default loop
+  EXPECT_EQ(other.inertia(), table2_inertia<S>());
+  EXPECT_EQ(describe(ControlLoop<S>::validate(T, bad)),
+            "controller.kp[0] must be finite and non-negative, got -1");
+  ASSERT_EQ(other.configure(robot, T, ControlLoopConfig<S>()), Status::kOk);
+  EXPECT_EQ(other.inertia(), robot.nominal_inertia());
 }
 
 // ============================================================================================
@@ -226,8 +367,8 @@ TYPED_TEST(EstimatorTest, InvalidLfdmConfigIsRejectedNamingTheField) {
 
 template <typename S>
 void expect_akf_matches_naive(const AkfConfig<S>& config, const AkfData<S>& data) {
-  Akf<S> fast(config);
-  bench::AkfNaive<S> naive(config);
+  Akf<S> fast(config, table2_inertia<S>(), kT<S>);
+  bench::AkfNaive<S> naive(config, table2_inertia<S>(), kT<S>);
   const double tol = Tol<S>::kMatch;
   double worst = 0;
   for (std::size_t k = 0; k < data.z.size(); ++k) {
@@ -280,8 +421,8 @@ TYPED_TEST(EstimatorTest, DecoupledEqualsFullFilterWithoutAdaptation) {
   using S = TypeParam;
   for (AkfConfig<S> c : {AkfConfig<S>(), fast_adaptation<S>()}) {
     c.adaptive = false;
-    Akf<S> full(c);
-    AkfDecoupled<S> dec(c);
+    Akf<S> full(c, table2_inertia<S>(), kT<S>);
+    AkfDecoupled<S> dec(c, table2_inertia<S>(), kT<S>);
     const AkfData<S> data(5000, 3);
     for (std::size_t k = 0; k < data.z.size(); ++k) {
       ASSERT_EQ(full.step(data.z[k], data.u[k]), Status::kOk);
@@ -325,8 +466,8 @@ TYPED_TEST(EstimatorTest, DecoupledApproximatesFullFilterWithAdaptation) {
   const Case cases[] = {{AkfConfig<S>(), 1e-5 + rounding, 0.999, 1.001},
                         {fast_adaptation<S>(), 1e-2, 1.05, 1.25}};
   for (const Case& c : cases) {
-    Akf<S> full(c.config);
-    AkfDecoupled<S> dec(c.config);
+    Akf<S> full(c.config, table2_inertia<S>(), kT<S>);
+    AkfDecoupled<S> dec(c.config, table2_inertia<S>(), kT<S>);
     const AkfData<S> data(5000, 5);
     double diff = 0, mse_full = 0, mse_dec = 0;
     for (std::size_t k = 0; k < data.z.size(); ++k) {
@@ -358,7 +499,7 @@ TYPED_TEST(EstimatorTest, DecoupledApproximatesFullFilterWithAdaptation) {
 /// `min_ratio` times the largest (0 = strictly positive).
 template <typename S, typename F>
 void expect_covariance_spd(const AkfConfig<S>& config, double min_ratio) {
-  F f(config);
+  F f(config, table2_inertia<S>(), kT<S>);
   const AkfData<S> data(5000, 13);
   for (std::size_t k = 0; k < data.z.size(); ++k) {
     ASSERT_EQ(f.step(data.z[k], data.u[k]), Status::kOk);
@@ -392,7 +533,7 @@ TYPED_TEST(EstimatorTest, CovarianceStaysSymmetricPositiveDefinite) {
 
 template <typename S, typename F>
 void expect_bad_input_leaves_state(const AkfConfig<S>& config) {
-  F f(config), twin(config);
+  F f(config, table2_inertia<S>(), kT<S>), twin(config, table2_inertia<S>(), kT<S>);
   const AkfData<S> data(300, 17);
   for (int k = 0; k < 200; ++k) {
     ASSERT_EQ(f.step(data.z[k], data.u[k]), Status::kOk);
@@ -441,8 +582,8 @@ TYPED_TEST(EstimatorTest, IndefiniteRUpdateIsReportedNotHidden) {
   // definite. The filter reports it and keeps its last state; the naive transcription agrees.
   AkfConfig<S> c;
   c.n_r = c.n_q = S(50);
-  Akf<S> f(c);
-  bench::AkfNaive<S> naive(c);
+  Akf<S> f(c, table2_inertia<S>(), kT<S>);
+  bench::AkfNaive<S> naive(c, table2_inertia<S>(), kT<S>);
   const AkfData<S> data(3, 19);
   ASSERT_EQ(f.step(data.z[0], data.u[0]), Status::kOk);
   ASSERT_EQ(naive.step(data.z[0], data.u[0]), Status::kOk);
@@ -492,11 +633,11 @@ TYPED_TEST(EstimatorTest, CholeskyMatchesEigenAndRejectsPivotsOutsideTheNormalRa
 TYPED_TEST(EstimatorTest, PredictOnlyPropagatesTheModel) {
   using S = TypeParam;
   const AkfConfig<S> c;
-  Akf<S> f(c);
-  bench::AkfNaive<S> naive(c);
-  AkfDecoupled<S> dec(c);
+  Akf<S> f(c, table2_inertia<S>(), kT<S>);
+  bench::AkfNaive<S> naive(c, table2_inertia<S>(), kT<S>);
+  AkfDecoupled<S> dec(c, table2_inertia<S>(), kT<S>);
   const AkfData<S> data(1000, 23);
-  const S T = c.dt, b = c.dt / c.inertia;
+  const S T = f.dt(), b = f.dt() / f.inertia();
   for (std::size_t k = 0; k < data.z.size(); ++k) {
     if (k % 10 == 3) {  // every tenth sample is dropped
       const Snapshot<S> before(f);
@@ -546,7 +687,7 @@ TYPED_TEST(EstimatorTest, PredictOnlyPropagatesTheModel) {
 
 template <typename S, typename F>
 void expect_reset_restores(const AkfConfig<S>& c) {
-  F f(c), fresh(c);
+  F f(c, table2_inertia<S>(), kT<S>), fresh(c, table2_inertia<S>(), kT<S>);
   const AkfData<S> data(500, 29);
   for (std::size_t k = 0; k < data.z.size(); ++k) {
     ASSERT_EQ(f.step(data.z[k], data.u[k]), Status::kOk);
@@ -584,8 +725,8 @@ TYPED_TEST(EstimatorTest, LfdmRecoversFilteredDisturbanceExactlyOnInertiaPlant) 
   // and the LFDM output must equal Z[ζ] sampled, z_k = a z_{k−1} + (1 − a) ζ_k (exact ZOH).
   LfdmConfig<S> c;
   c.sigma = Vec3<S>(S(5), S(12), S(40));
-  Lfdm<S> lfdm(c);
-  const double T = c.dt, inertia = c.inertia;
+  Lfdm<S> lfdm(c, table2_inertia<S>(), kT<S>);
+  const double T = lfdm.dt(), inertia = lfdm.inertia();
   Noise noise(31);
   Vec3<double> v = Vec3<double>::Zero(), zf = Vec3<double>::Zero();
   Vec3<double> zeta = Vec3<double>::Zero(), tau = Vec3<double>::Zero();
@@ -717,16 +858,16 @@ namespace {
 /// Cholesky and eigenvalues every 10⁴ steps), for the full and the decoupled filter.
 template <typename F>
 void expect_million_steps_stay_spd() {
-  F f{AkfConfig<double>()};
+  F f{AkfConfig<double>(), table2_inertia<double>(), kT<double>};
   SplitMix64 noise(2026);
   for (int k = 0; k < 1'000'000; ++k) {
     const double t = 1e-3 * k;
     MeasVec<double> z;
     Vec3<double> u;
     for (int j = 0; j < kJoints; ++j) {
-      z(j) = 0.3 * std::sin(2 * M_PI * 0.5 * t + j) + 1e-4 * noise.normal();
-      z(kJoints + j) = 0.3 * M_PI * std::cos(2 * M_PI * 0.5 * t + j) + 0.0316 * noise.normal();
-      u(j) = 0.5 * std::sin(2 * M_PI * 1.3 * t + 2 * j);
+      z(j) = 0.3 * std::sin(2 * kPi * 0.5 * t + j) + 1e-4 * noise.normal();
+      z(kJoints + j) = 0.3 * kPi * std::cos(2 * kPi * 0.5 * t + j) + 0.0316 * noise.normal();
+      u(j) = 0.5 * std::sin(2 * kPi * 1.3 * t + 2 * j);
     }
     ASSERT_EQ(f.step(z, u), Status::kOk) << "step " << k;
     ASSERT_TRUE(f.x().allFinite()) << "step " << k;

@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <limits>
 #include <random>
+#include <string>
 
+#include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
 
 namespace deltaest {
@@ -203,17 +206,42 @@ TYPED_TEST(ModelTest, BadInputsReturnStatusAndLeaveOutputs) {
 
 TEST(ModelParams, ValidationNamesTheBadValue) {
   DeltaParams<double> p;
-  EXPECT_TRUE(p.validate().empty());
+  EXPECT_TRUE(p.validate().ok());
   p.lb = -1;
-  EXPECT_NE(p.validate().find("'lb'"), std::string::npos);
-  EXPECT_THROW(DeltaRobot<double>{p}, std::invalid_argument);
+  EXPECT_EQ(describe(p.validate()), "lb must be finite and positive, got -1");
+  EXPECT_THROW(DeltaRobot<double>{p}, ConfigException);
   DeltaParams<double> q;
-  q.r = 0.2;
-  EXPECT_NE(q.validate().find("f"), std::string::npos);
+  q.r = 0.2;  // f = 0.1 < r
+  EXPECT_EQ(q.validate().status, Status::kInvalidConfig);
+  EXPECT_STREQ(q.validate().field, "f");
+  EXPECT_EQ(q.validate().value, 0.1);
+  DeltaParams<double> arms;
+  arms.la = 0.5;  // lb = 0.435 < la: no working branch
+  EXPECT_STREQ(arms.validate().field, "lb");
   FrictionParams<double> f;
   f.gamma5(1) = -2;
-  EXPECT_NE(f.validate().find("gamma5"), std::string::npos);
-  EXPECT_THROW(Friction<double>{f}, std::invalid_argument);
+  EXPECT_EQ(describe(f.validate()), "gamma5[1] must be finite and non-negative, got -2");
+  EXPECT_THROW(Friction<double>{f}, ConfigException);
+}
+
+TEST(ModelParams, ConfigureLeavesTheModelUnchangedOnFailure) {
+  DeltaRobot<double> robot;
+  const double inertia = robot.nominal_inertia();
+  DeltaParams<double> bad;
+  bad.ma = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(robot.configure(bad), Status::kInvalidConfig);
+  EXPECT_EQ(robot.nominal_inertia(), inertia);
+  EXPECT_EQ(robot.params().ma, DeltaParams<double>().ma);
+  DeltaParams<double> heavier;
+  heavier.ma = 0.4;
+  ASSERT_EQ(robot.configure(heavier), Status::kOk);
+  EXPECT_EQ(robot.nominal_inertia(), DeltaRobot<double>(heavier).nominal_inertia());
+  EXPECT_GT(robot.nominal_inertia(), inertia);
+  Friction<double> friction;
+  FrictionParams<double> fbad;
+  fbad.gamma1(0) = -1;
+  EXPECT_EQ(friction.configure(fbad), Status::kInvalidConfig);
+  EXPECT_EQ(friction.params().gamma1, FrictionParams<double>().gamma1);
 }
 
 }  // namespace

@@ -350,7 +350,7 @@ std::vector<Sample<double>> record_closed_loop() {
   Plant<double> plant(robot, friction, dt, SimulationConfig<double>().plant.substeps);
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
-  ControlLoop<double> loop(robot, cc);
+  ControlLoop<double> loop(robot, dt, cc);
   SplitMix64 rng(7);
   const double sigma_v = std::sqrt(0.001), sigma_a = std::sqrt(0.001);
 
@@ -422,6 +422,10 @@ ControlInput<Scalar> control_input(const Sample<Scalar>& s) noexcept {
   in.theta_d = s.theta_d;
   return in;
 }
+
+/// The sample time of the recording, T = 1 ms.
+template <typename Scalar>
+constexpr Scalar kDt = Scalar(1e-3);
 
 template <typename Scalar>
 ControlLoopConfig<Scalar> akf_compensation(bool decoupled) {
@@ -675,6 +679,25 @@ TYPED_TEST(Realtime, PdControllerStepAllocatesNothing) {
   }));
 }
 
+TYPED_TEST(Realtime, ConfigureAllocatesNothing) {
+  // configure() is what firmware calls at start-up instead of the throwing constructors: it must
+  // not touch the heap either, on success or on a rejected value (every other call is bad).
+  using S = TypeParam;
+  const DeltaRobot<S> robot;
+  ControlLoop<S> loop;
+  DeltaRobot<S> model;
+  ControlLoopConfig<S> good, bad;
+  bad.akf.n_r = S(1);
+  DeltaParams<S> bad_params;
+  bad_params.la = S(-1);
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls / 2, [&](int k) {
+    const bool ok = k % 2 == 0;  // two checks per call: this->ok counts kNoAllocCalls in all
+    this->ok += (loop.configure(robot, kDt<S>, ok ? good : bad) == Status::kOk) == ok;
+    this->ok += (model.configure(ok ? DeltaParams<S>() : bad_params) == Status::kOk) == ok;
+    consume(loop.lambda());
+  }));
+}
+
 TYPED_TEST(Realtime, AdaptiveGainAllocatesNothing) {
   const AdaptiveGainConfig<TypeParam> gain;
   EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
@@ -687,7 +710,7 @@ TYPED_TEST(Realtime, ControlLoopStepAllocatesNothing) {
   for (const bool decoupled : {false, true}) {
     SCOPED_TRACE(decoupled ? "decoupled AKF" : "full AKF");
     this->ok = 0;
-    ControlLoop<TypeParam> loop(this->robot, akf_compensation<TypeParam>(decoupled));
+    ControlLoop<TypeParam> loop(this->robot, kDt<TypeParam>, akf_compensation<TypeParam>(decoupled));
     typename TestFixture::V3 tau = TestFixture::V3::Zero();
     EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
       this->ok += loop.step(control_input(this->at(k)), tau) == Status::kOk;
@@ -789,6 +812,29 @@ constexpr bool all_step_functions_are_noexcept() {
   static_assert(noexcept(declval<ControlLoop<S>&>().step(declval<const ControlInput<S>&>(),
                                                          declval<V3&>())));
   static_assert(noexcept(declval<ControlLoop<S>&>().reset()));
+  // Configuration without exceptions (firmware): default construction and configure().
+  static_assert(std::is_nothrow_default_constructible_v<DeltaRobot<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<Friction<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<Akf<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<AkfDecoupled<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<Lfdm<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<Amb<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<PdController<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<ControlLoop<S>>);
+  static_assert(noexcept(declval<DeltaRobot<S>&>().configure(declval<const DeltaParams<S>&>())));
+  static_assert(noexcept(declval<Friction<S>&>().configure(declval<const FrictionParams<S>&>())));
+  static_assert(noexcept(declval<Akf<S>&>().configure(declval<const AkfConfig<S>&>(),
+                                                      declval<S>(), declval<S>())));
+  static_assert(noexcept(declval<AkfDecoupled<S>&>().configure(declval<const AkfConfig<S>&>(),
+                                                               declval<S>(), declval<S>())));
+  static_assert(noexcept(declval<Lfdm<S>&>().configure(declval<const LfdmConfig<S>&>(),
+                                                       declval<S>(), declval<S>())));
+  static_assert(noexcept(declval<Amb<S>&>().configure(declval<const DeltaRobot<S>&>())));
+  static_assert(noexcept(declval<PdController<S>&>().configure(declval<const PdConfig<S>&>(),
+                                                               declval<S>())));
+  static_assert(noexcept(declval<ControlLoop<S>&>().configure(
+      declval<const DeltaRobot<S>&>(), declval<S>(), declval<const ControlLoopConfig<S>&>())));
+  static_assert(noexcept(declval<const ControlLoopConfig<S>&>().validate()));
   // Simulation.
   static_assert(noexcept(declval<Plant<S>&>().step(declval<const V3&>())));
   static_assert(noexcept(declval<Plant<S>&>().set_state(declval<const V3&>(),
@@ -873,8 +919,8 @@ TYPED_TEST(Realtime, LfdmAndAmbAreDeterministic) {
 TYPED_TEST(Realtime, ControlLoopIsDeterministic) {
   using V3 = typename TestFixture::V3;
   for (const bool decoupled : {false, true}) {
-    ControlLoop<TypeParam> a(this->robot, akf_compensation<TypeParam>(decoupled));
-    ControlLoop<TypeParam> b(this->robot, akf_compensation<TypeParam>(decoupled));
+    ControlLoop<TypeParam> a(this->robot, kDt<TypeParam>, akf_compensation<TypeParam>(decoupled));
+    ControlLoop<TypeParam> b(this->robot, kDt<TypeParam>, akf_compensation<TypeParam>(decoupled));
     for (int k = 0; k < kDeterminismSteps; ++k) {
       V3 ta, tb;
       ASSERT_EQ(a.step(control_input(this->at(k)), ta), Status::kOk);

@@ -3,14 +3,15 @@
 
 namespace deltaest {
 
-/// Outcome of a step or model evaluation. Functions that return anything but kOk leave their
-/// outputs and the object's state exactly as they were before the call.
+/// Outcome of a step, a model evaluation or a configure() call. Functions that return anything
+/// but kOk leave their outputs and the object's state exactly as they were before the call.
 enum class Status : int {
   kOk = 0,
   kNonFiniteInput,      ///< an input holds NaN or ±inf
   kUnreachable,         ///< pose outside the workspace, or chains that cannot be assembled
   kSingular,            ///< singular configuration (parallel or serial), see docs/conventions.md
   kNumericalFailure,    ///< a factorisation failed or a result was not finite
+  kInvalidConfig,       ///< a configuration value is invalid (see ConfigError for which)
 };
 
 /// A short, human-readable description of `status` (static storage, never null).
@@ -21,6 +22,7 @@ constexpr const char* to_string(Status status) noexcept {
     case Status::kUnreachable: return "pose is out of reach (the chains cannot be assembled)";
     case Status::kSingular: return "configuration is singular";
     case Status::kNumericalFailure: return "numerical failure (factorisation failed or result not finite)";
+    case Status::kInvalidConfig: return "configuration value is invalid";
   }
   return "unknown status";
 }

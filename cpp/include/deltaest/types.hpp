@@ -14,6 +14,9 @@
 
 namespace deltaest {
 
+/// π to double precision (the value of POSIX's M_PI, which strict C++17 does not define).
+inline constexpr double kPi = 3.14159265358979323846;
+
 /// Number of actuated joints of the 3-DoF Delta robot.
 inline constexpr int kJoints = 3;
 /// Measurements of the AKF: joint angles and (pseudo-measured) joint velocities.

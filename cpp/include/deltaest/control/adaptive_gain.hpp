@@ -3,8 +3,8 @@
 #pragma once
 
 #include <cmath>
-#include <string>
 
+#include "deltaest/config_error.hpp"
 #include "deltaest/types.hpp"
 
 namespace deltaest {
@@ -14,13 +14,11 @@ struct AdaptiveGainConfig {
   Vec3<Scalar> e_m = Vec3<Scalar>::Constant(Scalar(1));    ///< error at which λ reaches k_t [rad]
   Vec3<Scalar> k_t = Vec3<Scalar>::Constant(Scalar(0.3));  ///< smallest gain, in (0, 1]
 
-  /// Empty when valid, otherwise what is wrong.
-  std::string validate() const {
-    if (!(e_m.allFinite() && (e_m.array() > 0).all())) return "e_m must be finite and positive";
-    if (!(k_t.allFinite() && (k_t.array() > 0).all() && (k_t.array() <= 1).all())) {
-      return "k_t must lie in (0, 1]";
-    }
-    return {};
+  /// ok() when valid, otherwise the first bad entry.
+  ConfigError validate() const noexcept {
+    return detail::first_error(
+        detail::check_positive("e_m", e_m),
+        detail::check_entries("k_t", k_t, [](Scalar v) { return v > 0 && v <= 1; }, "in (0, 1]"));
   }
 };
 

@@ -3,9 +3,7 @@
 // error, and the estimate chosen for compensation is added, scaled by λ of eq. (35).
 #pragma once
 
-#include <stdexcept>
-#include <string>
-
+#include "deltaest/config_error.hpp"
 #include "deltaest/control/adaptive_gain.hpp"
 #include "deltaest/control/pd_controller.hpp"
 #include "deltaest/estimation/akf.hpp"
@@ -19,6 +17,8 @@ namespace deltaest {
 /// supplies (the simulator passes the true ζ to show the ideal compensation).
 enum class Compensation : int { kNone = 0, kAkf = 1, kLfdm = 2, kAmb = 3, kExternal = 4 };
 
+/// The tuning of the whole controller. The plant facts are not here: ControlLoop takes the robot
+/// (hence Ī) and the sample time T.
 template <typename Scalar>
 struct ControlLoopConfig {
   AkfConfig<Scalar> akf;
@@ -28,13 +28,13 @@ struct ControlLoopConfig {
   AdaptiveGainConfig<Scalar> gain;
   Compensation compensation = Compensation::kNone;
 
-  /// Empty when valid, otherwise what is wrong. The sample times must agree.
-  std::string validate() const {
-    for (const std::string& why : {akf.validate(), lfdm.validate(), pd.validate(), gain.validate()}) {
-      if (!why.empty()) return why;
-    }
-    if (akf.dt != pd.dt || lfdm.dt != pd.dt) return "akf.dt, lfdm.dt and pd.dt must be equal";
-    return {};
+  /// ok() when valid, otherwise the first bad field, in the section "akf", "lfdm" or
+  /// "controller" (the PD gains and the adaptive gain).
+  ConfigError validate() const noexcept {
+    return detail::first_error(detail::in_section(akf.validate(), "akf"),
+                               detail::in_section(lfdm.validate(), "lfdm"),
+                               detail::in_section(pd.validate(), "controller"),
+                               detail::in_section(gain.validate(), "controller"));
   }
 };
 
@@ -54,14 +54,31 @@ class ControlLoop {
   using Config = ControlLoopConfig<Scalar>;
   using V3 = Vec3<Scalar>;
 
-  /// Throws std::invalid_argument when `config` fails validation.
-  ControlLoop(const DeltaRobot<Scalar>& robot, const Config& config)
-      : config_(checked(config)),
-        akf_(config.akf),
-        akf_decoupled_(config.akf),
-        lfdm_(config.lfdm),
-        amb_(robot),
-        pd_(config.pd) {}
+  /// The paper's loop: the Table 2 robot, T = 1 ms, the default configuration.
+  ControlLoop() noexcept {}
+
+#if defined(__cpp_exceptions)
+  /// The loop for `robot` sampled every `dt` = T [s]: Ī = robot.nominal_inertia() serves the
+  /// AKF, the LFDM and the AMB alike. Throws ConfigException naming the bad field when
+  /// validate() fails.
+  ControlLoop(const DeltaRobot<Scalar>& robot, Scalar dt, const Config& config) {
+    detail::require(validate(dt, config));
+    assign(robot, dt, config);
+  }
+#endif
+
+  /// ok() when `dt` (finite and positive, field "dt") and `config` can build the loop.
+  static ConfigError validate(Scalar dt, const Config& config) noexcept {
+    return detail::first_error(detail::check_positive_scalar("dt", dt), config.validate());
+  }
+
+  /// Rebuilds the loop, as reset(): kInvalidConfig and the loop unchanged when validate()
+  /// fails.
+  Status configure(const DeltaRobot<Scalar>& robot, Scalar dt, const Config& config) noexcept {
+    if (const ConfigError e = validate(dt, config); !e.ok()) return e.status;
+    assign(robot, dt, config);
+    return Status::kOk;
+  }
 
   /// One sample: all estimators observe (with the torque applied over the last interval, the
   /// paper's assumption 2), then τ = PD(θ_d − θ_m) + λ ζ̂. On a non-kOk status τ and the
@@ -119,13 +136,27 @@ class ControlLoop {
   const char* failed_stage() const noexcept { return failed_stage_; }
   const V3& applied_torque() const noexcept { return tau_prev_; }
   const Config& config() const noexcept { return config_; }
+  Scalar dt() const noexcept { return pd_.dt(); }                  ///< T [s]
+  Scalar inertia() const noexcept { return akf_.inertia(); }       ///< Ī of the robot [kg·m²]
+  const DeltaRobot<Scalar>& robot() const noexcept { return amb_.robot(); }
   const Akf<Scalar>& akf() const noexcept { return akf_; }
   const AkfDecoupled<Scalar>& akf_decoupled() const noexcept { return akf_decoupled_; }
+  const Lfdm<Scalar>& lfdm() const noexcept { return lfdm_; }
+  const Amb<Scalar>& amb() const noexcept { return amb_; }
+  const PdController<Scalar>& pd() const noexcept { return pd_; }
 
  private:
-  static const Config& checked(const Config& c) {
-    if (const std::string why = c.validate(); !why.empty()) throw std::invalid_argument(why);
-    return c;
+  /// Configures every part from validated values; Ī is derived here, once.
+  void assign(const DeltaRobot<Scalar>& robot, Scalar dt, const Config& config) noexcept {
+    const Scalar inertia = robot.nominal_inertia();
+    config_ = config;
+    // Cannot fail: validate(dt, config) passed and a DeltaRobot's Ī is positive.
+    akf_.configure(config.akf, inertia, dt);
+    akf_decoupled_.configure(config.akf, inertia, dt);
+    lfdm_.configure(config.lfdm, inertia, dt);
+    amb_.configure(robot);
+    pd_.configure(config.pd, dt);
+    reset();
   }
 
   Config config_;

@@ -3,28 +3,30 @@
 #pragma once
 
 #include <cmath>
-#include <stdexcept>
-#include <string>
 
+#include "deltaest/config_error.hpp"
+#include "deltaest/model/params.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
+#if defined(__cpp_exceptions)
+#include "deltaest/format.hpp"
+#endif
 
 namespace deltaest {
 
+/// Gains of the PD controller. Defaults: Section 6.1. The sample time is a fact of the loop:
+/// the controller takes it separately.
 template <typename Scalar>
 struct PdConfig {
   Vec3<Scalar> kp = Vec3<Scalar>::Constant(Scalar(25));  ///< proportional gain [N·m/rad]
   Vec3<Scalar> kd = Vec3<Scalar>::Constant(Scalar(1));   ///< derivative gain [N·m·s/rad]
   Scalar n = Scalar(100);                                ///< derivative filter pole N [rad/s]
-  Scalar dt = Scalar(1e-3);                              ///< sample time T [s]
 
-  /// Empty when valid, otherwise what is wrong.
-  std::string validate() const {
-    if (!(std::isfinite(n) && n > 0)) return "PdConfig.n must be finite and positive";
-    if (!(std::isfinite(dt) && dt > 0)) return "PdConfig.dt must be finite and positive";
-    if (!(kp.allFinite() && (kp.array() >= 0).all())) return "PdConfig.kp must be finite and >= 0";
-    if (!(kd.allFinite() && (kd.array() >= 0).all())) return "PdConfig.kd must be finite and >= 0";
-    return {};
+  /// ok() when valid, otherwise the first bad field.
+  ConfigError validate() const noexcept {
+    return detail::first_error(detail::check_positive_scalar("n", n),
+                               detail::check_non_negative("kp", kp),
+                               detail::check_non_negative("kd", kd));
   }
 };
 
@@ -37,10 +39,29 @@ class PdController {
   using Config = PdConfig<Scalar>;
   using V3 = Vec3<Scalar>;
 
-  /// Throws std::invalid_argument when `config` fails validation.
-  explicit PdController(const Config& config = Config())
-      : config_(config), pole_(std::exp(-config.n * config.dt)) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
+  /// The paper's controller (Section 6.1) at T = 1 ms.
+  PdController() noexcept { assign(Config(), Scalar(kPaperSampleTime)); }
+
+#if defined(__cpp_exceptions)
+  /// `config` sampled every `dt` = T [s]. Throws ConfigException naming the bad field when
+  /// validate() fails.
+  PdController(const Config& config, Scalar dt) {
+    detail::require(validate(config, dt));
+    assign(config, dt);
+  }
+#endif
+
+  /// ok() when `config` and `dt` (finite and positive) can build the controller.
+  static ConfigError validate(const Config& config, Scalar dt) noexcept {
+    return detail::first_error(config.validate(), detail::check_positive_scalar("dt", dt));
+  }
+
+  /// Rebuilds the controller, as reset(): kInvalidConfig and the controller unchanged when
+  /// validate() fails.
+  Status configure(const Config& config, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, dt); !e.ok()) return e.status;
+    assign(config, dt);
+    return Status::kOk;
   }
 
   /// One sample: tracking error e = θ_d − θ [rad] → torque [N·m]. Returns kNonFiniteInput for
@@ -67,10 +88,19 @@ class PdController {
   }
 
   const Config& config() const noexcept { return config_; }
+  Scalar dt() const noexcept { return dt_; }  ///< T [s]
 
  private:
+  void assign(const Config& config, Scalar dt) noexcept {
+    config_ = config;
+    dt_ = dt;
+    pole_ = std::exp(-config.n * dt);
+    reset();
+  }
+
   Config config_;
-  Scalar pole_;
+  Scalar dt_ = 0;
+  Scalar pole_ = 0;
   V3 d_ = V3::Zero();
   V3 e_prev_ = V3::Zero();
   bool started_ = false;

@@ -1,7 +1,7 @@
 // akf.hpp — the adaptive Kalman filter (AKF) of paper eqs. (8)–(25) on the extended state
 // x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H.
 //
-// Invariant: the configuration passed validation at construction and P stays exactly symmetric
+// Invariant: the configuration passed validation (constructor or configure()) and P stays exactly symmetric
 // (its lower triangle is computed and mirrored at every update). After construction every member
 // function is noexcept, allocation-free and bounded in time, and a call that returns anything but
 // Status::kOk leaves the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
@@ -9,14 +9,15 @@
 
 #include <cmath>
 #include <limits>
-#include <stdexcept>
-#include <string>
 #include <utility>
 
-#include "deltaest/format.hpp"
+#include "deltaest/config_error.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
+#if defined(__cpp_exceptions)
+#include "deltaest/format.hpp"
+#endif
 
 namespace deltaest {
 
@@ -88,13 +89,11 @@ void downdate_lower(const Eigen::Matrix<Scalar, N, N>& p,
 
 }  // namespace detail
 
-/// Tuning and initial values of the AKF. Defaults: paper Table 4, T = 1 ms, Ī of Table 2.
+/// Tuning and initial values of the AKF. Defaults: paper Table 4. The plant facts (the sample
+/// time T and the nominal inertia Ī) are not tuning: the filter takes them separately.
 /// Layouts follow the state x = [θ1..3, θ̇1..3, ζ1..3] and the measurement z = [θ1..3, θ̇1..3].
 template <typename Scalar>
 struct AkfConfig {
-  Scalar dt = Scalar(1e-3);  ///< sampling time T [s]
-  /// Nominal inertia Ī of eq. (2) [kg·m²]; default 4.0258e-3, the Table 2 robot.
-  Scalar inertia = DeltaRobot<Scalar>().nominal_inertia();
   /// diag R(0): measurement noise variances [rad², rad², rad², (rad/s)², (rad/s)², (rad/s)²].
   MeasVec<Scalar> r0 = MeasVec<Scalar>::Constant(Scalar(0.1));
   /// diag Q(0): process noise variances [rad² ×3, (rad/s)² ×3, (N·m)² ×3].
@@ -108,46 +107,26 @@ struct AkfConfig {
   Scalar n_q = Scalar(1e6);  ///< N_Q, memory of the Q update (eqs. 12, 20–22), > 1
   bool adaptive = true;      ///< false: Q and R stay at q0, r0 (a plain Kalman filter)
 
-  /// Empty when the configuration is usable, otherwise a message naming the bad field.
-  std::string validate() const {
-    const auto bad = [](const std::string& name, Scalar v, const char* what) {
-      return "AkfConfig." + name + " must be " + what + ", got " +
-             format_number(double(v));
+  /// ok() when the configuration is usable, otherwise the first bad field.
+  ConfigError validate() const noexcept {
+    constexpr const char* kMemory = "finite and greater than 1";
+    const auto memory = [&](const char* name, Scalar v) {
+      return std::isfinite(v) && v > Scalar(1) ? ConfigError{}
+                                               : detail::invalid(name, double(v), kMemory);
     };
-    const std::pair<const char*, Scalar> positive[] = {{"dt", dt}, {"inertia", inertia}};
-    for (const auto& [name, v] : positive) {
-      if (!std::isfinite(v) || !(v > Scalar(0))) return bad(name, v, "finite and positive");
-    }
-    const std::pair<const char*, Scalar> memories[] = {{"n_r", n_r}, {"n_q", n_q}};
-    for (const auto& [name, v] : memories) {
-      if (!std::isfinite(v) || !(v > Scalar(1))) return bad(name, v, "finite and greater than 1");
-    }
-    const auto check_vec = [&](const char* name, const auto& vec, bool need_positive) {
-      for (Eigen::Index i = 0; i < vec.size(); ++i) {
-        const Scalar v = vec(i);
-        const std::string field = std::string(name) + "[" + std::to_string(i) + "]";
-        if (need_positive && (!std::isfinite(v) || !(v > Scalar(0)))) {
-          return bad(field, v, "finite and positive");
-        }
-        if (!std::isfinite(v)) return bad(field, v, "finite");
-      }
-      return std::string();
-    };
-    for (const std::string& why :
-         {check_vec("r0", r0, true), check_vec("q0", q0, true), check_vec("p0", p0, true),
-          check_vec("x0", x0, false), check_vec("e_bar0", e_bar0, false),
-          check_vec("omega_bar0", omega_bar0, false)}) {
-      if (!why.empty()) return why;
-    }
-    return {};
+    return detail::first_error(
+        memory("n_r", n_r), memory("n_q", n_q), detail::check_positive("r0", r0),
+        detail::check_positive("q0", q0), detail::check_positive("p0", p0),
+        detail::check_finite("x0", x0), detail::check_finite("e_bar0", e_bar0),
+        detail::check_finite("omega_bar0", omega_bar0));
   }
 
-  /// Empty unless N_R is so short that eq. 14 makes R(k) indefinite in the first samples, so
-  /// that the filter soon reports Status::kNumericalFailure: diag R(1) ≈ r0 − p0/N_R (first m
-  /// entries of p0) is negative for some measurement, i.e. N_R < p0_j / r0_j. A valid
-  /// configuration (the paper's equations allow it); the text explains a failure when it comes
-  /// (docs/estimators.md, Numerics).
-  std::string short_window_warning() const {
+  /// -1 unless N_R is so short that eq. 14 makes R(k) indefinite in the first samples, so that
+  /// the filter soon reports Status::kNumericalFailure: diag R(1) ≈ r0 − p0/N_R (first m entries
+  /// of p0) is negative for some measurement, i.e. N_R < p0_j / r0_j; then the j of the largest
+  /// ratio. A valid configuration (the paper's equations allow it); short_window_warning()
+  /// (format.hpp) explains a failure when it comes (docs/estimators.md, Numerics).
+  int short_window() const noexcept {
     Scalar worst = 0;
     int j_worst = 0;
     for (int j = 0; j < kMeasurements; ++j) {
@@ -156,36 +135,33 @@ struct AkfConfig {
         j_worst = j;
       }
     }
-    if (!adaptive || !(n_r < worst)) return {};
-    return "N_R = " + format_number(double(n_r)) + " is below p0[" + std::to_string(j_worst) +
-           "]/r0[" + std::to_string(j_worst) + "] = " + format_number(double(worst)) +
-           ": eq. 14 then drives R(k) indefinite within the first samples; choose N_R well "
-           "above P(0)/R(0) (docs/estimators.md, Numerics)";
+    return adaptive && n_r < worst ? j_worst : -1;
   }
 };
 
 namespace detail {
 
-/// Constants of the AKF equations derived once from a validated AkfConfig. Divisions by N_R,
+/// Constants of the AKF equations derived once from a validated AkfConfig, Ī and T. Divisions by N_R,
 /// N_R − 1, N_Q, N_Q − 1 become multiplications by these reciprocals (a rounding-level change).
 template <typename Scalar>
 struct AkfCoefficients {
-  explicit AkfCoefficients(const AkfConfig<Scalar>& c)
-      : t(c.dt),
-        b(c.dt / c.inertia),
-        neg_b(-(c.dt / c.inertia)),
+  AkfCoefficients() = default;
+  AkfCoefficients(const AkfConfig<Scalar>& c, Scalar inertia, Scalar dt)
+      : t(dt),
+        b(dt / inertia),
+        neg_b(-(dt / inertia)),
         alpha1((c.n_r - 1) / c.n_r),
         alpha2((c.n_q - 1) / c.n_q),
         inv_nr(Scalar(1) / c.n_r),
         inv_nr1(Scalar(1) / (c.n_r - 1)),
         inv_nq(Scalar(1) / c.n_q),
         inv_nq1(Scalar(1) / (c.n_q - 1)) {}
-  Scalar t;                ///< T [s]
-  Scalar b;                ///< T/Ī, the input entry of B_d (eq. 8)
-  Scalar neg_b;            ///< −T/Ī, the ζ → θ̇ entry of A_d (eq. 8)
-  Scalar alpha1, alpha2;   ///< eq. 12
-  Scalar inv_nr, inv_nr1;  ///< 1/N_R, 1/(N_R − 1)
-  Scalar inv_nq, inv_nq1;  ///< 1/N_Q, 1/(N_Q − 1)
+  Scalar t = 0;                    ///< T [s]
+  Scalar b = 0;                    ///< T/Ī, the input entry of B_d (eq. 8)
+  Scalar neg_b = 0;                ///< −T/Ī, the ζ → θ̇ entry of A_d (eq. 8)
+  Scalar alpha1 = 0, alpha2 = 0;   ///< eq. 12
+  Scalar inv_nr = 0, inv_nr1 = 0;  ///< 1/N_R, 1/(N_R − 1)
+  Scalar inv_nq = 0, inv_nq1 = 0;  ///< 1/N_Q, 1/(N_Q − 1)
 };
 
 }  // namespace detail
@@ -209,10 +185,33 @@ class Akf {
   using Config = AkfConfig<Scalar>;
   using V3 = Vec3<Scalar>;
 
-  /// Throws std::invalid_argument naming the bad field when `config` fails validation.
-  explicit Akf(const Config& config = Config())
-      : config_(validated(config)), k_(config_) {
-    reset();
+  /// The paper's filter: Table 4 tuning, Ī of the Table 2 robot, T = 1 ms.
+  Akf() noexcept {
+    assign(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime));
+  }
+
+#if defined(__cpp_exceptions)
+  /// `config` for a robot of nominal inertia `inertia` = Ī [kg·m²] sampled every `dt` = T [s].
+  /// Throws ConfigException naming the bad field when validate() fails (host code; firmware
+  /// uses configure()).
+  Akf(const Config& config, Scalar inertia, Scalar dt) {
+    detail::require(validate(config, inertia, dt));
+    assign(config, inertia, dt);
+  }
+#endif
+
+  /// ok() when `config`, `inertia` and `dt` can build a filter, otherwise the first bad field
+  /// ("inertia" and "dt" for the plant facts).
+  static ConfigError validate(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    return detail::first_error(config.validate(), detail::check_plant_facts(inertia, dt));
+  }
+
+  /// Rebuilds the filter (at the configured initial values, as reset()): kInvalidConfig and the
+  /// filter unchanged when validate() fails.
+  Status configure(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
+    assign(config, inertia, dt);
+    return Status::kOk;
   }
 
   /// One sample: prediction (eqs. 9–10), innovation (11), R update (12–15, if adaptive), gain
@@ -245,8 +244,17 @@ class Akf {
   const MeasVec<Scalar>& e_bar() const noexcept { return e_bar_; }      ///< ē(k) (eq. 13)
   const StateVec<Scalar>& omega_bar() const noexcept { return omega_bar_; }  ///< ω̄(k) (eq. 20)
   const Config& config() const noexcept { return config_; }
+  Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
+  Scalar dt() const noexcept { return k_.t; }            ///< T [s]
 
  private:
+  void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    config_ = config;
+    inertia_ = inertia;
+    k_ = detail::AkfCoefficients<Scalar>(config, inertia, dt);
+    reset();
+  }
+
   /// A_d P A_dᵀ + diag(q) (eq. 10), exactly symmetric. With A_d = I + (T blocks θ ← θ̇, c = −T/Ī
   /// blocks θ̇ ← ζ), the 3×3 blocks P_ab (a, b = θ, θ̇, ζ) of the lower triangle are
   ///   (00) P00 + T P01 + T (P10 + T P11)     (10) P10 + T P11 + c (P20 + T P21)
@@ -275,12 +283,8 @@ class Akf {
     xm.template segment<n>(2 * n) = x_.template segment<n>(2 * n);
   }
 
-  static const Config& validated(const Config& config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
-    return config;
-  }
-
   Config config_;
+  Scalar inertia_ = 0;
   detail::AkfCoefficients<Scalar> k_;
   StateVec<Scalar> x_;
   StateMat<Scalar> P_;

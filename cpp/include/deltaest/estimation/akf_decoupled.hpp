@@ -8,8 +8,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <stdexcept>
-#include <string>
 
 #include "deltaest/estimation/akf.hpp"
 
@@ -37,10 +35,30 @@ class AkfDecoupled {
   using Config = AkfConfig<Scalar>;
   using V3 = Vec3<Scalar>;
 
-  /// Throws std::invalid_argument naming the bad field when `config` fails validation.
-  explicit AkfDecoupled(const Config& config = Config())
-      : config_(validated(config)), k_(config_) {
-    reset();
+  /// The paper's tuning (Table 4), Ī of the Table 2 robot, T = 1 ms.
+  AkfDecoupled() noexcept {
+    assign(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime));
+  }
+
+#if defined(__cpp_exceptions)
+  /// As Akf(config, inertia, dt): throws ConfigException naming the bad field.
+  AkfDecoupled(const Config& config, Scalar inertia, Scalar dt) {
+    detail::require(validate(config, inertia, dt));
+    assign(config, inertia, dt);
+  }
+#endif
+
+  /// The same check as Akf::validate.
+  static ConfigError validate(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    return Akf<Scalar>::validate(config, inertia, dt);
+  }
+
+  /// Rebuilds the filter at its initial values; kInvalidConfig and the filter unchanged when
+  /// validate() fails.
+  Status configure(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
+    assign(config, inertia, dt);
+    return Status::kOk;
   }
 
   /// One sample of eqs. 9–25 for each joint; same contract as Akf::step.
@@ -78,6 +96,8 @@ class AkfDecoupled {
   const MeasVec<Scalar>& e_bar() const noexcept { return e_bar_; }
   const StateVec<Scalar>& omega_bar() const noexcept { return omega_bar_; }
   const Config& config() const noexcept { return config_; }
+  Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
+  Scalar dt() const noexcept { return k_.t; }            ///< T [s]
 
  private:
   using A3 = Eigen::Array<Scalar, kJoints, 1>;
@@ -87,9 +107,11 @@ class AkfDecoupled {
     A3 p00, p01, p02, p11, p12, p22;
   };
 
-  static const Config& validated(const Config& config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
-    return config;
+  void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    config_ = config;
+    inertia_ = inertia;
+    k_ = detail::AkfCoefficients<Scalar>(config, inertia, dt);
+    reset();
   }
 
   /// Eqs. 9–10 for the three joints: x⁻ = A_d x + B_d u, P⁻ = A_d P A_dᵀ + diag(q) with
@@ -134,6 +156,7 @@ class AkfDecoupled {
   }
 
   Config config_;
+  Scalar inertia_ = 0;
   detail::AkfCoefficients<Scalar> k_;
   Cov cov_;
   StateVec<Scalar> x_;

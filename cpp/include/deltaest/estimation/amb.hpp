@@ -19,8 +19,18 @@ class Amb {
  public:
   using V3 = Vec3<Scalar>;
 
-  /// Stores a copy of `robot`; Ī is robot.nominal_inertia().
-  explicit Amb(const DeltaRobot<Scalar>& robot = DeltaRobot<Scalar>()) : robot_(robot) {}
+  /// The estimator for the Table 2 robot.
+  Amb() noexcept {}
+  /// Stores a copy of `robot` (valid by its own invariant); Ī is robot.nominal_inertia().
+  explicit Amb(const DeltaRobot<Scalar>& robot) noexcept : robot_(robot) {}
+
+  /// Uses `robot` from now on and sets the estimate back to zero. Always kOk: a DeltaRobot is
+  /// valid by construction (the same signature as the other estimators' configure()).
+  Status configure(const DeltaRobot<Scalar>& robot) noexcept {
+    robot_ = robot;
+    reset();
+    return Status::kOk;
+  }
 
   /// One sample: `theta` [rad], `dtheta` [rad/s], `accel` = p̈ in the base frame [m/s²],
   /// `tau` [N·m]. J θ̈ = a − J̇ θ̇ is solved by LU with partial pivoting. Returns kNonFiniteInput

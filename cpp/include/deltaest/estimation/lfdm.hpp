@@ -1,44 +1,30 @@
 // lfdm.hpp — the low-pass filtered dynamic model (LFDM) estimator of paper eqs. (24)–(31),
 // discretised exactly: zero-order hold for the torque, first-order hold for the velocity.
 //
-// Invariant: the configuration passed validation; the filter coefficients are fixed at
-// construction. A step that returns anything but Status::kOk leaves the state as it was.
+// Invariant: the configuration passed validation; the filter coefficients are fixed by the
+// constructor or configure(). A step that returns anything but Status::kOk leaves the state as it was.
 #pragma once
 
 #include <cmath>
-#include <stdexcept>
-#include <string>
 
+#include "deltaest/config_error.hpp"
 #include "deltaest/model/delta_robot.hpp"
-#include "deltaest/format.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
+#if defined(__cpp_exceptions)
+#include "deltaest/format.hpp"
+#endif
 
 namespace deltaest {
 
-/// Parameters of the LFDM. Defaults: σ = 5 rad/s for every joint (Section 6.1), T = 1 ms, Ī of
-/// Table 2.
+/// Tuning of the LFDM. Default: σ = 5 rad/s for every joint (Section 6.1). The plant facts (T,
+/// Ī) are not tuning: the estimator takes them separately.
 template <typename Scalar>
 struct LfdmConfig {
   Vec3<Scalar> sigma = Vec3<Scalar>::Constant(Scalar(5));  ///< filter constants σ_i, eq. 25 [1/s]
-  Scalar dt = Scalar(1e-3);                                  ///< sampling time T [s]
-  Scalar inertia = DeltaRobot<Scalar>().nominal_inertia();   ///< nominal inertia Ī [kg·m²]
 
-  /// Empty when the configuration is usable, otherwise a message naming the bad field.
-  std::string validate() const {
-    const auto bad = [](const std::string& name, Scalar v) {
-      return "LfdmConfig." + name + " must be finite and positive, got " +
-             format_number(double(v));
-    };
-    for (int i = 0; i < kJoints; ++i) {
-      if (!std::isfinite(sigma(i)) || !(sigma(i) > Scalar(0))) {
-        return bad("sigma[" + std::to_string(i) + "]", sigma(i));
-      }
-    }
-    if (!std::isfinite(dt) || !(dt > Scalar(0))) return bad("dt", dt);
-    if (!std::isfinite(inertia) || !(inertia > Scalar(0))) return bad("inertia", inertia);
-    return {};
-  }
+  /// ok() when the configuration is usable, otherwise the first bad entry of sigma.
+  ConfigError validate() const noexcept { return detail::check_positive("sigma", sigma); }
 };
 
 /// The filtered-model estimate ζ_f = Z[ζ] of eq. (31), per joint:
@@ -59,30 +45,32 @@ class Lfdm {
   using Config = LfdmConfig<Scalar>;
   using V3 = Vec3<Scalar>;
 
-  /// Throws std::invalid_argument naming the bad field when `config` fails validation.
-  explicit Lfdm(const Config& config = Config()) : config_(config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
-    for (int i = 0; i < kJoints; ++i) {
-      // Coefficients in double: 1 − (1 − e^(−h))/h loses digits to cancellation for small h,
-      // so it is summed as its series h/2 − h²/6 + h³/24 − … when h < 1.
-      const double h = static_cast<double>(config.sigma(i)) * static_cast<double>(config.dt);
-      const double one_minus_a = -std::expm1(-h);
-      double foh = 0.0;
-      if (h < 1.0) {
-        double term = 1.0;  // h^k/(k+1)! with alternating sign
-        for (int k = 1; k <= 30; ++k) {
-          term *= -h / static_cast<double>(k + 1);
-          foh -= term;
-        }
-      } else {
-        foh = 1.0 - one_minus_a / h;
-      }
-      a_(i) = static_cast<Scalar>(std::exp(-h));
-      one_minus_a_(i) = static_cast<Scalar>(one_minus_a);
-      foh_(i) = static_cast<Scalar>(foh);
-      sigma_inertia_(i) = config.sigma(i) * config.inertia;
-    }
-    reset();
+  /// The paper's estimator: σ = 5 rad/s, Ī of the Table 2 robot, T = 1 ms.
+  Lfdm() noexcept {
+    assign(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime));
+  }
+
+#if defined(__cpp_exceptions)
+  /// `config` for a robot of nominal inertia `inertia` = Ī [kg·m²] sampled every `dt` = T [s].
+  /// Throws ConfigException naming the bad field when validate() fails.
+  Lfdm(const Config& config, Scalar inertia, Scalar dt) {
+    detail::require(validate(config, inertia, dt));
+    assign(config, inertia, dt);
+  }
+#endif
+
+  /// ok() when `config`, `inertia` and `dt` can build the estimator, otherwise the first bad
+  /// field ("inertia" and "dt" for the plant facts).
+  static ConfigError validate(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    return detail::first_error(config.validate(), detail::check_plant_facts(inertia, dt));
+  }
+
+  /// Rebuilds the estimator, at rest: kInvalidConfig and the estimator unchanged when
+  /// validate() fails.
+  Status configure(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
+    assign(config, inertia, dt);
+    return Status::kOk;
   }
 
   /// One sample: `dtheta` = θ̇ at t_k [rad/s], `tau` = τ held over [t_{k−1}, t_k] [N·m].
@@ -100,9 +88,40 @@ class Lfdm {
     estimate_.setZero();
   }
   const Config& config() const noexcept { return config_; }
+  Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
+  Scalar dt() const noexcept { return dt_; }            ///< T [s]
 
  private:
+  /// Stores a validated configuration and derives the filter coefficients.
+  void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    config_ = config;
+    inertia_ = inertia;
+    dt_ = dt;
+    for (int i = 0; i < kJoints; ++i) {
+      // Coefficients in double: 1 − (1 − e^(−h))/h loses digits to cancellation for small h,
+      // so it is summed as its series h/2 − h²/6 + h³/24 − … when h < 1.
+      const double h = static_cast<double>(config.sigma(i)) * static_cast<double>(dt);
+      const double one_minus_a = -std::expm1(-h);
+      double foh = 0.0;
+      if (h < 1.0) {
+        double term = 1.0;  // h^k/(k+1)! with alternating sign
+        for (int k = 1; k <= 30; ++k) {
+          term *= -h / static_cast<double>(k + 1);
+          foh -= term;
+        }
+      } else {
+        foh = 1.0 - one_minus_a / h;
+      }
+      a_(i) = static_cast<Scalar>(std::exp(-h));
+      one_minus_a_(i) = static_cast<Scalar>(one_minus_a);
+      foh_(i) = static_cast<Scalar>(foh);
+      sigma_inertia_(i) = config.sigma(i) * inertia;
+    }
+    reset();
+  }
+
   Config config_;
+  Scalar inertia_ = 0, dt_ = 0;
   V3 a_, one_minus_a_, foh_, sigma_inertia_;
   V3 y_tau_, y_v_, v_prev_, estimate_;
 };

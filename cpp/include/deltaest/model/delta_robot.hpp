@@ -1,21 +1,23 @@
 // delta_robot.hpp — the constant Delta robot model: closed-form kinematics, the Jacobian and its
 // time derivative, and the rigid-body dynamics of paper eq. (1). Conventions: docs/conventions.md.
 //
-// Invariant: the parameters passed validation at construction; every member function is then
-// const, noexcept, allocation-free and bounded in time, and leaves its outputs untouched unless it
-// returns Status::kOk.
+// Invariant: the parameters passed validation (constructor or configure()). Every member function
+// but configure() is const, noexcept, allocation-free and bounded in time, and leaves its outputs
+// untouched unless it returns Status::kOk.
 #pragma once
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cmath>
-#include <stdexcept>
 
 #include "deltaest/model/friction.hpp"
 #include "deltaest/model/params.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
+#if defined(__cpp_exceptions)
+#include "deltaest/format.hpp"
+#endif
 
 namespace deltaest {
 
@@ -34,20 +36,24 @@ class DeltaRobot {
   using V3 = Vec3<Scalar>;
   using M3 = Mat3<Scalar>;
 
-  /// Throws std::invalid_argument naming the bad value when `params` fail validation.
-  explicit DeltaRobot(const Params& params = Params()) : params_(params) {
-    if (const std::string why = params.validate(); !why.empty()) throw std::invalid_argument(why);
-    for (int i = 0; i < kJoints; ++i) {
-      const Scalar phi = Scalar(2.0 * M_PI / 3.0) * Scalar(i);
-      u_[i] = V3(std::cos(phi), std::sin(phi), Scalar(0));
-      v_[i] = V3(-std::sin(phi), std::cos(phi), Scalar(0));
-    }
-    const Params& q = params_;
-    nominal_inertia_ = q.kg * q.kg * q.im + q.la * q.la * (q.ma / 3 + q.me + 2 * q.mb / 3);
-    platform_mass_ = q.mp + q.mb;
-    const Scalar m = q.ma + q.me + 2 * q.mb / 3;
-    const Scalar gamma = q.la * (q.ma / 2 + q.me + 2 * q.mb / 3) / m;
-    arm_gravity_ = gamma * m * q.g;
+  /// The robot of paper Table 2.
+  DeltaRobot() noexcept { assign(Params()); }
+
+#if defined(__cpp_exceptions)
+  /// Throws ConfigException naming the bad field when `params` fail validation (host code;
+  /// firmware uses configure()).
+  explicit DeltaRobot(const Params& params) {
+    detail::require(params.validate());
+    assign(params);
+  }
+#endif
+
+  /// Rebuilds the model from `params`: kInvalidConfig (model unchanged) when they fail
+  /// validation (params.validate() says which field).
+  Status configure(const Params& params) noexcept {
+    if (const ConfigError e = params.validate(); !e.ok()) return e.status;
+    assign(params);
+    return Status::kOk;
   }
 
   const Params& params() const noexcept { return params_; }
@@ -93,6 +99,22 @@ class DeltaRobot {
                           KinematicsData<Scalar>& kin) const noexcept;
 
  private:
+  /// Stores validated `params` and the constants derived from them.
+  void assign(const Params& params) noexcept {
+    params_ = params;
+    for (int i = 0; i < kJoints; ++i) {
+      const Scalar phi = Scalar(2.0 * kPi / 3.0) * Scalar(i);
+      u_[i] = V3(std::cos(phi), std::sin(phi), Scalar(0));
+      v_[i] = V3(-std::sin(phi), std::cos(phi), Scalar(0));
+    }
+    const Params& q = params_;
+    nominal_inertia_ = q.kg * q.kg * q.im + q.la * q.la * (q.ma / 3 + q.me + 2 * q.mb / 3);
+    platform_mass_ = q.mp + q.mb;
+    const Scalar m = q.ma + q.me + 2 * q.mb / 3;
+    const Scalar gamma = q.la * (q.ma / 2 + q.me + 2 * q.mb / 3) / m;
+    arm_gravity_ = gamma * m * q.g;
+  }
+
   /// Sphere centre c_i(θ_i) = (R + La cos θ_i) u_i − La sin θ_i e_z and its first two
   /// θ-derivatives c_i' and c_i'', from one sine/cosine evaluation per joint.
   struct Centres {

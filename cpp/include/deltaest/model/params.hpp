@@ -2,13 +2,16 @@
 // (Table 3). Plain aggregates with the paper's defaults; validate() runs once, at configuration.
 #pragma once
 
-#include <cmath>
-#include <string>
+#include <utility>
 
-#include "deltaest/format.hpp"
+#include "deltaest/config_error.hpp"
 #include "deltaest/types.hpp"
 
 namespace deltaest {
+
+/// Sample time T of the paper's experiments (Section 6) [s]: the default of every estimator,
+/// the controller and the control loop.
+inline constexpr double kPaperSampleTime = 1e-3;
 
 /// Geometry and inertia of the 3-DoF Delta robot. Units: m, kg, kg·m², m/s². Defaults: Table 2.
 template <typename Scalar>
@@ -25,25 +28,22 @@ struct DeltaParams {
   Scalar kg = Scalar(0.01);    ///< gear ratio constant [-]
   Scalar g = Scalar(9.8);      ///< gravity acceleration [m/s²]
 
-  /// Empty when the parameters describe an assemblable robot, otherwise what is wrong.
-  std::string validate() const {
+  /// ok() when the parameters describe an assemblable robot, otherwise the first bad field.
+  ConfigError validate() const noexcept {
     const std::pair<const char*, Scalar> fields[] = {
         {"f", f},   {"r", r},   {"la", la}, {"lb", lb}, {"mp", mp}, {"me", me},
         {"mb", mb}, {"ma", ma}, {"im", im}, {"kg", kg}, {"g", g}};
     for (const auto& [name, value] : fields) {
-      if (!std::isfinite(value) || !(value > Scalar(0))) {
-        return std::string("robot parameter '") + name + "' must be finite and positive, got " +
-               format_number(double(value));
+      if (!detail::is_positive(value)) {
+        return detail::invalid(name, double(value), detail::kPositive);
       }
     }
     if (!(f > r)) {
-      return "robot parameters: the fixed-platform radius f (" + format_number(double(f)) +
-             ") must exceed the moving-platform radius r (" + format_number(double(r)) + ")";
+      return detail::invalid("f", double(f), "greater than the moving-platform radius r");
     }
     if (!(lb > la)) {
-      return "robot parameters: the forearm lb (" + format_number(double(lb)) +
-             ") must be longer than the arm la (" + format_number(double(la)) +
-             ") for the working branch to exist";
+      return detail::invalid("lb", double(lb),
+                             "greater than the arm length la (for the working branch to exist)");
     }
     return {};
   }
@@ -59,22 +59,12 @@ struct FrictionParams {
   Vec3<Scalar> gamma5 = Vec3<Scalar>(Scalar(50), Scalar(100), Scalar(10));   ///< [s/rad]
   Vec3<Scalar> gamma6 = Vec3<Scalar>::Constant(Scalar(0.9));                 ///< viscous [N·m·s/rad]
 
-  /// Empty when every coefficient is finite and non-negative, otherwise what is wrong.
-  std::string validate() const {
-    const std::pair<const char*, const Vec3<Scalar>*> fields[] = {
-        {"gamma1", &gamma1}, {"gamma2", &gamma2}, {"gamma3", &gamma3},
-        {"gamma4", &gamma4}, {"gamma5", &gamma5}, {"gamma6", &gamma6}};
-    for (const auto& [name, value] : fields) {
-      for (int i = 0; i < kJoints; ++i) {
-        const Scalar v = (*value)(i);
-        if (!std::isfinite(v) || v < Scalar(0)) {
-          return std::string("friction parameter '") + name + "' of joint " +
-                 std::to_string(i + 1) + " must be finite and non-negative, got " +
-                 format_number(double(v));
-        }
-      }
-    }
-    return {};
+  /// ok() when every coefficient is finite and non-negative, otherwise the first bad one.
+  ConfigError validate() const noexcept {
+    return detail::first_error(
+        detail::check_non_negative("gamma1", gamma1), detail::check_non_negative("gamma2", gamma2),
+        detail::check_non_negative("gamma3", gamma3), detail::check_non_negative("gamma4", gamma4),
+        detail::check_non_negative("gamma5", gamma5), detail::check_non_negative("gamma6", gamma6));
   }
 };
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "deltaest/types.hpp"
+
 namespace deltaest {
 
 class SplitMix64 {
@@ -27,9 +29,9 @@ class SplitMix64 {
     }
     const double u1 = uniform(), u2 = uniform();
     const double r = std::sqrt(-2.0 * std::log(u1));
-    spare_ = r * std::sin(2.0 * M_PI * u2);
+    spare_ = r * std::sin(2.0 * kPi * u2);
     has_spare_ = true;
-    return r * std::cos(2.0 * M_PI * u2);
+    return r * std::cos(2.0 * kPi * u2);
   }
 
  private:

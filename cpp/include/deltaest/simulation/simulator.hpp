@@ -22,21 +22,23 @@ struct SensorConfig {
   int encoder_counts = 0;                     ///< counts per revolution; 0 = exact angles
   Vec3<Scalar> accel_bias = Vec3<Scalar>::Zero();  ///< constant accelerometer bias [m/s²]
 
-  std::string validate() const {
-    if (!(std::isfinite(velocity_noise_var) && velocity_noise_var >= 0)) {
-      return "sensors.velocity_noise_var must be finite and >= 0";
-    }
-    if (!(std::isfinite(accel_noise_var) && accel_noise_var >= 0)) {
-      return "sensors.accel_noise_var must be finite and >= 0";
-    }
-    if (encoder_counts < 0) return "sensors.encoder_counts must be >= 0";
-    if (!accel_bias.allFinite()) return "sensors.accel_bias must be finite";
-    return {};
+  /// ok() when valid, otherwise the first bad field.
+  ConfigError validate() const noexcept {
+    const auto non_negative = [](const char* name, Scalar v) {
+      return detail::is_non_negative(v) ? ConfigError{}
+                                        : detail::invalid(name, double(v), detail::kNonNegative);
+    };
+    return detail::first_error(
+        non_negative("velocity_noise_var", velocity_noise_var),
+        non_negative("accel_noise_var", accel_noise_var),
+        encoder_counts >= 0 ? ConfigError{}
+                            : detail::invalid("encoder_counts", encoder_counts, "non-negative"),
+        detail::check_finite("accel_bias", accel_bias));
   }
 };
 
-/// Everything one experiment needs. The sample time `dt` and the nominal inertia of the model
-/// robot override those inside the estimator and controller configurations.
+/// Everything one experiment needs. The sample time `dt` and the model robot (hence Ī) are given
+/// to the control loop beside its tuning `control`.
 template <typename Scalar>
 struct SimulationConfig {
   DeltaParams<Scalar> robot;  ///< the plant: the robot that is actually simulated
@@ -53,6 +55,21 @@ struct SimulationConfig {
   Scalar dt = Scalar(1e-3);      ///< sample time T [s]
   PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (RK4, 100 substeps)
   std::uint64_t seed = 1;
+
+  /// ok() when valid, otherwise the first bad field, in the section of docs/simulation.md
+  /// ("robot", "model", "friction", "akf", "lfdm", "controller", "sensors", "trajectory"; ""
+  /// for duration and dt). The plant's integration settings are checked by the Plant.
+  ConfigError validate() const noexcept {
+    using detail::in_section;
+    return detail::first_error(
+        detail::check_positive_scalar("duration", duration),
+        detail::check_positive_scalar("dt", dt),
+        in_section(robot.validate(), "robot"),
+        in_section(model ? model->validate() : ConfigError{}, "model"),
+        in_section(friction.validate(), "friction"), control.validate(),
+        in_section(sensors.validate(), "sensors"),
+        in_section(trajectory.validate(), "trajectory"));
+  }
 };
 
 /// The record of a run: n = round(duration/dt) samples, t_k = k·dt; every (n×3) array row k

@@ -3,8 +3,8 @@
 #pragma once
 
 #include <cmath>
-#include <string>
 
+#include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
 
 namespace deltaest {
@@ -41,20 +41,18 @@ struct TrajectoryConfig {
     return c;
   }
 
-  std::string validate() const {
-    if (!center.allFinite()) return "trajectory.center must be finite";
-    const std::pair<const char*, Scalar> positive[] = {
-        {"period", period}, {"scale", scale}, {"move_time", move_time}};
-    for (const auto& [name, v] : positive) {
-      if (!(std::isfinite(v) && v > 0)) {
-        return std::string("trajectory.") + name + " must be finite and positive";
-      }
-    }
-    if (!(std::isfinite(dwell) && dwell >= 0)) return "trajectory.dwell must be finite and >= 0";
-    if (!std::isfinite(radius) || !std::isfinite(height) || !std::isfinite(z_low)) {
-      return "trajectory.radius, height and z_low must be finite";
-    }
-    return {};
+  /// ok() when valid, otherwise the first bad field.
+  ConfigError validate() const noexcept {
+    using detail::check_positive_scalar;
+    const auto finite = [](const char* name, Scalar v) {
+      return std::isfinite(v) ? ConfigError{} : detail::invalid(name, double(v), detail::kFinite);
+    };
+    return detail::first_error(
+        detail::check_finite("center", center), check_positive_scalar("period", period),
+        check_positive_scalar("scale", scale), check_positive_scalar("move_time", move_time),
+        detail::is_non_negative(dwell) ? ConfigError{}
+                                       : detail::invalid("dwell", double(dwell), detail::kNonNegative),
+        finite("radius", radius), finite("height", height), finite("z_low", z_low));
   }
 };
 
@@ -71,10 +69,10 @@ class Trajectory {
   using Config = TrajectoryConfig<Scalar>;
   using V3 = Vec3<Scalar>;
 
-  /// Throws std::invalid_argument when `config` fails validation.
+  /// Throws ConfigException when `config` fails validation.
   Trajectory(const DeltaRobot<Scalar>& robot, const Config& config)
       : robot_(robot), config_(config) {
-    if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument(why);
+    detail::require(config.validate());
   }
 
   const Config& config() const noexcept { return config_; }
@@ -83,7 +81,7 @@ class Trajectory {
   void task(Scalar t, V3& p, V3& dp, V3& ddp) const noexcept {
     const Config& c = config_;
     if (c.kind == TrajectoryKind::kAdept) return adept(t, p, dp, ddp);
-    const Scalar w = Scalar(2 * M_PI) / c.period;
+    const Scalar w = Scalar(2 * kPi) / c.period;
     const Scalar co = std::cos(w * t), si = std::sin(w * t);
     const Scalar a = c.radius;
     const Scalar h = c.kind == TrajectoryKind::kPaper ? c.height : Scalar(0);
