@@ -298,11 +298,11 @@ def test_invalid_configuration_is_rejected() -> None:
         de.Lfdm(inertia="a")
     with pytest.raises(ValueError, match="r0 must be an array of numbers, got 'x'"):
         de.AkfConfig(r0="x")
-    with pytest.raises(ValueError, match=r"^dt must be finite and positive, got -1e-09$"):
+    with pytest.raises(de.Error, match=r"^dt must be finite and positive, got -1e-09$"):
         de.Akf(dt=-1e-9)
-    with pytest.raises(ValueError, match=r"^inertia must be finite and positive, got 0$"):
+    with pytest.raises(de.Error, match=r"^inertia must be finite and positive, got 0$"):
         de.AkfDecoupled(de.AkfConfig(), inertia=0.0)
-    with pytest.raises(ValueError, match=r"^n_r must be finite and greater than 1, got 1$"):
+    with pytest.raises(de.Error, match=r"^n_r must be finite and greater than 1, got 1$"):
         de.AkfConfig(n_r=1.0)
 
 

@@ -208,17 +208,17 @@ def test_singular_configuration_is_reported() -> None:
 
 @pytest.mark.parametrize("field", ["f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"])
 def test_invalid_parameter_names_the_value(field) -> None:
-    with pytest.raises(ValueError, match=rf"^{field} must be finite and positive, got -1$"):
-        de.DeltaRobot(de.DeltaParams(**{field: -1.0}))
-    with pytest.raises(ValueError, match=rf"^{field} must be finite and positive, got nan$"):
-        de.DeltaRobot(de.DeltaParams(**{field: float("nan")}))
+    for value, text in ((-1.0, "-1"), (float("nan"), "nan")):
+        with pytest.raises(de.Error, match=f"^{field} must be finite and positive, got {text}$") as e:
+            de.DeltaParams(**{field: value})
+        assert e.value.field == field and e.value.status is de.Status.INVALID_CONFIG
 
 
 def test_unassemblable_parameters_rejected() -> None:
-    with pytest.raises(ValueError, match="f"):
-        de.DeltaRobot(de.DeltaParams(r=0.2))
-    with pytest.raises(ValueError, match="gamma5"):
-        de.Friction(de.FrictionParams(gamma5=[1.0, -1.0, 1.0]))
+    with pytest.raises(de.Error, match="^f must be greater than the moving-platform radius r"):
+        de.DeltaParams(r=0.2)
+    with pytest.raises(de.Error, match=r"^gamma5\[1\] must be finite and non-negative, got -1$"):
+        de.FrictionParams(gamma5=[1.0, -1.0, 1.0])
 
 
 def test_version_is_the_single_source() -> None:

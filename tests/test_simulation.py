@@ -121,7 +121,7 @@ def test_unreachable_trajectory_is_refused_before_the_run() -> None:
     [
         ({"compensate": "kalman"}, "compensate"),
         ({"trajectory": {"kind": "spiral"}}, "kind"),
-        ({"trajectory": {"kind": "circle", "height": 0.1}}, "do not apply"),
+        ({"trajectory": {"kind": "circle", "height": 0.1}}, "does not apply"),
         ({"akf": {"n_rr": 3}}, "n_rr"),
         ({"durration": 3}, "durration"),
         ({"robot": {"la": -0.1}}, "la"),

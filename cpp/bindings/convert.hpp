@@ -1,5 +1,5 @@
 // convert.hpp — NumPy ↔ fixed-size Eigen conversion with the checks every binding shares.
-// Wrong shapes and non-finite values raise ValueError naming the argument.
+// Wrong shapes and non-finite values raise deltaest.Error (a ValueError) naming the argument.
 #pragma once
 
 #include <pybind11/numpy.h>
@@ -8,20 +8,21 @@
 #include <string>
 
 #include "deltaest/status.hpp"
+#include "errors.hpp"
 #include "deltaest/types.hpp"
 
 namespace deltaest::python {
 
 namespace py = pybind11;
 
-/// `obj` as a T, or ValueError "<name> must be <what>, got <repr(obj)>" (pybind11's own cast
-/// error names neither the argument nor the value).
+/// `obj` as a T, or deltaest.Error "<name> must be <what>, got <repr_of(obj)>" (pybind11's own
+/// cast error names neither the argument nor the value).
 template <typename T>
 T cast_or_raise(const py::handle& obj, const std::string& name, const char* what) {
   try {
     return obj.cast<T>();
   } catch (const py::cast_error&) {
-    throw py::value_error(name + " must be " + what + ", got " + std::string(py::repr(obj)));
+    raise_error(name + " must be " + what + ", got " + repr_of(obj), name);
   }
 }
 
@@ -35,8 +36,7 @@ Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name
     arr = py::array_t<double, py::array::c_style | py::array::forcecast>();
   }
   if (!arr) {
-    throw py::value_error(std::string(name) + " must be an array of numbers, got " +
-                          std::string(py::repr(obj)));
+    raise_error(std::string(name) + " must be an array of numbers, got " + repr_of(obj), name);
   }
   if (arr.ndim() != 1 || arr.shape(0) != Rows) {
     std::string shape = "(";
@@ -44,22 +44,25 @@ Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name
       shape += std::to_string(arr.shape(d)) + (d + 1 < arr.ndim() ? ", " : "");
     }
     shape += arr.ndim() == 1 ? ",)" : ")";
-    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(Rows) +
-                          ",), got " + shape);
+    raise_error(std::string(name) + " must have shape (" + std::to_string(Rows) + ",), got " +
+                    shape,
+                name);
   }
   Eigen::Matrix<double, Rows, 1> v;
   for (int i = 0; i < Rows; ++i) v(i) = arr.at(i);
   if (!v.allFinite()) {
-    throw py::value_error(std::string(name) + " must be finite, got a NaN or inf");
+    raise_error(std::string(name) + " must be finite, got " + repr_of(obj), name,
+                Status::kNonFiniteInput);
   }
   return v;
 }
 
 inline Vec3<double> to_vec3(const py::handle& obj, const char* name) { return to_vector<3>(obj, name); }
 
-/// Raises ValueError with `what` and the status description unless `status` is kOk.
-inline void check(Status status, const std::string& what) {
-  if (status != Status::kOk) throw py::value_error(what + ": " + to_string(status));
+/// Raises deltaest.Error with `what`, the status description and `.status` unless `status` is
+/// kOk; `field` names the argument at fault where one is.
+inline void check(Status status, const std::string& what, const std::string& field = "") {
+  if (status != Status::kOk) raise_error(what + ": " + to_string(status), field, status);
 }
 
 /// Copies a fixed-size Eigen matrix or vector into a new float64 NumPy array.

@@ -2,42 +2,64 @@
 
 The C++ core (``deltaest._core``) holds the robot model, the three estimators of the paper
 "Adaptive Disturbance Estimation and Compensation for Delta Robots" (AKF, LFDM, AMB), the
-PD controller with adaptive compensation gain and the closed-loop simulator. The plain NumPy
-reference implementation it is tested against lives in :mod:`deltaest.reference`.
+PD controller with adaptive compensation gain and the closed-loop simulator; every
+configuration struct of it is a class here (``AkfConfig``, ``DeltaParams``, ...). The plain
+NumPy reference implementation it is tested against lives in :mod:`deltaest.reference`.
+Every bad value raises :class:`Error` (a ``ValueError``) naming the key or argument.
 """
 
 from __future__ import annotations
 
 from ._core import (
+    AdaptiveGainConfig,
     Akf,
     AkfConfig,
     AkfDecoupled,
     Amb,
+    ControlLoopConfig,
     DeltaParams,
     DeltaRobot,
     Friction,
     FrictionParams,
     Lfdm,
+    LfdmConfig,
+    PdConfig,
     PdController,
+    PlantConfig,
+    SensorConfig,
+    SimulationConfig,
+    Status,
+    TrajectoryConfig,
     __version__,
     adaptive_gain,
 )
+from .errors import Error
 from .scenario import Scenario
 from .simulation import SimulationResult, simulate
 
 __all__ = [
+    "AdaptiveGainConfig",
     "Akf",
     "AkfConfig",
     "AkfDecoupled",
     "Amb",
+    "ControlLoopConfig",
     "DeltaParams",
     "DeltaRobot",
+    "Error",
     "Friction",
     "FrictionParams",
     "Lfdm",
+    "LfdmConfig",
+    "PdConfig",
     "PdController",
+    "PlantConfig",
     "Scenario",
+    "SensorConfig",
+    "SimulationConfig",
     "SimulationResult",
+    "Status",
+    "TrajectoryConfig",
     "__version__",
     "adaptive_gain",
     "simulate",

@@ -1,6 +1,7 @@
-"""Type stubs of the deltaest C++ extension module."""
+"""Type stubs of the deltaest C++ extension module (tests/test_stubs.py checks them against it)."""
 
-from typing import Any, TypeAlias
+from enum import IntEnum
+from typing import Any, Self, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -8,6 +9,14 @@ from numpy.typing import ArrayLike, NDArray
 __version__: str
 
 Array: TypeAlias = NDArray[np.float64]
+
+class Status(IntEnum):
+    OK = 0
+    NON_FINITE_INPUT = 1
+    UNREACHABLE = 2
+    SINGULAR = 3
+    NUMERICAL_FAILURE = 4
+    INVALID_CONFIG = 5
 
 class DeltaParams:
     f: float
@@ -24,19 +33,20 @@ class DeltaParams:
     def __init__(
         self,
         *,
-        f: float = 0.1,
-        r: float = 0.055,
-        la: float = 0.18,
-        lb: float = 0.435,
-        mp: float = 0.196,
-        me: float = 0.024,
-        mb: float = 0.055,
-        ma: float = 0.190,
-        im: float = 81.6e-3,
-        kg: float = 0.01,
-        g: float = 9.8,
+        f: float = ...,
+        r: float = ...,
+        la: float = ...,
+        lb: float = ...,
+        mp: float = ...,
+        me: float = ...,
+        mb: float = ...,
+        ma: float = ...,
+        im: float = ...,
+        kg: float = ...,
+        g: float = ...,
     ) -> None: ...
-    def validate(self) -> str: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
 
 class FrictionParams:
     gamma1: Array
@@ -48,23 +58,189 @@ class FrictionParams:
     def __init__(
         self,
         *,
-        gamma1: ArrayLike | None = None,
-        gamma2: ArrayLike | None = None,
-        gamma3: ArrayLike | None = None,
-        gamma4: ArrayLike | None = None,
-        gamma5: ArrayLike | None = None,
-        gamma6: ArrayLike | None = None,
+        gamma1: ArrayLike = ...,
+        gamma2: ArrayLike = ...,
+        gamma3: ArrayLike = ...,
+        gamma4: ArrayLike = ...,
+        gamma5: ArrayLike = ...,
+        gamma6: ArrayLike = ...,
     ) -> None: ...
-    def validate(self) -> str: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class AkfConfig:
+    r0: Array
+    q0: Array
+    p0: Array
+    x0: Array
+    e_bar0: Array
+    omega_bar0: Array
+    n_r: float
+    n_q: float
+    adaptive: bool
+    def __init__(
+        self,
+        *,
+        r0: ArrayLike = ...,
+        q0: ArrayLike = ...,
+        p0: ArrayLike = ...,
+        x0: ArrayLike = ...,
+        e_bar0: ArrayLike = ...,
+        omega_bar0: ArrayLike = ...,
+        n_r: float = ...,
+        n_q: float = ...,
+        adaptive: bool = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class LfdmConfig:
+    sigma: Array
+    def __init__(self, *, sigma: ArrayLike = ...) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class PdConfig:
+    kp: Array
+    kd: Array
+    n: float
+    def __init__(self, *, kp: ArrayLike = ..., kd: ArrayLike = ..., n: float = ...) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class AdaptiveGainConfig:
+    e_m: Array
+    k_t: Array
+    def __init__(self, *, e_m: ArrayLike = ..., k_t: ArrayLike = ...) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class SensorConfig:
+    velocity_noise_var: float
+    accel_noise_var: float
+    encoder_counts: int
+    accel_bias: Array
+    def __init__(
+        self,
+        *,
+        velocity_noise_var: float = ...,
+        accel_noise_var: float = ...,
+        encoder_counts: int = ...,
+        accel_bias: ArrayLike = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class TrajectoryConfig:
+    kind: str
+    center: Array
+    radius: float
+    height: float
+    period: float
+    scale: float
+    z_low: float
+    move_time: float
+    dwell: float
+    start: str
+    def __init__(
+        self,
+        *,
+        kind: str = ...,
+        center: ArrayLike = ...,
+        radius: float = ...,
+        height: float = ...,
+        period: float = ...,
+        scale: float = ...,
+        z_low: float = ...,
+        move_time: float = ...,
+        dwell: float = ...,
+        start: str = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+    @staticmethod
+    def keys_of(kind: str) -> tuple[str, ...]: ...
+
+class ControlLoopConfig:
+    akf: AkfConfig
+    akf_decoupled: bool
+    lfdm: LfdmConfig
+    pd: PdConfig
+    gain: AdaptiveGainConfig
+    compensation: str
+    def __init__(
+        self,
+        *,
+        akf: AkfConfig | dict[str, Any] = ...,
+        akf_decoupled: bool = ...,
+        lfdm: LfdmConfig | dict[str, Any] = ...,
+        pd: PdConfig | dict[str, Any] = ...,
+        gain: AdaptiveGainConfig | dict[str, Any] = ...,
+        compensation: str = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class PlantConfig:
+    integrator: str
+    substeps: int
+    tolerance: float
+    max_steps: int
+    def __init__(
+        self,
+        *,
+        integrator: str = ...,
+        substeps: int = ...,
+        tolerance: float = ...,
+        max_steps: int = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class SimulationConfig:
+    duration: float
+    dt: float
+    substeps: int
+    seed: int
+    compensate: str
+    plant: PlantConfig
+    robot: DeltaParams
+    model: DeltaParams | None
+    friction: FrictionParams
+    control: ControlLoopConfig
+    sensors: SensorConfig
+    trajectory: TrajectoryConfig
+    def __init__(
+        self,
+        *,
+        duration: float = ...,
+        dt: float = ...,
+        substeps: int = ...,
+        seed: int = ...,
+        compensate: str = ...,
+        plant: PlantConfig | dict[str, Any] = ...,
+        robot: DeltaParams | dict[str, Any] = ...,
+        model: DeltaParams | dict[str, Any] | None = ...,
+        friction: FrictionParams | dict[str, Any] = ...,
+        control: ControlLoopConfig | dict[str, Any] = ...,
+        sensors: SensorConfig | dict[str, Any] = ...,
+        trajectory: TrajectoryConfig | dict[str, Any] = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
 
 class Friction:
     def __init__(self, params: FrictionParams = ...) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
     @property
     def params(self) -> FrictionParams: ...
     def torque(self, dtheta: ArrayLike) -> Array: ...
 
 class DeltaRobot:
     def __init__(self, params: DeltaParams = ...) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
     @property
     def params(self) -> DeltaParams: ...
     @property
@@ -80,34 +256,17 @@ class DeltaRobot:
         self, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike, friction: Friction | None = None
     ) -> Array: ...
 
-class AkfConfig:
-    r0: Array
-    q0: Array
-    p0: Array
-    x0: Array
-    e_bar0: Array
-    omega_bar0: Array
-    n_r: float
-    n_q: float
-    adaptive: bool
-    def __init__(
-        self,
-        *,
-        r0: ArrayLike = 0.1,
-        q0: ArrayLike = 0.001,
-        p0: ArrayLike = 100.0,
-        x0: ArrayLike = 0.0,
-        e_bar0: ArrayLike = 0.0,
-        omega_bar0: ArrayLike = 0.0,
-        n_r: float = 1e6,
-        n_q: float = 1e6,
-        adaptive: bool = True,
-    ) -> None: ...
-
 class Akf:
     def __init__(
-        self, config: AkfConfig = ..., *, inertia: float | None = None, dt: float = 1e-3
+        self,
+        config: AkfConfig = ...,
+        *,
+        robot: DeltaRobot | None = None,
+        inertia: float | None = None,
+        dt: float = 1e-3,
     ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
     def step(self, z: ArrayLike, u: ArrayLike) -> Array: ...
     def predict(self, u: ArrayLike) -> Array: ...
     def reset(self) -> None: ...
@@ -120,6 +279,10 @@ class Akf:
     @property
     def R(self) -> Array: ...
     @property
+    def e_bar(self) -> Array: ...
+    @property
+    def omega_bar(self) -> Array: ...
+    @property
     def estimate(self) -> Array: ...
     @property
     def config(self) -> AkfConfig: ...
@@ -128,12 +291,52 @@ class Akf:
     @property
     def dt(self) -> float: ...
 
-class AkfDecoupled(Akf): ...
+class AkfDecoupled:
+    def __init__(
+        self,
+        config: AkfConfig = ...,
+        *,
+        robot: DeltaRobot | None = None,
+        inertia: float | None = None,
+        dt: float = 1e-3,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+    def step(self, z: ArrayLike, u: ArrayLike) -> Array: ...
+    def predict(self, u: ArrayLike) -> Array: ...
+    def reset(self) -> None: ...
+    @property
+    def x(self) -> Array: ...
+    @property
+    def P(self) -> Array: ...
+    @property
+    def Q(self) -> Array: ...
+    @property
+    def R(self) -> Array: ...
+    @property
+    def e_bar(self) -> Array: ...
+    @property
+    def omega_bar(self) -> Array: ...
+    @property
+    def estimate(self) -> Array: ...
+    @property
+    def config(self) -> AkfConfig: ...
+    @property
+    def inertia(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
 
 class Lfdm:
     def __init__(
-        self, sigma: ArrayLike = 5.0, dt: float = 1e-3, inertia: float | None = None
+        self,
+        sigma: ArrayLike = 5.0,
+        *,
+        robot: DeltaRobot | None = None,
+        inertia: float | None = None,
+        dt: float = 1e-3,
     ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
     def step(self, dtheta: ArrayLike, tau: ArrayLike) -> Array: ...
     def reset(self) -> None: ...
     @property
@@ -141,26 +344,37 @@ class Lfdm:
     @property
     def sigma(self) -> Array: ...
     @property
+    def config(self) -> LfdmConfig: ...
+    @property
     def dt(self) -> float: ...
     @property
     def inertia(self) -> float: ...
 
 class Amb:
     def __init__(self, robot: DeltaRobot) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
     def step(
         self, theta: ArrayLike, dtheta: ArrayLike, accel: ArrayLike, tau: ArrayLike
     ) -> Array: ...
     def reset(self) -> None: ...
     @property
     def estimate(self) -> Array: ...
+    @property
+    def robot(self) -> DeltaRobot: ...
+    @property
+    def inertia(self) -> float: ...
 
 class PdController:
-    def __init__(
-        self, *, kp: ArrayLike = 25.0, kd: ArrayLike = 1.0, n: float = 100.0, dt: float = 1e-3
-    ) -> None: ...
+    def __init__(self, config: PdConfig = ..., *, dt: float = 1e-3) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
     def step(self, e: ArrayLike) -> Array: ...
     def reset(self) -> None: ...
+    @property
+    def config(self) -> PdConfig: ...
+    @property
+    def dt(self) -> float: ...
 
-def adaptive_gain(e: ArrayLike, e_m: ArrayLike = 1.0, k_t: ArrayLike = 0.3) -> Array: ...
-def _simulate(config: dict[str, Any]) -> dict[str, Array | int]: ...
-def _resolve_scenario(config: dict[str, Any]) -> dict[str, Any]: ...
+def adaptive_gain(e: ArrayLike, config: AdaptiveGainConfig = ...) -> Array: ...
+def _simulate(config: SimulationConfig) -> dict[str, Array]: ...

@@ -1,88 +1,205 @@
 """Scenarios: every parameter of one closed-loop experiment, loadable from TOML or JSON.
 
-A scenario is a nested dictionary with the sections of docs/simulation.md::
+A scenario is a nested dictionary with the sections of docs/simulation.md ("Scenarios")::
 
-    duration = 10.0      # s
-    dt = 0.001           # sample time T, s
-    substeps = 100       # RK4 steps per sample
-    [plant]       integrator = "rk4" | "dormand_prince", tolerance, max_steps (adaptive only)
-    seed = 1
-    compensate = "none"  # none | akf | lfdm | amb | true (the true disturbance, for reference)
-    [robot]       f, r, la, lb, mp, me, mb, ma, im, kg, g          (Table 2)
+    duration, dt, substeps, seed, compensate      the fields of SimulationConfig
+    [plant]       the fields of PlantConfig (integrator, tolerance, max_steps)
+    [robot]       the fields of DeltaParams (Table 2)
     [model]       the same keys: the controller's model of the robot, where it differs from
-                  the plant (kinematics for θ_d and the AMB, Ī for all estimators and ζ)
-    [friction]    gamma1 … gamma6                                  (Table 3)
-    [controller]  kp, kd, n, e_m, k_t                              (eqs. 35, 37)
-    [akf]         r0, q0, p0, x0, e_bar0, omega_bar0, n_r, n_q, adaptive, decoupled   (Table 4)
-    [lfdm]        sigma
-    [sensors]     velocity_noise_var, accel_noise_var, encoder_counts, accel_bias
-    [trajectory]  kind = "paper" | "circle" | "adept", center, radius, height, period,
-                  scale, z_low, move_time, dwell, start = "home" | "trajectory"
+                  the plant (any key not given takes the plant's value)
+    [friction]    the fields of FrictionParams (Table 3)
+    [controller]  the fields of PdConfig and AdaptiveGainConfig (eqs. 35, 37)
+    [akf]         the fields of AkfConfig (Table 4), and decoupled
+    [lfdm]        the fields of LfdmConfig
+    [sensors]     the fields of SensorConfig
+    [trajectory]  the fields of TrajectoryConfig that its kind uses
 
-Missing keys take the defaults of the paper (and of docs/simulation.md for what it leaves open).
-Per-joint values may be a single number or three numbers.
+The keys and their defaults are those of the bound C++ configuration structs; this module only
+says which struct each section belongs to. Per-joint values may be one number or three.
 """
 
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from . import _core
+import numpy as np
 
-_ROBOT_KEYS = frozenset({"f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"})
-SECTIONS: dict[str, frozenset[str]] = {
-    "plant": frozenset({"integrator", "tolerance", "max_steps"}),
-    "robot": _ROBOT_KEYS,
-    "model": _ROBOT_KEYS,
-    "friction": frozenset({f"gamma{i}" for i in range(1, 7)}),
-    "controller": frozenset({"kp", "kd", "n", "e_m", "k_t"}),
-    "akf": frozenset(
-        {"r0", "q0", "p0", "x0", "e_bar0", "omega_bar0", "n_r", "n_q", "adaptive", "decoupled"}
-    ),
-    "lfdm": frozenset({"sigma"}),
-    "sensors": frozenset({"velocity_noise_var", "accel_noise_var", "encoder_counts", "accel_bias"}),
-    "trajectory": frozenset(
-        {
-            "kind",
-            "center",
-            "radius",
-            "height",
-            "period",
-            "scale",
-            "z_low",
-            "move_time",
-            "dwell",
-            "start",
-        }
-    ),
+from . import _core
+from .errors import Error
+
+#: Where each section lives in a SimulationConfig: the configurations whose fields it holds.
+LAYOUT: dict[str, tuple[str, ...]] = {
+    "plant": ("plant",),
+    "robot": ("robot",),
+    "model": ("model",),
+    "friction": ("friction",),
+    "controller": ("control.pd", "control.gain"),
+    "akf": ("control.akf",),
+    "lfdm": ("control.lfdm",),
+    "sensors": ("sensors",),
+    "trajectory": ("trajectory",),
 }
+#: Keys of a section that are single fields elsewhere in the SimulationConfig.
+EXTRA_KEYS: dict[str, dict[str, str]] = {"akf": {"decoupled": "control.akf_decoupled"}}
+_OPTIONAL_LIKE = {"model": "robot"}  # an optional section and the section of its class
+
+
+def _get(obj: Any, path: str) -> Any:
+    for part in path.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _set(obj: Any, path: str, value: Any) -> None:
+    head, _, last = path.rpartition(".")
+    setattr(_get(obj, head) if head else obj, last, value)
+
+
+@functools.cache
+def _fields(path: str) -> tuple[str, ...]:
+    """The scenario keys of the configuration at ``path`` of a SimulationConfig: its fields but
+    those that are top-level keys (``substeps`` is SimulationConfig's, not a [plant] key)."""
+    obj = _get(_core.SimulationConfig(), _OPTIONAL_LIKE.get(path, path))
+    top = set(_core.SimulationConfig._fields) - set(_core.SimulationConfig._nested)
+    return tuple(f for f in type(obj)._fields if f not in top)
+
+
+def _section_keys(section: str) -> tuple[str, ...]:
+    keys = [key for path in LAYOUT[section] for key in _fields(path)]
+    return (*keys, *EXTRA_KEYS.get(section, {}))
+
+
+_SIM_FIELDS = _core.SimulationConfig._fields
+#: The keys each section takes, in order.
+SECTIONS: dict[str, frozenset[str]] = {s: frozenset(_section_keys(s)) for s in LAYOUT}
+#: The top-level keys: the fields of SimulationConfig that are not sections.
+TOP_LEVEL: frozenset[str] = frozenset(
+    f for f in _SIM_FIELDS if f not in _core.SimulationConfig._nested
+)
+COMPENSATIONS: tuple[str, ...] = _core.SimulationConfig._choices["compensate"]
+TRAJECTORIES: tuple[str, ...] = _core.TrajectoryConfig._choices["kind"]
 #: The trajectory keys each kind understands (docs/simulation.md, "Reference trajectories").
 TRAJECTORY_KEYS: dict[str, frozenset[str]] = {
-    "paper": frozenset({"kind", "center", "radius", "height", "period", "start"}),
-    "circle": frozenset({"kind", "center", "radius", "period", "start"}),
-    "adept": frozenset({"kind", "scale", "z_low", "move_time", "dwell", "start"}),
+    kind: frozenset(_core.TrajectoryConfig.keys_of(kind)) for kind in TRAJECTORIES
 }
-TOP_LEVEL: frozenset[str] = frozenset({"duration", "dt", "substeps", "seed", "compensate"})
-COMPENSATIONS = ("none", "akf", "lfdm", "amb", "true")
-TRAJECTORIES = ("paper", "circle", "adept")
 
 
-class Scenario:
-    """One experiment's configuration (a validated nested dict).
+def _renamed(exc: Error, field: str) -> Error:
+    """``exc`` about ``field`` instead of its own field (message renamed alike)."""
+    message = str(exc)
+    if exc.field and message.startswith(exc.field):
+        message = field + message[len(exc.field) :]
+    return Error(message, field, exc.status)
+
+
+def _check_keys(config: Mapping[str, Any]) -> None:
+    for key, value in config.items():
+        if key in SECTIONS:
+            if not isinstance(value, Mapping):
+                raise Error(f"scenario section [{key}] must be a table, got {value!r}", key)
+            unknown = sorted(set(value) - SECTIONS[key], key=str)
+            if unknown:
+                raise Error(
+                    f"{key}.{unknown[0]} is not a key of [{key}]; accepted: "
+                    + ", ".join(_section_keys(key)),
+                    f"{key}.{unknown[0]}",
+                )
+        elif key not in TOP_LEVEL:
+            raise Error(
+                f"{key!r} is not a scenario key; top-level keys: "
+                f"{', '.join(sorted(TOP_LEVEL))}; sections: {', '.join(SECTIONS)}",
+                str(key),
+            )
+    trajectory = config.get("trajectory", {})
+    kind = trajectory.get("kind", _core.TrajectoryConfig().kind)
+    if kind not in TRAJECTORIES:
+        raise Error(
+            f"trajectory.kind must be one of {', '.join(TRAJECTORIES)}, got {kind!r}",
+            "trajectory.kind",
+        )
+    foreign = sorted(set(trajectory) - TRAJECTORY_KEYS[kind])
+    if foreign:
+        raise Error(
+            f"trajectory.{foreign[0]} does not apply to the {kind!r} trajectory; it takes "
+            + ", ".join(k for k in _core.TrajectoryConfig.keys_of(kind) if k != "kind"),
+            f"trajectory.{foreign[0]}",
+        )
+
+
+def to_config(config: Mapping[str, Any]) -> _core.SimulationConfig:
+    """The SimulationConfig of a scenario dict. Raises :class:`Error` naming the user's key
+    (``akf.n_r``, ``robot.la``, ``duration``) and the bad value."""
+    _check_keys(config)
+    sim = _core.SimulationConfig(**{k: v for k, v in config.items() if k in TOP_LEVEL})
+    for section, paths in LAYOUT.items():  # in this order: [model] builds on [robot]
+        if section not in config:
+            continue
+        values = config[section]
+        for path in paths:
+            part = {k: v for k, v in values.items() if k in _fields(path)}
+            if section in _OPTIONAL_LIKE:
+                # A dict: keys left out take the plant's values. Its errors name "model.<key>".
+                _set(sim, path, part)
+                continue
+            try:
+                _set(sim, path, type(_get(sim, path))(**part))
+            except Error as exc:
+                raise exc.under(section) from None
+        for key, path in EXTRA_KEYS.get(section, {}).items():
+            if key in values:
+                try:
+                    _set(sim, path, values[key])
+                except Error as exc:
+                    raise _renamed(exc, f"{section}.{key}") from None
+    return sim
+
+
+def _plain(value: Any) -> Any:
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def to_dict(sim: _core.SimulationConfig) -> dict[str, Any]:
+    """The scenario dict of a SimulationConfig, every key written out (the trajectory's those
+    of its kind); ``to_config(to_dict(c)) == c``."""
+    out: dict[str, Any] = {key: getattr(sim, key) for key in _SIM_FIELDS if key in TOP_LEVEL}
+    for section, paths in LAYOUT.items():
+        if section in _OPTIONAL_LIKE and _get(sim, paths[0]) is None:
+            continue
+        values: dict[str, Any] = {}
+        for path in paths:
+            obj = _get(sim, path)
+            values.update({key: _plain(getattr(obj, key)) for key in _fields(path)})
+        for key, path in EXTRA_KEYS.get(section, {}).items():
+            values[key] = _get(sim, path)
+        if section == "trajectory":
+            keys = _core.TrajectoryConfig.keys_of(values["kind"])
+            values = {key: values[key] for key in keys}
+        out[section] = values
+    return out
+
+
+class Scenario(Mapping[str, Any]):
+    """One experiment's configuration: the dict the user gave (read-only mapping) and the
+    :class:`SimulationConfig` it resolves to, validated when the scenario is built.
 
     >>> s = Scenario({"duration": 2.0, "trajectory": {"kind": "circle"}})
     >>> s.with_overrides(compensate="akf")["compensate"]
     'akf'
+    >>> "seed" in s, s.config.seed
+    (False, 1)
     """
 
     def __init__(self, config: Mapping[str, Any] | None = None) -> None:
-        self._config: dict[str, Any] = copy.deepcopy(dict(config or {}))
-        validate(self._config)
+        if config is not None and not isinstance(config, Mapping):
+            raise Error(f"a scenario must be a dict (or a Scenario), got {config!r}", "scenario")
+        self._data: dict[str, Any] = copy.deepcopy(dict(config or {}))
+        self._config = to_config(self._data)
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scenario:
@@ -91,27 +208,31 @@ class Scenario:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in (".toml", ".json"):
-            raise ValueError(f"scenario file must end in .toml or .json, got {path.name!r}")
+            raise Error(f"scenario file must end in .toml or .json, got {path.name!r}", "path")
         try:
             text = path.read_text()
             data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
         except OSError as exc:
-            raise ValueError(f"cannot read scenario file {path}: {exc.strerror}") from exc
+            raise Error(f"cannot read scenario file {path}: {exc.strerror}", "path") from exc
         except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
-            raise ValueError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from exc
+            raise Error(f"{path}: not valid {suffix[1:].upper()}: {exc}", "path") from exc
         if isinstance(data, dict) and isinstance(data.get("scenario"), dict):
             data = data["scenario"]  # the record of a run (results.json)
         if not isinstance(data, dict):
-            # Bad file content is a bad value, reported as ValueError like every other input.
-            raise ValueError(f"{path}: a scenario must be a table/object at the top level")  # noqa: TRY004
+            raise Error(f"{path}: a scenario must be a table/object at the top level", "path")
         try:
             return cls(data)
-        except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from exc
+        except Error as exc:
+            raise Error(f"{path}: {exc}", exc.field, exc.status) from None
+
+    @property
+    def config(self) -> _core.SimulationConfig:
+        """A copy of the SimulationConfig this scenario resolves to."""
+        return copy.copy(self._config)
 
     def with_overrides(self, **changes: Any) -> Scenario:
         """A copy with top-level keys replaced and sections merged key by key."""
-        merged = copy.deepcopy(self._config)
+        merged = copy.deepcopy(self._data)
         for key, value in changes.items():
             if key in SECTIONS and isinstance(value, Mapping):
                 merged[key] = {**merged.get(key, {}), **value}
@@ -120,50 +241,30 @@ class Scenario:
         return Scenario(merged)
 
     def to_dict(self) -> dict[str, Any]:
-        return copy.deepcopy(self._config)
+        """A copy of the dict the scenario was built from."""
+        return copy.deepcopy(self._data)
 
     def resolved(self) -> Scenario:
         """The same experiment with every value written out, defaults included, as the C++
-        core reads it: a record that does not depend on the defaults of a later version.
-        Raises ``ValueError`` for a value the core cannot use (e.g. a negative seed)."""
-        return Scenario(_core._resolve_scenario(self.to_dict()))
+        core reads it: a record that does not depend on the defaults of a later version."""
+        return Scenario(to_dict(self._config))
 
     def __getitem__(self, key: str) -> Any:
-        return self._config[key]
+        return self._data[key]
 
-    def get(self, key: str, default: Any = None) -> Any:
-        return self._config.get(key, default)
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when both describe the same experiment (defaults given or not)."""
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return bool(self._config == other._config)
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
-        return f"Scenario({self._config!r})"
-
-
-def validate(config: Mapping[str, Any]) -> None:
-    """Raise ``ValueError`` naming any unknown key, section or choice."""
-    for key, value in config.items():
-        if key in SECTIONS:
-            if not isinstance(value, Mapping):
-                raise ValueError(f"scenario section [{key}] must be a table, got {value!r}")
-            unknown = set(value) - SECTIONS[key]
-            if unknown:
-                raise ValueError(
-                    f"unknown key(s) {sorted(unknown)} in [{key}]; allowed: {sorted(SECTIONS[key])}"
-                )
-        elif key not in TOP_LEVEL:
-            raise ValueError(
-                f"unknown scenario key {key!r}; allowed: {sorted(TOP_LEVEL | set(SECTIONS))}"
-            )
-    if config.get("compensate", "none") not in COMPENSATIONS:
-        raise ValueError(
-            f"compensate must be one of {COMPENSATIONS}, got {config.get('compensate')!r}"
-        )
-    trajectory = config.get("trajectory", {})
-    kind = trajectory.get("kind", "paper")
-    if kind not in TRAJECTORIES:
-        raise ValueError(f"trajectory kind must be one of {TRAJECTORIES}, got {kind!r}")
-    foreign = set(trajectory) - TRAJECTORY_KEYS[kind]
-    if foreign:
-        raise ValueError(
-            f"key(s) {sorted(foreign)} do not apply to the {kind!r} trajectory; "
-            f"it takes {sorted(TRAJECTORY_KEYS[kind] - {'kind'})}"
-        )
+        return f"Scenario({self._data!r})"

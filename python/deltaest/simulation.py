@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .errors import Error
 from .scenario import Scenario
 
 ESTIMATORS = ("akf", "lfdm", "amb")
@@ -74,8 +75,15 @@ class SimulationResult:
         return self.theta_d - self.theta
 
     def tracking_rms(self, after: float = 0.0) -> np.ndarray:
-        """RMS of θ_d − θ per joint over samples with t ≥ ``after`` [rad]."""
-        e = self.tracking_error()[self.t >= after]
+        """RMS of θ_d − θ per joint over samples with t ≥ ``after`` [rad]. Raises
+        :class:`Error` when no sample is that late."""
+        keep = self.t >= after
+        if not keep.any():
+            raise Error(
+                f"after = {after:g} s leaves no sample: the run ends at t = {self.t[-1]:g} s",
+                "after",
+            )
+        e = self.tracking_error()[keep]
         return np.sqrt(np.mean(e**2, axis=0))
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -93,23 +101,44 @@ class SimulationResult:
         )
 
 
-#: Memory one recorded sample takes: t and the 11 channels of 3 float64 (34 float64), held twice
-#: while the record is copied to NumPy.
-BYTES_PER_SAMPLE = 2 * 34 * 8
+#: Memory one sample takes while a run is recorded: 34 float64 of the record, held twice while
+#: it is copied to NumPy, and the 18 float64 of the desired motion computed before the run.
+BYTES_PER_SAMPLE = (2 * 34 + 18) * 8
+
+
+def _available_memory() -> float:
+    """Bytes the system could give this process now (MemAvailable), else its physical memory."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    raise AssertionError  # unreachable
 
 
 def check_memory(scenario: Scenario) -> None:
-    """Raise ``ValueError`` when the run's record cannot fit in this machine's memory, saying
-    how much it would need."""
-    resolved = scenario.resolved()
-    duration, dt = float(resolved["duration"]), float(resolved["dt"])
-    samples = duration / dt
+    """Raise :class:`Error` (field ``duration``) when the run cannot fit in memory, saying how
+    much it would need: one line, before any memory is taken."""
+    config = scenario.config
+    samples = config.duration / config.dt
     need = samples * BYTES_PER_SAMPLE
-    have = float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    if need > have:
-        raise ValueError(
-            f"duration = {duration:g} s at dt = {dt:g} s is {samples:.3g} samples; the run "
-            f"would need {need / 1e9:.3g} GB of memory, this machine has {have / 1e9:.3g} GB"
+    available = _available_memory()
+    if need > available:
+        raise Error(
+            f"duration = {config.duration:g} s at dt = {config.dt:g} s is {samples:.3g} "
+            f"samples; the run would need {_bytes(need)} of memory, {_bytes(available)} "
+            "available",
+            "duration",
         )
 
 
@@ -117,19 +146,21 @@ def simulate(scenario: Scenario | Mapping[str, Any] | str | Path | None = None) 
     """Run one closed-loop experiment entirely in C++ (the loop never crosses into Python).
 
     ``scenario`` is a :class:`Scenario`, a dict of the same form, or the path of a TOML/JSON
-    scenario file; ``None`` runs the paper's default experiment (PD alone, 10 s).
-    Raises ``ValueError`` for an invalid scenario or a trajectory that leaves the workspace
-    (naming the first time and pose that fail).
+    scenario file (or of a run's results.json); ``None`` runs the paper's default experiment
+    (PD alone, 10 s). Raises :class:`Error` for an invalid scenario, a run that would not fit in
+    memory, or a trajectory that leaves the workspace (naming the first time and pose that fail).
     """
     if scenario is None:
         scenario = Scenario()
     elif isinstance(scenario, (str, Path)):
         scenario = Scenario.from_file(scenario)
-    elif not isinstance(scenario, Scenario):
+    elif isinstance(scenario, Mapping) and not isinstance(scenario, Scenario):
         scenario = Scenario(scenario)
+    elif not isinstance(scenario, Scenario):
+        raise Error(
+            "scenario must be a Scenario, a dict or the path of a TOML/JSON file, got "
+            f"{scenario!r}",
+            "scenario",
+        )
     check_memory(scenario)
-    try:
-        arrays = _core._simulate(scenario.to_dict())
-    except RuntimeError as exc:  # a model failure during the run
-        raise ValueError(str(exc)) from exc
-    return SimulationResult(arrays, scenario)
+    return SimulationResult(_core._simulate(scenario.config), scenario)

@@ -90,6 +90,22 @@ class PdController {
   const Config& config() const noexcept { return config_; }
   Scalar dt() const noexcept { return dt_; }  ///< T [s]
 
+  /// Everything step() changes: the derivative term, the previous error, whether a sample was seen.
+  struct State {
+    V3 d, e_prev;
+    bool started;
+  };
+  State state() const noexcept { return {d_, e_prev_, started_}; }
+  /// Continues from `s` (from state() of a controller with the same gains and T);
+  /// kNonFiniteInput, state unchanged, unless `s` is finite.
+  Status restore(const State& s) noexcept {
+    if (!(s.d.allFinite() && s.e_prev.allFinite())) return Status::kNonFiniteInput;
+    d_ = s.d;
+    e_prev_ = s.e_prev;
+    started_ = s.started;
+    return Status::kOk;
+  }
+
  private:
   void assign(const Config& config, Scalar dt) noexcept {
     config_ = config;

@@ -139,6 +139,17 @@ struct AkfConfig {
   }
 };
 
+/// The running state of an AKF (Akf and AkfDecoupled): everything step() and predict() change.
+template <typename Scalar>
+struct AkfState {
+  StateVec<Scalar> x;          ///< x̂ = [θ̂; θ̂̇; ζ̂]
+  StateMat<Scalar> P;          ///< estimation error covariance (symmetric)
+  StateVec<Scalar> q;          ///< diag Q(k) (eq. 23)
+  MeasVec<Scalar> r;           ///< diag R(k) (eq. 25)
+  MeasVec<Scalar> e_bar;       ///< ē(k) (eq. 13)
+  StateVec<Scalar> omega_bar;  ///< ω̄(k) (eq. 20)
+};
+
 namespace detail {
 
 /// Constants of the AKF equations derived once from a validated AkfConfig, Ī and T. Divisions by N_R,
@@ -246,6 +257,24 @@ class Akf {
   const Config& config() const noexcept { return config_; }
   Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
   Scalar dt() const noexcept { return k_.t; }            ///< T [s]
+
+  using State = AkfState<Scalar>;
+  /// The running state, for checkpoints and for moving a running filter to another process.
+  State state() const noexcept { return {x_, P_, q_, r_, e_bar_, omega_bar_}; }
+  /// Continues from `s` (from state() of a filter with the same configuration, Ī and T);
+  /// kNonFiniteInput, state unchanged, unless every entry of `s` is finite.
+  Status restore(const State& s) noexcept {
+    if (!detail::all_finite(s.x, s.P, s.q, s.r, s.e_bar, s.omega_bar)) {
+      return Status::kNonFiniteInput;
+    }
+    x_ = s.x;
+    P_ = s.P;
+    q_ = s.q;
+    r_ = s.r;
+    e_bar_ = s.e_bar;
+    omega_bar_ = s.omega_bar;
+    return Status::kOk;
+  }
 
  private:
   void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {

@@ -99,6 +99,31 @@ class AkfDecoupled {
   Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
   Scalar dt() const noexcept { return k_.t; }            ///< T [s]
 
+  using State = AkfState<Scalar>;
+  /// The running state, as Akf::state(); P holds only the per-joint blocks' diagonals.
+  State state() const noexcept { return {x_, P_, q_, r_, e_bar_, omega_bar_}; }
+  /// Continues from `s` (from state() of a filter with the same configuration, Ī and T; only the
+  /// per-joint entries of s.P are read); kNonFiniteInput, state unchanged, unless every entry of
+  /// `s` is finite.
+  Status restore(const State& s) noexcept {
+    if (!detail::all_finite(s.x, s.P, s.q, s.r, s.e_bar, s.omega_bar)) {
+      return Status::kNonFiniteInput;
+    }
+    constexpr int n = kJoints;
+    const auto entry = [&s](int a, int b) {
+      return A3(s.P.template block<n, n>(a * n, b * n).diagonal().array());
+    };
+    cov_ = Cov{entry(0, 0), entry(0, 1), entry(0, 2), entry(1, 1), entry(1, 2), entry(2, 2)};
+    x_ = s.x;
+    q_ = s.q;
+    r_ = s.r;
+    e_bar_ = s.e_bar;
+    omega_bar_ = s.omega_bar;
+    P_.setZero();
+    scatter();
+    return Status::kOk;
+  }
+
  private:
   using A3 = Eigen::Array<Scalar, kJoints, 1>;
 

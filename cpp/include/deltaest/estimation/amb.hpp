@@ -44,6 +44,18 @@ class Amb {
   void reset() noexcept { estimate_.setZero(); }
   const DeltaRobot<Scalar>& robot() const noexcept { return robot_; }
 
+  /// Everything step() changes: the last estimate.
+  struct State {
+    V3 estimate;
+  };
+  State state() const noexcept { return {estimate_}; }
+  /// Continues from `s`; kNonFiniteInput, state unchanged, unless `s` is finite.
+  Status restore(const State& s) noexcept {
+    if (!s.estimate.allFinite()) return Status::kNonFiniteInput;
+    estimate_ = s.estimate;
+    return Status::kOk;
+  }
+
  private:
   DeltaRobot<Scalar> robot_;
   V3 estimate_ = V3::Zero();

@@ -91,6 +91,25 @@ class Lfdm {
   Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
   Scalar dt() const noexcept { return dt_; }            ///< T [s]
 
+  /// Everything step() changes: the two filter states, the previous velocity and ζ_f.
+  struct State {
+    V3 y_tau, y_v, v_prev, estimate;
+  };
+  State state() const noexcept { return {y_tau_, y_v_, v_prev_, estimate_}; }
+  /// Continues from `s` (from state() of an LFDM with the same σ, Ī and T); kNonFiniteInput,
+  /// state unchanged, unless every entry of `s` is finite.
+  Status restore(const State& s) noexcept {
+    if (!(s.y_tau.allFinite() && s.y_v.allFinite() && s.v_prev.allFinite() &&
+          s.estimate.allFinite())) {
+      return Status::kNonFiniteInput;
+    }
+    y_tau_ = s.y_tau;
+    y_v_ = s.y_v;
+    v_prev_ = s.v_prev;
+    estimate_ = s.estimate;
+    return Status::kOk;
+  }
+
  private:
   /// Stores a validated configuration and derives the filter coefficients.
   void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
