@@ -209,7 +209,9 @@ def test_singular_configuration_is_reported() -> None:
 @pytest.mark.parametrize("field", ["f", "r", "la", "lb", "mp", "me", "mb", "ma", "im", "kg", "g"])
 def test_invalid_parameter_names_the_value(field) -> None:
     for value, text in ((-1.0, "-1"), (float("nan"), "nan")):
-        with pytest.raises(de.Error, match=f"^{field} must be finite and positive, got {text}$") as e:
+        with pytest.raises(
+            de.Error, match=f"^{field} must be finite and positive, got {text}$"
+        ) as e:
             de.DeltaParams(**{field: value})
         assert e.value.field == field and e.value.status is de.Status.INVALID_CONFIG
 
