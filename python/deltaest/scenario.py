@@ -136,7 +136,7 @@ def to_config(config: Mapping[str, Any]) -> _core.SimulationConfig:
     """The SimulationConfig of a scenario dict. Raises :class:`Error` naming the user's key
     (``akf.n_r``, ``robot.la``, ``duration``) and the bad value."""
     _check_keys(config)
-    sim = _core.SimulationConfig(**{k: v for k, v in config.items() if k in TOP_LEVEL})
+    sim = _core.SimulationConfig()
     for section, paths in LAYOUT.items():  # in this order: [model] builds on [robot]
         if section not in config:
             continue
@@ -157,7 +157,9 @@ def to_config(config: Mapping[str, Any]) -> _core.SimulationConfig:
                     _set(sim, path, values[key])
                 except Error as exc:
                     raise _renamed(exc, f"{section}.{key}") from None
-    return sim
+    # The sections first, then the top-level keys (``substeps`` is the plant's), checked together.
+    nested = {name: getattr(sim, name) for name in _core.SimulationConfig._nested}
+    return _core.SimulationConfig(**nested, **{k: v for k, v in config.items() if k in TOP_LEVEL})
 
 
 def _plain(value: Any) -> Any:
