@@ -106,13 +106,13 @@ def _check_keys(config: Mapping[str, Any]) -> None:
             unknown = sorted(set(value) - SECTIONS[key], key=str)
             if unknown:
                 raise Error(
-                    f"{key}.{unknown[0]} is not a key of [{key}]; accepted: "
+                    f"unknown key {key}.{unknown[0]} in [{key}]; accepted: "
                     + ", ".join(_section_keys(key)),
                     f"{key}.{unknown[0]}",
                 )
         elif key not in TOP_LEVEL:
             raise Error(
-                f"{key!r} is not a scenario key; top-level keys: "
+                f"unknown scenario key {key!r}; top-level keys: "
                 f"{', '.join(sorted(TOP_LEVEL))}; sections: {', '.join(SECTIONS)}",
                 str(key),
             )
