@@ -2,26 +2,38 @@
 
 The C++ core (``deltaest._core``) holds the robot model, the three estimators of the paper
 "Adaptive Disturbance Estimation and Compensation for Delta Robots" (AKF, LFDM, AMB), the
-PD controller with adaptive compensation gain and the closed-loop simulator. The plain NumPy
-reference implementation it is tested against lives in :mod:`deltaest.reference`.
+PD controller with adaptive compensation gain and the closed-loop simulator; every
+configuration struct of it is a class here (``AkfConfig``, ``DeltaParams``, ...). The plain
+NumPy reference implementation it is tested against lives in :mod:`deltaest.reference`.
+Every bad value raises :class:`Error` (a ``ValueError``) naming the key or argument.
 """
 
 from __future__ import annotations
 
 from ._core import (
+    AdaptiveGainConfig,
     Akf,
     AkfConfig,
     AkfDecoupled,
     Amb,
+    ControlLoopConfig,
     DeltaParams,
     DeltaRobot,
     Friction,
     FrictionParams,
     Lfdm,
+    LfdmConfig,
+    PdConfig,
     PdController,
+    PlantConfig,
+    SensorConfig,
+    SimulationConfig,
+    Status,
+    TrajectoryConfig,
     __version__,
     adaptive_gain,
 )
+from .errors import Error
 from .estimation import EstimationResult, estimate
 from .identify import FrictionFit, identify_friction
 from .logs import Log, LogError, load_log, save_log
@@ -30,22 +42,32 @@ from .simulation import SimulationResult, simulate
 from .sweeps import sweep
 
 __all__ = [
+    "AdaptiveGainConfig",
     "Akf",
     "AkfConfig",
     "AkfDecoupled",
     "Amb",
+    "ControlLoopConfig",
     "DeltaParams",
     "DeltaRobot",
     "EstimationResult",
+    "Error",
     "Friction",
     "FrictionFit",
     "FrictionParams",
     "Lfdm",
     "Log",
     "LogError",
+    "LfdmConfig",
+    "PdConfig",
     "PdController",
+    "PlantConfig",
     "Scenario",
+    "SensorConfig",
+    "SimulationConfig",
     "SimulationResult",
+    "Status",
+    "TrajectoryConfig",
     "__version__",
     "adaptive_gain",
     "estimate",
