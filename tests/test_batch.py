@@ -117,9 +117,9 @@ def test_innovations_nis_and_nees_from_first_principles(run_data) -> None:
     truth = run_data["truth"].copy()
     truth[:, :3] = np.nan  # θ unknown: NEES over θ̇ and ζ
     out = de.Akf(cfg).run(z, u, innovations=True, truth=truth, state=True)
-    T, inertia = cfg.dt, cfg.inertia
-    A, B, _ = akf_matrices(T, inertia)  # eq. (8), the independent reference
     f = de.Akf(cfg)
+    T, inertia = f.dt, f.inertia
+    A, B, _ = akf_matrices(T, inertia)  # eq. (8), the independent reference
     for k in range(N):
         xm = A @ f.x + B @ u[k]
         Pm = A @ f.P @ A.T + f.Q

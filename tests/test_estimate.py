@@ -118,8 +118,8 @@ def _linear_gaussian(n: int, q: float, r: float, seed: int) -> tuple[np.ndarray,
                                                                         np.ndarray]:
     """Data from the AKF's own model (eq. 8): x' = A x + B u + w, z = H x + v."""
     rng = np.random.default_rng(seed)
-    cfg = de.AkfConfig()
-    T, inertia = cfg.dt, cfg.inertia
+    akf = de.Akf()
+    T, inertia = akf.dt, akf.inertia
     A, B, _ = akf_matrices(T, inertia)  # eq. (8), the independent reference
     x = np.zeros(9)
     xs, zs = [], []

@@ -20,6 +20,7 @@
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
 #include "deltaest/estimation/lfdm.hpp"
+#include "deltaest/format.hpp"
 
 namespace deltaest::python {
 
@@ -189,7 +190,7 @@ void def_akf_run(py::handle cls_handle, const char* name) {
           }
         }
         const std::string hint = status == Status::kNumericalFailure
-                                     ? f.config().short_window_warning()
+                                     ? short_window_warning(f.config())
                                      : std::string();
         check_sample(what, failed, status, hint);
         if (!state && !innovations && !has_truth) return std::move(zeta);

@@ -60,8 +60,8 @@ def make_akf(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
     """The AKF (or AkfDecoupled with ``decoupled = true``) of a scenario's [akf] section."""
     section = dict(section)
     decoupled = bool(section.pop("decoupled", False))
-    cfg = _core.AkfConfig(dt=dt, inertia=inertia, **section)
-    return _core.AkfDecoupled(cfg) if decoupled else _core.Akf(cfg)
+    cfg = _core.AkfConfig(**section)
+    return (_core.AkfDecoupled if decoupled else _core.Akf)(cfg, inertia=inertia, dt=dt)
 
 
 def make_lfdm(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
