@@ -76,8 +76,9 @@ def test_a_bad_sample_stops_the_run_and_keeps_the_last_good_state(run_data) -> N
     for k in range(57):
         ref.step(z[k], u[k])
     akf = de.Akf()
-    with pytest.raises(ValueError, match=r"Akf\.run: sample 57: .*left as after sample 56"):
+    with pytest.raises(de.Error, match=r"Akf\.run: sample 57: .*left as after sample 56") as err:
         akf.run(z, u)
+    assert err.value.field == "sample 57" and err.value.status == de.Status.NON_FINITE_INPUT
     assert np.array_equal(akf.x, ref.x) and np.array_equal(akf.P, ref.P)
     assert np.array_equal(akf.Q, ref.Q) and np.array_equal(akf.R, ref.R)
 

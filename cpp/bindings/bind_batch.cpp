@@ -16,6 +16,7 @@
 #include <Eigen/Cholesky>
 
 #include "convert.hpp"
+#include "errors.hpp"
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
@@ -63,11 +64,12 @@ Array empty(py::ssize_t n, py::ssize_t cols) {
 void check_sample(const std::string& what, py::ssize_t failed, Status status,
                   const std::string& hint = {}) {
   if (failed < 0) return;
-  throw py::value_error(what + ": sample " + std::to_string(failed) + ": " +
-                        to_string(status) + (hint.empty() ? "" : " (" + hint + ")") +
-                        (failed == 0 ? std::string("; the estimator is left as before the run")
-                                     : "; the estimator is left as after sample " +
-                                           std::to_string(failed - 1)));
+  raise_error(what + ": sample " + std::to_string(failed) + ": " + to_string(status) +
+                  (hint.empty() ? "" : " (" + hint + ")") +
+                  (failed == 0 ? std::string("; the estimator is left as before the run")
+                               : "; the estimator is left as after sample " +
+                                     std::to_string(failed - 1)),
+              "sample " + std::to_string(failed), status);
 }
 
 template <int N>
