@@ -88,7 +88,7 @@ def test_estimator_choice_and_errors(tmp_path) -> None:
         de.estimate(no_accel, estimators=("amb",))
     with pytest.raises(ValueError, match="unknown estimator 'ekf'"):
         de.estimate(log, estimators=("ekf",))
-    with pytest.raises(ValueError, match=r"unknown key\(s\) \['nr'\] in \[akf\]"):
+    with pytest.raises(de.Error, match=r"unknown key akf\.nr in \[akf\]; accepted: r0, "):
         de.estimate(log, config={"akf": {"nr": 5}})
     with pytest.raises(LogError, match="no ground truth"):
         de.estimate(no_accel).mse()
