@@ -72,12 +72,11 @@ endif()
 configure_file(cpp/include/deltaest/version.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/deltaest/version.hpp @ONLY)
 
-# ---- the C++ library ------------------------------------------------------------------------
-file(GLOB DELTAEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
-if(DELTAEST_CORE_ONLY)
-  list(FILTER DELTAEST_SOURCES EXCLUDE REGEX "/simulation\\.cpp$")
-endif()
-add_library(deltaest STATIC ${DELTAEST_SOURCES})
+# ---- the C++ libraries -----------------------------------------------------------------------
+# deltaest (deltaest::deltaest): what runs inside a controller: model, estimation, control.
+# deltaest_sim (deltaest::sim): the experiment around it: plant, trajectories, noise, sensors,
+# simulate(); it links deltaest. docs/architecture.md says which header may include which.
+add_library(deltaest STATIC cpp/src/model.cpp cpp/src/estimation.cpp cpp/src/control.cpp)
 add_library(deltaest::deltaest ALIAS deltaest)
 target_compile_features(deltaest PUBLIC cxx_std_17)
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")  # bare metal: no shared objects, no GOT
@@ -100,13 +99,22 @@ if(DELTAEST_ARCH_FLAGS)
   message(STATUS "deltaest: built for ${DELTAEST_ARCH_FLAGS} (also required of its users)")
 endif()
 
+if(NOT DELTAEST_CORE_ONLY)
+  add_library(deltaest_sim STATIC cpp/src/simulation.cpp)
+  add_library(deltaest::sim ALIAS deltaest_sim)
+  set_target_properties(deltaest_sim PROPERTIES EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(deltaest_sim PUBLIC deltaest)
+  target_compile_options(deltaest_sim PRIVATE
+    $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+endif()
+
 # ---- the Python extension -------------------------------------------------------------------
 if(DELTAEST_BUILD_PYTHON)
   find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
   file(GLOB DELTAEST_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/bindings/*.cpp)
   python_add_library(_core MODULE ${DELTAEST_BINDINGS} WITH_SOABI)
-  target_link_libraries(_core PRIVATE deltaest pybind11::headers)
+  target_link_libraries(_core PRIVATE deltaest_sim pybind11::headers)
   target_compile_definitions(_core PRIVATE DELTAEST_VERSION_INFO=${PROJECT_VERSION})
   install(TARGETS _core DESTINATION deltaest COMPONENT python)
 endif()
@@ -129,7 +137,11 @@ endif()
 # ---- install rules for C++ users (never inside a Python wheel) ------------------------------
 if(NOT SKBUILD)
   include(CMakePackageConfigHelpers)
-  install(TARGETS deltaest EXPORT deltaestTargets
+  set(_deltaest_installed deltaest)
+  if(TARGET deltaest_sim)
+    list(APPEND _deltaest_installed deltaest_sim)
+  endif()
+  install(TARGETS ${_deltaest_installed} EXPORT deltaestTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY cpp/include/deltaest DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}

@@ -10,7 +10,7 @@ endif()
 
 add_executable(deltaest_bench bench_main.cpp)
 target_include_directories(deltaest_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(deltaest_bench PRIVATE deltaest::deltaest benchmark::benchmark)
+target_link_libraries(deltaest_bench PRIVATE deltaest::sim benchmark::benchmark)
 target_compile_definitions(deltaest_bench PRIVATE
   DELTAEST_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   DELTAEST_BENCH_ARCH_FLAGS="${DELTAEST_ARCH_FLAGS}")

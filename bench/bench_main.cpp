@@ -43,7 +43,7 @@
 #include <unistd.h>
 
 #include "akf_naive.hpp"
-#include "deltaest/deltaest.hpp"
+#include "deltaest/sim.hpp"
 
 namespace {
 
@@ -76,15 +76,13 @@ std::vector<Sample> record() {
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
   ControlLoop<double> loop(robot, kDt, cc);
-  SplitMix64 rng(1);
-  const double sigma_v = std::sqrt(0.001), sigma_a = std::sqrt(0.001);
   V3 theta0;
   if (trajectory.initial_theta(theta0) != Status::kOk ||
       plant.set_state(theta0, V3::Zero()) != Status::kOk) {
     throw std::runtime_error("bench: bad initial pose");
   }
   std::vector<Sample> out(kSamples);
-  V3 theta_m_prev = plant.theta();
+  Sensors<double> sensors(SensorConfig<double>(), kDt, /*seed=*/1, plant.theta());
   for (int k = 0; k < kSamples; ++k) {
     Sample& s = out[std::size_t(k)];
     s.tau_prev = loop.applied_torque();
@@ -96,22 +94,15 @@ std::vector<Sample> record() {
         trajectory.evaluate(k * kDt, ref) != Status::kOk) {
       throw std::runtime_error("bench: model");
     }
-    V3 nv, na;
-    for (int i = 0; i < 3; ++i) nv(i) = rng.normal();
-    for (int i = 0; i < 3; ++i) na(i) = rng.normal();
     s.theta = plant.theta();
     s.dtheta = plant.dtheta();
-    const V3 dtheta_m = (s.theta - theta_m_prev) / kDt + sigma_v * nv;
-    s.z << s.theta, dtheta_m;
-    s.accel = kin.J * dd + kin.Jdot * s.dtheta + sigma_a * na;
+    sensors.read(s.theta, s.dtheta, dd, kin, s.in);
+    s.z << s.in.theta, s.in.dtheta;
+    s.accel = s.in.accel;
     s.theta_d = ref.theta;
-    s.in.theta = s.theta;
-    s.in.dtheta = dtheta_m;
-    s.in.accel = s.accel;
     s.in.theta_d = s.theta_d;
     V3 tau;
     if (loop.step(s.in, tau) != Status::kOk) throw std::runtime_error("bench: control");
-    theta_m_prev = s.theta;
   }
   return out;
 }

@@ -6,7 +6,8 @@ Python module) into a temporary build tree, installs it into a temporary prefix,
 installed layout, then configures examples/cpp — a project that knows deltaest only through
 find_package(deltaest CONFIG REQUIRED) — with CMAKE_PREFIX_PATH=<prefix> and nothing else, builds
 it, runs the 1 kHz control-loop program and checks what it prints: AKF compensation must beat PD
-alone. About a minute on 2 cores (Ninja, -j2).
+alone. Then a controller-side consumer that links deltaest::deltaest alone (no simulator) runs
+an AKF on a known disturbance. About a minute on 2 cores (Ninja, -j2).
 """
 
 from __future__ import annotations
@@ -72,7 +73,9 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
         "include/deltaest/deltaest.hpp",
         "include/deltaest/version.hpp",
         "include/deltaest/estimation/akf.hpp",
+        "include/deltaest/sim.hpp",
         "lib/libdeltaest.a",
+        "lib/libdeltaest_sim.a",
         "lib/cmake/deltaest/deltaestConfig.cmake",
         "lib/cmake/deltaest/deltaestConfigVersion.cmake",
         "lib/cmake/deltaest/deltaestTargets.cmake",
@@ -81,6 +84,13 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     # The benchmark baseline and the bindings are not part of the C++ package.
     assert not list(prefix.rglob("akf_naive.hpp"))
     assert not list(prefix.rglob("_core*"))
+    # Two libraries: the controller side holds no simulator code (docs/architecture.md).
+    nm = shutil.which("nm")
+    if nm is not None:
+        core_symbols = _run([nm, "-C", str(prefix / "lib/libdeltaest.a")])
+        sim_symbols = _run([nm, "-C", str(prefix / "lib/libdeltaest_sim.a")])
+        assert "deltaest::simulate" not in core_symbols
+        assert "deltaest::simulate" in sim_symbols
     # The default package is portable: no instruction-set flags imposed on its users.
     targets = (prefix / "lib/cmake/deltaest/deltaestTargets.cmake").read_text()
     assert not re.search(r"-march|-mcpu|-mavx", targets), targets
@@ -108,6 +118,47 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     # The compensation is not a marginal effect: the paper's Figure 6 against Figure 4.
     assert rms_akf < 0.5 * rms_pd, out
     assert worst_us > 0.0, out
+
+    # 5. A controller-side consumer: only deltaest::deltaest, whose headers need no simulator.
+    core_src = tmp_path / "core_app"
+    core_src.mkdir()
+    (core_src / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.18)\n"
+        "project(core_app LANGUAGES CXX)\n"
+        "find_package(deltaest CONFIG REQUIRED)\n"
+        "add_executable(core_app main.cpp)\n"
+        "target_link_libraries(core_app PRIVATE deltaest::deltaest)\n"
+    )
+    # A known disturbance on the inertia-only plant Ī θ̈ + ζ = τ (θ̈ = 0, so ζ = τ): the AKF of
+    # the default loop must find it.
+    (core_src / "main.cpp").write_text(
+        "#include <cstdio>\n"
+        "#include <deltaest/deltaest.hpp>\n"
+        "int main() {\n"
+        "  using namespace deltaest;\n"
+        "  Akf<double> akf;\n"
+        "  if (akf.configure(AkfConfig<double>(), DeltaRobot<double>().nominal_inertia(), 1e-3)"
+        " != Status::kOk) return 1;\n"
+        "  const Vec3<double> tau(0.5, -0.2, 0.1);\n"
+        "  for (int k = 0; k < 5000; ++k) {\n"
+        "    if (akf.step(MeasVec<double>::Zero(), tau) != Status::kOk) return 1;\n"
+        "  }\n"
+        "  AkfConfig<double> bad;\n"
+        "  bad.n_r = 1;\n"
+        "  if (akf.configure(bad, 1e-3, 1e-3) != Status::kInvalidConfig) return 1;\n"
+        "  std::printf(\"zeta_hat=%.6f %.6f %.6f\\n\", akf.estimate()(0), akf.estimate()(1),"
+        " akf.estimate()(2));\n"
+        "  return 0;\n"
+        "}\n"
+    )
+    core_build = tmp_path / "core_build"
+    _configure(core_src, core_build, f"-DCMAKE_PREFIX_PATH={prefix}")
+    _run([CMAKE, "--build", str(core_build), *jobs])
+    if NINJA:  # the link line names the core library alone
+        assert "libdeltaest_sim" not in (core_build / "build.ninja").read_text()
+    core_out = _run([str(core_build / "core_app")], timeout=60)
+    zeta = [float(v) for v in core_out.split("=")[1].split()]
+    assert zeta == pytest.approx([0.5, -0.2, 0.1], abs=1e-2), core_out
 
 
 @pytest.mark.skipif(CMAKE is None, reason="cmake is not installed")

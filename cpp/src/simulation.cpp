@@ -11,13 +11,6 @@ namespace deltaest {
 
 namespace {
 
-template <typename Scalar>
-Vec3<Scalar> encoder(const Vec3<Scalar>& theta, int counts) noexcept {
-  if (counts == 0) return theta;
-  const Scalar q = Scalar(2 * kPi) / Scalar(counts);
-  return (q * (theta / q).array().round()).matrix();  // round half away from zero
-}
-
 template <typename Derived>
 std::string format(const Eigen::MatrixBase<Derived>& v) {
   std::ostringstream os;
@@ -74,12 +67,8 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     c->setZero(n, 3);
   }
 
-  SplitMix64 rng(cfg.seed);
-  const Scalar sigma_v = std::sqrt(cfg.sensors.velocity_noise_var);
-  const Scalar sigma_a = std::sqrt(cfg.sensors.accel_noise_var);
-  const int counts = cfg.sensors.encoder_counts;
+  Sensors<Scalar> sensors(cfg.sensors, cfg.dt, cfg.seed, plant.theta());
   const Scalar inertia = model.nominal_inertia();  // ζ is defined against the model's Ī
-  V3 theta_m_prev = encoder(plant.theta(), counts);
 
   for (Eigen::Index k = 0; k < n; ++k) {
     const Scalar t = Scalar(k) * cfg.dt;
@@ -99,13 +88,8 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     }
     const V3 zeta = tau_prev - inertia * ddtheta;  // true ζ, eq. (2), with the model's Ī
 
-    V3 nv, na;
-    for (int i = 0; i < 3; ++i) nv(i) = Scalar(rng.normal());
-    for (int i = 0; i < 3; ++i) na(i) = Scalar(rng.normal());
     ControlInput<Scalar> in;
-    in.theta = encoder(plant.theta(), counts);
-    in.dtheta = (in.theta - theta_m_prev) / cfg.dt + sigma_v * nv;
-    in.accel = kin.J * ddtheta + kin.Jdot * plant.dtheta() + cfg.sensors.accel_bias + sigma_a * na;
+    sensors.read(plant.theta(), plant.dtheta(), ddtheta, kin, in);
     const TrajectoryPoint<Scalar>& ref = reference[std::size_t(k)];
     in.theta_d = ref.theta;
     in.zeta_external = zeta;
@@ -132,7 +116,6 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     r.theta_m.row(k) = in.theta.template cast<double>().transpose();
     r.dtheta_m.row(k) = in.dtheta.template cast<double>().transpose();
     r.accel_m.row(k) = in.accel.template cast<double>().transpose();
-    theta_m_prev = in.theta;
   }
   r.plant_stats = plant.stats();
   return r;

@@ -1,5 +1,6 @@
 # examples/cpp/CMakeLists.txt — a standalone consumer of an installed deltaest: nothing but
-# find_package(deltaest CONFIG) and the deltaest::deltaest target. Build it against an install:
+# find_package(deltaest CONFIG) and the deltaest::sim target (the simulated robot; it links
+# deltaest::deltaest, the controller side). Build it against an install:
 #   cmake -S examples/cpp -B build/example -DCMAKE_PREFIX_PATH=<deltaest install prefix>
 #   cmake --build build/example && ./build/example/app
 cmake_minimum_required(VERSION 3.18)
@@ -12,4 +13,4 @@ endif()
 find_package(deltaest CONFIG REQUIRED)
 
 add_executable(app control_loop.cpp)
-target_link_libraries(app PRIVATE deltaest::deltaest)
+target_link_libraries(app PRIVATE deltaest::sim)

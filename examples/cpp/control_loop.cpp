@@ -17,7 +17,7 @@
 #include <cstring>
 #include <thread>
 
-#include "deltaest/deltaest.hpp"
+#include "deltaest/sim.hpp"
 
 namespace {
 
@@ -26,36 +26,7 @@ using V3 = Vec3<double>;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kDt = 1e-3;                     // 1 kHz
-constexpr double kVelocityNoiseVar = 0.001;      // (rad/s)², the θ̇ pseudo-measurement
-constexpr double kAccelNoiseVar = 0.001;         // (m/s²)², the platform accelerometer
 constexpr double kSettle = 1.0;                  // s: the RMS skips the start from home
-
-/// The sensor side: encoder angle, backward-difference velocity and accelerometer, all read from
-/// the simulated plant. On a real robot this is the fieldbus read.
-class Sensors {
- public:
-  explicit Sensors(std::uint64_t seed) : rng_(seed) {}
-
-  Status read(const Plant<double>& plant, const V3& tau_applied, ControlInput<double>& in) {
-    V3 ddtheta;
-    KinematicsData<double> kin;
-    if (const Status s = plant.acceleration(tau_applied, ddtheta, kin); s != Status::kOk) return s;
-    V3 nv, na;
-    for (int i = 0; i < 3; ++i) nv(i) = rng_.normal();
-    for (int i = 0; i < 3; ++i) na(i) = rng_.normal();
-    in.theta = plant.theta();
-    if (!started_) theta_prev_ = in.theta, started_ = true;
-    in.dtheta = (in.theta - theta_prev_) / kDt + std::sqrt(kVelocityNoiseVar) * nv;
-    in.accel = kin.J * ddtheta + kin.Jdot * plant.dtheta() + std::sqrt(kAccelNoiseVar) * na;
-    theta_prev_ = in.theta;
-    return Status::kOk;
-  }
-
- private:
-  SplitMix64 rng_;
-  V3 theta_prev_ = V3::Zero();
-  bool started_ = false;
-};
 
 struct Summary {
   V3 rms = V3::Zero();       // RMS of θ_d − θ per joint over t ≥ kSettle [rad]
@@ -74,7 +45,6 @@ Summary run(Compensation compensation, double duration, bool paced) {
   config.compensation = compensation;
   ControlLoop<double> controller(robot, kDt, config);
   Plant<double> plant(robot, friction, kDt, SimulationConfig<double>().plant.substeps);  // h = 10 µs
-  Sensors sensors(/*seed=*/1);
 
   Summary out;
   V3 theta0;
@@ -83,6 +53,9 @@ Summary run(Compensation compensation, double duration, bool paced) {
     std::fprintf(stderr, "cannot place the robot at its initial pose\n");
     return out;
   }
+  // The sensor side (encoder, backward-difference velocity, accelerometer, with the noise of
+  // docs/simulation.md), read from the simulated plant; on a real robot this is the fieldbus read.
+  Sensors<double> sensors(SensorConfig<double>(), kDt, /*seed=*/1, plant.theta());
   const long n = std::lround(duration / kDt);
   V3 sum_sq = V3::Zero();
   long counted = 0;
@@ -104,8 +77,11 @@ Summary run(Compensation compensation, double duration, bool paced) {
 
     // ---- one control sample: read, estimate, control, actuate ----
     const auto t0 = Clock::now();
+    V3 ddtheta;
+    KinematicsData<double> kin;
+    if (plant.acceleration(tau, ddtheta, kin) != Status::kOk) return out;
     ControlInput<double> in;
-    if (sensors.read(plant, tau, in) != Status::kOk) return out;
+    sensors.read(plant.theta(), plant.dtheta(), ddtheta, kin, in);
     in.theta_d = ref.theta;
     V3 command;
     const Status s = controller.step(in, command);  // AKF, LFDM, AMB observe; PD + λ ζ̂

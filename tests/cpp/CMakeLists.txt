@@ -21,7 +21,7 @@ include(GoogleTest)
 #                            of line in an AVX build) could replace the checked one.
 function(deltaest_add_test_executable name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE deltaest::deltaest GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE deltaest::sim GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()

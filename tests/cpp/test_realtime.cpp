@@ -55,7 +55,7 @@ void record_eigen_assert(const char* expr, const char* file, int line) noexcept;
 #include <utility>
 #include <vector>
 
-#include "deltaest/deltaest.hpp"
+#include "deltaest/sim.hpp"
 
 // =============================================================================================
 // Allocation counters and the replacement allocation functions (global scope, as required)
@@ -351,8 +351,6 @@ std::vector<Sample<double>> record_closed_loop() {
   ControlLoopConfig<double> cc;
   cc.compensation = Compensation::kAkf;
   ControlLoop<double> loop(robot, dt, cc);
-  SplitMix64 rng(7);
-  const double sigma_v = std::sqrt(0.001), sigma_a = std::sqrt(0.001);
 
   V3 theta0;
   if (trajectory.initial_theta(theta0) != Status::kOk ||
@@ -360,7 +358,7 @@ std::vector<Sample<double>> record_closed_loop() {
     throw std::runtime_error("record_closed_loop: bad initial pose");
   }
   std::vector<Sample<double>> out(kRecordedSamples);
-  V3 theta_m_prev = plant.theta();
+  Sensors<double> sensors(SensorConfig<double>(), dt, /*seed=*/7, plant.theta());
   for (int k = 0; k < kRecordedSamples; ++k) {
     Sample<double>& s = out[std::size_t(k)];
     s.tau_prev = loop.applied_torque();
@@ -374,28 +372,22 @@ std::vector<Sample<double>> record_closed_loop() {
         trajectory.evaluate(k * dt, ref) != Status::kOk) {
       throw std::runtime_error("record_closed_loop: model failed");
     }
-    V3 nv, na;
-    for (int i = 0; i < 3; ++i) nv(i) = rng.normal();
-    for (int i = 0; i < 3; ++i) na(i) = rng.normal();
     s.theta = plant.theta();
     s.dtheta = plant.dtheta();
     s.p = kin.p;
-    s.theta_m = plant.theta();
-    s.dtheta_m = (s.theta_m - theta_m_prev) / dt + sigma_v * nv;
-    s.accel = kin.J * dd + kin.Jdot * s.dtheta + sigma_a * na;
+    ControlInput<double> in;
+    sensors.read(s.theta, s.dtheta, dd, kin, in);
+    in.theta_d = ref.theta;
+    s.theta_m = in.theta;
+    s.dtheta_m = in.dtheta;
+    s.accel = in.accel;
     s.theta_d = ref.theta;
     s.z << s.theta_m, s.dtheta_m;
     s.e = s.theta_d - s.theta_m;
-    ControlInput<double> in;
-    in.theta = s.theta_m;
-    in.dtheta = s.dtheta_m;
-    in.accel = s.accel;
-    in.theta_d = s.theta_d;
     V3 tau;
     if (loop.step(in, tau) != Status::kOk) {
       throw std::runtime_error("record_closed_loop: control step failed");
     }
-    theta_m_prev = s.theta_m;
   }
   return out;
 }

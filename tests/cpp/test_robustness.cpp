@@ -9,7 +9,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "deltaest/deltaest.hpp"
+#include "deltaest/sim.hpp"
 
 namespace deltaest {
 namespace {

@@ -60,11 +60,8 @@ int main(int argc, char** argv) {
   check(trajectory.initial_theta(theta0), "initial pose");
   check(plant.set_state(theta0, V3::Zero()), "initial state");
 
-  deltaest::SplitMix64 rng(15);
-  const float sigma_v = std::sqrt(defaults.sensors.velocity_noise_var);
-  const float sigma_a = std::sqrt(defaults.sensors.accel_noise_var);
+  deltaest::Sensors<float> sensors(defaults.sensors, dt, /*seed=*/15, plant.theta());
   std::vector<firmware::Sample> run(static_cast<std::size_t>(n));
-  V3 theta_m_prev = plant.theta();
   V3 tau_prev = V3::Zero();
   for (int k = 0; k < n; ++k) {
     if (k > 0) check(plant.step(tau_prev), "plant step");
@@ -73,17 +70,13 @@ int main(int argc, char** argv) {
     check(plant.acceleration(tau_prev, ddtheta, kin), "plant dynamics");
     deltaest::TrajectoryPoint<float> ref;
     check(trajectory.evaluate(float(k) * dt, ref), "trajectory");
-    V3 nv, na;
-    for (int i = 0; i < 3; ++i) nv(i) = float(rng.normal());
-    for (int i = 0; i < 3; ++i) na(i) = float(rng.normal());
-    const V3 theta_m = plant.theta();  // exact encoder (encoder_counts = 0)
-    const V3 dtheta_m = (theta_m - theta_m_prev) / dt + sigma_v * nv;
-    const V3 accel = kin.J * ddtheta + kin.Jdot * plant.dtheta() + sigma_a * na;
+    deltaest::ControlInput<float> measured;
+    sensors.read(plant.theta(), plant.dtheta(), ddtheta, kin, measured);
 
     firmware::Sample& s = run[std::size_t(k)];
-    put(theta_m, s.in.theta);
-    put(dtheta_m, s.in.dtheta);
-    put(accel, s.in.accel);
+    put(measured.theta, s.in.theta);
+    put(measured.dtheta, s.in.dtheta);
+    put(measured.accel, s.in.accel);
     put(ref.theta, s.in.theta_d);
     put(tau_prev, s.in.tau_prev);
     check(c.step_akf(s.in, s.out), "AKF");
@@ -94,7 +87,6 @@ int main(int argc, char** argv) {
     check(c.step_loop(s.in, s.out), "control step");
     tau_prev = V3(s.out.value[firmware::kLoopTorque][0], s.out.value[firmware::kLoopTorque][1],
                   s.out.value[firmware::kLoopTorque][2]);
-    theta_m_prev = theta_m;
   }
 
   const std::string path = argv[2];

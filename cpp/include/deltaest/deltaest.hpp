@@ -1,6 +1,8 @@
-// deltaest.hpp — umbrella header: the whole deltaest C++ API.
+// deltaest.hpp — umbrella header of the core (CMake target deltaest::deltaest): the model, the
+// estimators and the controller, what runs inside a controller. The simulator: deltaest/sim.hpp.
 #pragma once
 
+#include "deltaest/config_error.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
 #include "deltaest/version.hpp"
@@ -17,8 +19,3 @@
 #include "deltaest/control/adaptive_gain.hpp"
 #include "deltaest/control/control_loop.hpp"
 #include "deltaest/control/pd_controller.hpp"
-
-#include "deltaest/simulation/noise.hpp"
-#include "deltaest/simulation/plant.hpp"
-#include "deltaest/simulation/simulator.hpp"
-#include "deltaest/simulation/trajectory.hpp"

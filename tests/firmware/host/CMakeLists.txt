@@ -6,5 +6,5 @@ project(deltaest_record_run LANGUAGES CXX)
 
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../.. deltaest EXCLUDE_FROM_ALL)
 add_executable(record_run ../record_run.cpp)
-target_link_libraries(record_run PRIVATE deltaest::deltaest)
+target_link_libraries(record_run PRIVATE deltaest::sim)
 target_compile_options(record_run PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)

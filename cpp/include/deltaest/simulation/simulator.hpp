@@ -10,32 +10,10 @@
 #include "deltaest/control/control_loop.hpp"
 #include "deltaest/simulation/noise.hpp"
 #include "deltaest/simulation/plant.hpp"
+#include "deltaest/simulation/sensors.hpp"
 #include "deltaest/simulation/trajectory.hpp"
 
 namespace deltaest {
-
-/// Sensor models of paper §6: encoder, backward-difference velocity, platform accelerometer.
-template <typename Scalar>
-struct SensorConfig {
-  Scalar velocity_noise_var = Scalar(0.001);  ///< variance of the θ̇ pseudo-measurement noise
-  Scalar accel_noise_var = Scalar(0.001);     ///< variance of the accelerometer noise per axis
-  int encoder_counts = 0;                     ///< counts per revolution; 0 = exact angles
-  Vec3<Scalar> accel_bias = Vec3<Scalar>::Zero();  ///< constant accelerometer bias [m/s²]
-
-  /// ok() when valid, otherwise the first bad field.
-  ConfigError validate() const noexcept {
-    const auto non_negative = [](const char* name, Scalar v) {
-      return detail::is_non_negative(v) ? ConfigError{}
-                                        : detail::invalid(name, double(v), detail::kNonNegative);
-    };
-    return detail::first_error(
-        non_negative("velocity_noise_var", velocity_noise_var),
-        non_negative("accel_noise_var", accel_noise_var),
-        encoder_counts >= 0 ? ConfigError{}
-                            : detail::invalid("encoder_counts", encoder_counts, "non-negative"),
-        detail::check_finite("accel_bias", accel_bias));
-  }
-};
 
 /// Everything one experiment needs. The sample time `dt` and the model robot (hence Ī) are given
 /// to the control loop beside its tuning `control`.

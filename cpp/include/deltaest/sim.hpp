@@ -1,0 +1,12 @@
+// sim.hpp — umbrella header of the simulation library (CMake target deltaest::sim): the core
+// (deltaest.hpp) and the experiment around it: plant, trajectories, noise, sensors, simulate().
+#pragma once
+
+#include "deltaest/deltaest.hpp"
+#include "deltaest/format.hpp"
+
+#include "deltaest/simulation/noise.hpp"
+#include "deltaest/simulation/plant.hpp"
+#include "deltaest/simulation/sensors.hpp"
+#include "deltaest/simulation/simulator.hpp"
+#include "deltaest/simulation/trajectory.hpp"
