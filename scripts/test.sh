@@ -52,6 +52,21 @@ aarch64_tests() {
     -E '^(Realtime|AllocationProbe|deltaest_realtime_tests|AkfLongRun|FloatAgainstDouble)'
 }
 aarch64_tests
+
+# firmware_tests: the core built for a Cortex-M7 (arm-none-eabi, -fno-exceptions -fno-rtti), the
+# bare-metal test image run under qemu-system-arm -M mps2-an500 against the host float build's
+# recorded outputs, and the symbol checks (no heap, no exception runtime, float only) of the
+# image and of the 1 kHz interrupt example (tests/firmware/CMakeLists.txt).
+firmware_tests() {
+  local dir=build/firmware
+  echo "== firmware: Cortex-M7 image under qemu-system-arm (tests/firmware)"
+  cmake -S tests/firmware -B "$dir" -G Ninja > build-firmware.log \
+    || { cat build-firmware.log; exit 1; }
+  rm -f build-firmware.log
+  cmake --build "$dir" -j 2
+  ctest --test-dir "$dir" --output-on-failure
+}
+firmware_tests
 # ---- end of embedded targets ----------------------------------------------------------------
 
 echo "== Python tests"
