@@ -266,3 +266,21 @@ def test_ros2_bag_options_and_errors(tmp_path) -> None:
     with pytest.raises(LogError, match="Imu messages cover"):
         _write_bag(tmp_path / "late.mcap", 10, imu_offset_ns=-5_000_000)
         load_log(tmp_path / "late.mcap", joints=["a", "b", "c"])
+
+
+def test_log_error_is_a_deltaest_error_that_travels(tmp_path) -> None:
+    import pickle
+
+    import deltaest as de
+
+    header = ["t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"]
+    rows = [[i * 1e-3, 0.1, 0.2, 0.3, 1, 2, 3] for i in range(4)]
+    rows[1][2] = "x"
+    with pytest.raises(de.Error) as info:
+        load_log(_csv(tmp_path / "e.csv", header, rows))
+    err = info.value
+    assert isinstance(err, LogError) and isinstance(err, ValueError)
+    assert (err.row, err.column, err.field) == (1, "theta2", "theta2")
+    back = pickle.loads(pickle.dumps(err))
+    assert type(back) is LogError and str(back) == str(err)
+    assert (back.path, back.row, back.column, back.line) == (err.path, err.row, err.column, err.line)

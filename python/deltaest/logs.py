@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import Error
+
 #: Column groups of the schema: name → the columns, in order. ``t``, ``theta`` and ``tau`` are
 #: required; each optional group is present with all its columns or not at all.
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -49,9 +51,12 @@ DT_KEY = "<dt>"
 GRAVITY = 9.8
 
 
-class LogError(ValueError):
-    """A log that cannot be used. ``path``, ``row`` (0-based data row, or None), ``column``
-    (schema or file column name, or None) say where; the message says all of it in one line."""
+class LogError(Error):
+    """A log that cannot be used: a :class:`deltaest.Error` (so a ``ValueError``) that says where.
+
+    ``path``, ``row`` (0-based data row, or None), ``column`` (schema or file column name, or
+    None) and ``line`` (the file's line, or None) say where; the message says all of it in one
+    line. ``field`` is the column, or ``"log"`` for the log as a whole."""
 
     def __init__(
         self, message: str, *, path: str = "", row: int | None = None, column: str | None = None,
@@ -62,9 +67,18 @@ class LogError(ValueError):
             where.append(f"row {row}" + (f" (line {line})" if line is not None else ""))
         if column is not None:
             where.append(f"column {column}")
-        super().__init__(", ".join(where) + (": " if where else "") + message)
+        super().__init__(", ".join(where) + (": " if where else "") + message, column or "log")
+        self.reason = message
         self.path, self.row, self.column, self.line = path, row, column, line
-        self.field = column or "log"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_log_error, (self.reason, self.path, self.row, self.column, self.line))
+
+
+def _log_error(
+    reason: str, path: str, row: int | None, column: str | None, line: int | None
+) -> LogError:
+    return LogError(reason, path=path, row=row, column=column, line=line)
 
 
 @dataclass(frozen=True, eq=False)
