@@ -1,4 +1,4 @@
-// akf_naive.hpp — the AKF of paper eqs. (9)–(25) transcribed literally with dense A_d, B_d, H:
+// akf_naive.hpp — the AKF of paper eqs. (9)–(23), (23R) transcribed literally with dense A_d, B_d, H:
 // the benchmark baseline and the test oracle for the structured deltaest::Akf.
 //
 // Not part of the library. Same configuration, interface and results as deltaest::Akf (to
@@ -14,7 +14,7 @@
 
 namespace deltaest::bench {
 
-/// Plain transcription of eqs. (8)–(25). Same contract as deltaest::Akf.
+/// Plain transcription of eqs. (8)–(23), (23R). Same contract as deltaest::Akf.
 template <typename Scalar>
 class AkfNaive {
  public:
@@ -77,7 +77,7 @@ class AkfNaive {
                                   (P_new - A_ * P_new * A_.transpose()) / NQ +
                                   (dw * dw.transpose()) / (NQ - 1);
       Q_new = StateMat<Scalar>(Qk.diagonal().cwiseAbs().asDiagonal());        // (23)
-      R_new = MeasMat<Scalar>(Rk.diagonal().cwiseAbs().asDiagonal());         // (25)
+      R_new = MeasMat<Scalar>(Rk.diagonal().cwiseAbs().asDiagonal());         // (23R)
     }
     if (!x_new.allFinite() || !P_new.allFinite() || !Q_new.allFinite() || !R_new.allFinite() ||
         !e_bar.allFinite() || !omega_bar.allFinite()) {

@@ -310,7 +310,8 @@ def test_a_run_too_large_for_memory_fails_at_once_in_one_line() -> None:
 def test_duration_shorter_than_one_sample_is_refused() -> None:
     with pytest.raises(de.Error) as info:
         de.simulate({"duration": 0.0015, "dt": 0.002})
-    assert info.value.field == "duration" and "0.002" in str(info.value)
+    assert info.value.field == "duration" and info.value.status == de.Status.INVALID_CONFIG
+    assert str(info.value) == "duration must be at least one sample time dt, got 0.0015"
     assert de.simulate({"duration": 0.002, "dt": 0.002, "substeps": 1}).t.size == 1
 
 

@@ -98,7 +98,7 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
             return to_numpy(f.estimate());
           },
           py::arg("z"), py::arg("u"),
-          "One sample, eqs. (9)-(25). z = [theta, dtheta] measured at t_k, shape (6,) "
+          "One sample, eqs. (9)-(23), (23R). z = [theta, dtheta] measured at t_k, shape (6,) "
           "[rad, rad/s]; u = the torque held over [t_(k-1), t_k], shape (3,) [N m]. Returns the "
           "disturbance estimate zeta_hat, shape (3,) [N m]. Raises deltaest.Error (state "
           "unchanged) for a wrong shape, a non-finite input, or a failed factorisation of S.")
@@ -127,7 +127,7 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
       .def_property_readonly(
           "R",
           [](const Filter& f) { return to_numpy(MeasMat<double>(f.r_diag().asDiagonal())); },
-          "Measurement noise covariance carried to the next sample, |diag R(k)| of eq. (25), as "
+          "Measurement noise covariance carried to the next sample, |diag R(k)| of eq. (23R), as "
           "a diagonal matrix, shape (6, 6).")
       .def_property_readonly(
           "e_bar", [](const Filter& f) { return to_numpy(f.e_bar()); },
@@ -194,7 +194,7 @@ void bind_estimation(py::module_& m) {
 
   bind_akf_like<Akf<double>>(
       m, "Akf",
-      "Adaptive Kalman filter of eqs. (6)-(25) on the extended state [theta, dtheta, zeta]; "
+      "Adaptive Kalman filter of eqs. (6)-(23), (23R) on the extended state [theta, dtheta, zeta]; "
       "measurements z = [theta, dtheta], input u = tau.");
   bind_akf_like<AkfDecoupled<double>>(
       m, "AkfDecoupled",

@@ -55,15 +55,8 @@ TrajectoryKind kind_named(const py::handle& v) {
   raise_error("kind must be one of " + choice_names(kTrajectoryKinds) + ", got " + repr_of(v), "kind");
 }
 
-/// SimulationConfig::validate, and a duration of at least one sample.
-void validate_simulation(const Sim& c) {
-  raise_if_invalid(c.validate());
-  if (c.duration < c.dt) {
-    raise_error("duration must be at least one sample time dt = " + format_number(c.dt) +
-                    " s, got " + format_number(c.duration),
-                "duration", Status::kInvalidConfig);
-  }
-}
+/// SimulationConfig::validate (which requires at least one sample).
+void validate_simulation(const Sim& c) { raise_if_invalid(c.validate()); }
 
 py::array_t<double> channel(const SimulationResult::Channel& c) {
   py::array_t<double> out({static_cast<py::ssize_t>(c.rows()), py::ssize_t(3)});

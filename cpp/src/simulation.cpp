@@ -36,8 +36,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   ControlLoop<Scalar> loop(model, cfg.dt, control);
   Plant<Scalar> plant(robot, friction, cfg.dt, cfg.plant);
 
-  const Eigen::Index n = static_cast<Eigen::Index>(std::llround(double(cfg.duration / cfg.dt)));
-  if (n < 1) throw std::invalid_argument("duration is shorter than one sample");
+  const auto n = static_cast<Eigen::Index>(cfg.samples());  // ≥ 1: validate() checked it
 
   // The whole desired motion first: an unreachable trajectory is refused before the run.
   std::vector<TrajectoryPoint<Scalar>> reference(static_cast<std::size_t>(n));

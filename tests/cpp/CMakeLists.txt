@@ -27,5 +27,5 @@ function(deltaest_add_test_executable name)
 endfunction()
 
 deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp
-                             test_robustness.cpp)
+                             test_robustness.cpp test_sensors.cpp)
 deltaest_add_test_executable(deltaest_realtime_tests test_realtime.cpp)

@@ -105,7 +105,7 @@ def akf_step(
     r_outer_mask: Array | None = None,
     q_outer_mask: Array | None = None,
 ) -> AkfState:
-    """One sample of the adaptive Kalman filter, eqs. (9)–(25) in the paper's order.
+    """One sample of the adaptive Kalman filter, eqs. (9)–(23), (23R) in the paper's order.
 
     A pure function: it returns the new state and leaves ``s`` untouched. ``r_outer_mask`` and
     ``q_outer_mask`` (0/1 matrices, default all ones) multiply the outer products of eqs. (14)
@@ -139,7 +139,7 @@ def akf_step(
     x_post = x_prior + gain @ e
     p_post = (np.eye(len(x_post)) - gain @ h) @ p_prior
     p_post = 0.5 * (p_post + p_post.T)
-    # (19)–(23), (25): process noise covariance, then both covariances reduced to |diag|.
+    # (19)–(23), (23R): process noise covariance, then both covariances reduced to |diag|.
     if adaptive:
         omega_hat = x_post - x_prior
         omega_bar = alpha2 * s.omega_bar + omega_hat / n_q
@@ -266,7 +266,7 @@ class AkfDecoupled:
     """Three independent 3-state adaptive Kalman filters, one per joint.
 
     Joint j has the state [θ_j, θ̇_j, ζ_j], the measurement [θ_j, θ̇_j] and
-    A_j = [[1, T, 0], [0, 1, −T/Ī], [0, 0, 1]]; each runs eqs. (9)–(25) with its own 2×2 R_j and
+    A_j = [[1, T, 0], [0, 1, −T/Ī], [0, 0, 1]]; each runs eqs. (9)–(23), (23R) with its own 2×2 R_j and
     3×3 Q_j. This equals :class:`Akf` with the cross-joint blocks of the outer products in
     eqs. (14) and (21) dropped. Same arguments as :class:`Akf`; ``x``, ``P``, ``Q``, ``R``,
     ``e_bar``, ``omega_bar`` are assembled in the full filter's ordering [θ, θ̇, ζ].

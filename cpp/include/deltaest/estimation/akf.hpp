@@ -1,4 +1,4 @@
-// akf.hpp — the adaptive Kalman filter (AKF) of paper eqs. (8)–(25) on the extended state
+// akf.hpp — the adaptive Kalman filter (AKF) of paper eqs. (8)–(23) and (23R) on the extended state
 // x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H.
 //
 // Invariant: the configuration passed validation (constructor or configure()) and P stays exactly symmetric
@@ -145,7 +145,7 @@ struct AkfState {
   StateVec<Scalar> x;          ///< x̂ = [θ̂; θ̂̇; ζ̂]
   StateMat<Scalar> P;          ///< estimation error covariance (symmetric)
   StateVec<Scalar> q;          ///< diag Q(k) (eq. 23)
-  MeasVec<Scalar> r;           ///< diag R(k) (eq. 25)
+  MeasVec<Scalar> r;           ///< diag R(k) (eq. 23R)
   MeasVec<Scalar> e_bar;       ///< ē(k) (eq. 13)
   StateVec<Scalar> omega_bar;  ///< ω̄(k) (eq. 20)
 };
@@ -177,7 +177,7 @@ struct AkfCoefficients {
 
 }  // namespace detail
 
-/// The AKF of eqs. (8)–(25), H = [I₆ 0]. Measurements z = [θ; θ̇] in [rad, rad/s], input u = τ
+/// The AKF of eqs. (8)–(23), (23R), H = [I₆ 0]. Measurements z = [θ; θ̇] in [rad, rad/s], input u = τ
 /// in [N·m]; the estimate is ζ̂ = x̂[6:9] in [N·m].
 ///
 /// Each step runs eqs. 9–25 in the paper's order, but never forms A_d or H as matrices:
@@ -251,7 +251,7 @@ class Akf {
   V3 estimate() const noexcept { return x_.template tail<kJoints>(); }  ///< ζ̂ [N·m]
   const StateMat<Scalar>& P() const noexcept { return P_; }  ///< estimation error covariance
   const StateVec<Scalar>& q_diag() const noexcept { return q_; }  ///< diag Q(k) (eq. 23)
-  const MeasVec<Scalar>& r_diag() const noexcept { return r_; }   ///< diag R(k) (eq. 25)
+  const MeasVec<Scalar>& r_diag() const noexcept { return r_; }   ///< diag R(k) (eq. 23R)
   const MeasVec<Scalar>& e_bar() const noexcept { return e_bar_; }      ///< ē(k) (eq. 13)
   const StateVec<Scalar>& omega_bar() const noexcept { return omega_bar_; }  ///< ω̄(k) (eq. 20)
   const Config& config() const noexcept { return config_; }
@@ -351,7 +351,7 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   // block of P⁻), all on the lower triangle: R(k) and S are symmetric by construction.
   const MeasVec<Scalar> e = z - xm.template head<m>();
   MeasVec<Scalar> e_bar = e_bar_;
-  MeasVec<Scalar> r_new = r_;  // diag R(k), |·| of eq. 25 when adaptive
+  MeasVec<Scalar> r_new = r_;  // diag R(k), |·| of eq. 23R when adaptive
   MeasMat<Scalar> L;           // S on the lower triangle, then its Cholesky factor, in place
   if (config_.adaptive) {
     e_bar = k_.alpha1 * e_bar_ + e * k_.inv_nr;

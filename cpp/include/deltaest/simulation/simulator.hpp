@@ -2,6 +2,7 @@
 // sensors, the three estimators side by side, the PD controller and the adaptive compensation.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -34,6 +35,13 @@ struct SimulationConfig {
   PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (RK4, 100 substeps)
   std::uint64_t seed = 1;
 
+  /// The number of samples of the run, round(duration/dt) (≥ 1 for a valid config; 0 when
+  /// either is not finite and positive).
+  long long samples() const noexcept {
+    const double n = double(duration / dt);  // as the run counts them, in Scalar
+    return n >= 0.5 && n < 9e18 ? std::llround(n) : 0;
+  }
+
   /// ok() when valid, otherwise the first bad field, in the section of docs/simulation.md
   /// ("robot", "model", "friction", "akf", "lfdm", "controller", "sensors", "trajectory"; ""
   /// for duration and dt). The plant's integration settings are checked by the Plant.
@@ -42,6 +50,8 @@ struct SimulationConfig {
     return detail::first_error(
         detail::check_positive_scalar("duration", duration),
         detail::check_positive_scalar("dt", dt),
+        duration >= dt ? ConfigError{}
+                       : detail::invalid("duration", double(duration), "at least one sample time dt"),
         in_section(robot.validate(), "robot"),
         in_section(model ? model->validate() : ConfigError{}, "model"),
         in_section(friction.validate(), "friction"), control.validate(),

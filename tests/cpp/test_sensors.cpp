@@ -1,0 +1,121 @@
+// test_sensors.cpp — the sensor chain of paper §6 (Sensors, simulation/sensors.hpp) against its
+// defining formulas, for double and float, and the run length rule of SimulationConfig.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "deltaest/sim.hpp"
+
+namespace deltaest {
+namespace {
+
+template <typename S>
+class SensorsTest : public ::testing::Test {};
+using Scalars = ::testing::Types<double, float>;
+TYPED_TEST_SUITE(SensorsTest, Scalars);
+
+template <typename S>
+KinematicsData<S> kinematics_at(const DeltaRobot<S>& robot, const Vec3<S>& theta,
+                                const Vec3<S>& dtheta) {
+  KinematicsData<S> kin;
+  EXPECT_EQ(robot.kinematics(theta, dtheta, kin), Status::kOk);
+  return kin;
+}
+
+// Without noise, θ̇_m is the backward difference of the encoder angles, starting from θ0, and the
+// accelerometer reads J θ̈ + J̇ θ̇ + bias, eq. (32).
+TYPED_TEST(SensorsTest, NoiselessReadingsAreTheirDefinitions) {
+  using S = TypeParam;
+  using V3 = Vec3<S>;
+  SensorConfig<S> cfg;
+  cfg.velocity_noise_var = 0;
+  cfg.accel_noise_var = 0;
+  cfg.accel_bias = V3(S(0.1), S(-0.2), S(0.3));
+  const S dt = S(1e-3);
+  const DeltaRobot<S> robot;
+  const V3 theta0(S(0.3), S(0.4), S(0.5));
+  Sensors<S> sensors(cfg, dt, /*seed=*/3, theta0);
+
+  const V3 theta1 = theta0 + V3(S(1e-3), S(-2e-3), S(5e-4));
+  const V3 dtheta(S(1), S(-2), S(0.5));
+  const V3 ddtheta(S(3), S(1), S(-4));
+  const KinematicsData<S> kin = kinematics_at(robot, theta1, dtheta);
+  ControlInput<S> in;
+  in.theta_d = V3::Constant(S(7));  // not the sensors' field: left alone
+  sensors.read(theta1, dtheta, ddtheta, kin, in);
+  EXPECT_EQ(in.theta, theta1);
+  EXPECT_EQ(in.dtheta, ((theta1 - theta0) / dt).eval());
+  EXPECT_EQ(in.accel, (kin.J * ddtheta + kin.Jdot * dtheta + cfg.accel_bias).eval());
+  EXPECT_EQ(in.theta_d, V3::Constant(S(7)));
+
+  // The next difference starts from this reading.
+  const V3 theta2 = theta1 + V3::Constant(S(2e-3));
+  sensors.read(theta2, dtheta, ddtheta, kin, in);
+  EXPECT_EQ(in.dtheta, ((theta2 - theta1) / dt).eval());
+}
+
+// An encoder of N counts per revolution reads the nearest of its steps 2π/N; 0 counts: exact.
+TYPED_TEST(SensorsTest, EncoderQuantises) {
+  using S = TypeParam;
+  using V3 = Vec3<S>;
+  const int counts = 4096;
+  const double q = 2 * kPi / counts;
+  const V3 theta(S(10.4 * q), S(-3.7 * q), S(0.49 * q));
+  const V3 rounded = Sensors<S>::encoder(theta, counts);
+  EXPECT_NEAR(double(rounded(0)), 10 * q, 1e-6);
+  EXPECT_NEAR(double(rounded(1)), -4 * q, 1e-6);
+  EXPECT_EQ(rounded(2), S(0));
+  EXPECT_EQ(Sensors<S>::encoder(theta, 0), theta);
+}
+
+// Noise: the velocity and accelerometer channels draw N(0, var) from the run's own SplitMix64,
+// six normals per sample (velocity first), so the same seed gives the same readings.
+TYPED_TEST(SensorsTest, NoiseIsSeededAndHasTheConfiguredVariance) {
+  using S = TypeParam;
+  using V3 = Vec3<S>;
+  SensorConfig<S> cfg;
+  cfg.velocity_noise_var = S(0.04);
+  cfg.accel_noise_var = S(0.25);
+  const S dt = S(1e-3);
+  const DeltaRobot<S> robot;
+  V3 theta;
+  ASSERT_EQ(robot.ik(V3(S(0), S(0), S(-0.42)), theta), Status::kOk);
+  const KinematicsData<S> kin = kinematics_at(robot, theta, V3(V3::Zero()));
+  Sensors<S> a(cfg, dt, 11, theta), b(cfg, dt, 11, theta);
+  SplitMix64 rng(11);
+  const int n = 20000;
+  double sum_v = 0, sum_a = 0;
+  for (int k = 0; k < n; ++k) {
+    ControlInput<S> ia, ib;
+    a.read(theta, V3::Zero(), V3::Zero(), kin, ia);
+    b.read(theta, V3::Zero(), V3::Zero(), kin, ib);
+    ASSERT_EQ(ia.dtheta, ib.dtheta);
+    ASSERT_EQ(ia.accel, ib.accel);
+    const double nv0 = rng.normal();
+    for (int i = 0; i < 5; ++i) rng.normal();
+    ASSERT_EQ(ia.dtheta(0), S(std::sqrt(cfg.velocity_noise_var) * S(nv0)));
+    sum_v += double(ia.dtheta.squaredNorm());
+    sum_a += double(ia.accel.squaredNorm());
+  }
+  EXPECT_NEAR(sum_v / (3 * n), 0.04, 0.04 * 0.05);
+  EXPECT_NEAR(sum_a / (3 * n), 0.25, 0.25 * 0.05);
+}
+
+TEST(SimulationConfigTest, DurationOfLessThanOneSampleIsRefused) {
+  SimulationConfig<double> cfg;
+  cfg.dt = 2e-3;
+  cfg.duration = 1.5e-3;
+  const ConfigError e = cfg.validate();
+  EXPECT_EQ(e.status, Status::kInvalidConfig);
+  EXPECT_STREQ(e.field, "duration");
+  EXPECT_EQ(describe(e), "duration must be at least one sample time dt, got 0.0015");
+  cfg.duration = 2e-3;
+  EXPECT_TRUE(cfg.validate().ok());
+  EXPECT_EQ(cfg.samples(), 1);
+  cfg.duration = 10;
+  cfg.dt = 1e-3;
+  EXPECT_EQ(cfg.samples(), 10000);
+}
+
+}  // namespace
+}  // namespace deltaest
