@@ -26,6 +26,8 @@ from deltaest.simulation import CHANNELS
         {"compensate": "true", "trajectory": {"kind": "circle"}},
         {"compensate": "akf", "trajectory": {"kind": "adept"}},
         {"compensate": "amb", "model": {"la": 0.1818, "ma": 0.209, "f": 0.1005}},
+        {"compensate": "amb", "sensors": {"accel_cutoff_hz": 50.0, "accel_latency": 3}},
+        {"compensate": "amb", "sensors": {"accel_latency": 2}},
     ],
     ids=[
         "pd",
@@ -36,6 +38,8 @@ from deltaest.simulation import CHANNELS
         "true-circle",
         "akf-adept",
         "amb-model-mismatch",
+        "amb-accel-band-latency",
+        "amb-accel-latency",
     ],
 )
 def test_cpp_loop_equals_reference_loop(config) -> None:
@@ -319,3 +323,28 @@ def test_model_reaches_the_trajectory_and_the_estimators() -> None:
         replay(ref.nominal_inertia(model_params)), run.zeta_hat_akf, rtol=0, atol=1e-12
     )
     assert np.max(np.abs(replay(ref.nominal_inertia(plant)) - run.zeta_hat_akf)) > 1e-3
+
+
+def test_accelerometer_band_and_latency_reach_only_the_reading() -> None:
+    """The record's a_m with a latency of d samples is the ideal sensor's a_m shifted by d (the
+    noise is drawn per sample, so it is switched off here); the plant and θ_m are untouched while
+    nothing compensates with the AMB."""
+    base = {"duration": 0.3, "substeps": 4, "sensors": {"accel_noise_var": 0.0}}
+    ideal = de.simulate(base)
+    late = de.simulate({**base, "sensors": {"accel_noise_var": 0.0, "accel_latency": 5}})
+    np.testing.assert_array_equal(late.accel_m[5:], ideal.accel_m[:-5])
+    np.testing.assert_array_equal(late.accel_m[:5], np.repeat(ideal.accel_m[:1], 5, axis=0))
+    np.testing.assert_array_equal(late.theta, ideal.theta)
+    assert not np.array_equal(late.zeta_hat_amb, ideal.zeta_hat_amb)
+
+
+@pytest.mark.parametrize(
+    ("sensors", "message"),
+    [
+        ({"accel_latency": 65}, r"sensors\.accel_latency must be between 0 and 64 samples, got 65"),
+        ({"accel_cutoff_hz": -1.0}, r"sensors\.accel_cutoff_hz must be"),
+    ],
+)
+def test_bad_accelerometer_band_is_refused(sensors, message) -> None:
+    with pytest.raises(de.Error, match=message):
+        de.simulate({"duration": 0.01, "sensors": sensors})

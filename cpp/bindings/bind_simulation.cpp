@@ -123,6 +123,10 @@ void bind_configs(py::module_& m) {
                "Encoder counts per revolution; 0 = exact angles.")
       .vector<kJoints>("accel_bias", &Sensors::accel_bias,
                        "Constant accelerometer bias [m/s^2], shape (3,).")
+      .number("accel_cutoff_hz", &Sensors::accel_cutoff_hz,
+              "Accelerometer bandwidth: first-order low-pass cut-off [Hz]; 0 = ideal.")
+      .integer("accel_latency", &Sensors::accel_latency,
+               "Samples between the acceleration and its reading, 0 to 64.")
       .finish();
 
   ConfigClass<Traj> traj(m, "TrajectoryConfig",

@@ -120,6 +120,8 @@ class SensorConfig:
     accel_noise_var: float
     encoder_counts: int
     accel_bias: Array
+    accel_cutoff_hz: float
+    accel_latency: int
     def __init__(
         self,
         *,
@@ -127,6 +129,8 @@ class SensorConfig:
         accel_noise_var: float = ...,
         encoder_counts: int = ...,
         accel_bias: ArrayLike = ...,
+        accel_cutoff_hz: float = ...,
+        accel_latency: int = ...,
     ) -> None: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...

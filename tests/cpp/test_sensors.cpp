@@ -2,7 +2,11 @@
 // defining formulas, for double and float, and the run length rule of SimulationConfig.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <type_traits>
+#include <vector>
 
 #include "deltaest/sim.hpp"
 
@@ -99,6 +103,52 @@ TYPED_TEST(SensorsTest, NoiseIsSeededAndHasTheConfiguredVariance) {
   }
   EXPECT_NEAR(sum_v / (3 * n), 0.04, 0.04 * 0.05);
   EXPECT_NEAR(sum_a / (3 * n), 0.25, 0.25 * 0.05);
+}
+
+// The accelerometer's bandwidth: its step response is 1 − e^(−2π f_c k T) at sample k, and a
+// latency of d samples shifts the reading by d (the first reading held before it). With
+// J = I and J̇ = 0 the acceleration the sensor sees is θ̈ itself.
+TYPED_TEST(SensorsTest, AccelerometerBandIsAFirstOrderLowPassThenALatency) {
+  using S = TypeParam;
+  using V3 = Vec3<S>;
+  const double fc = 20, dt = 1e-3;
+  const int d = 3;
+  KinematicsData<S> kin;
+  kin.J.setIdentity();
+  kin.Jdot.setZero();
+  SensorConfig<S> cfg;
+  cfg.velocity_noise_var = 0;
+  cfg.accel_noise_var = 0;
+  cfg.accel_cutoff_hz = S(fc);
+  Sensors<S> band(cfg, S(dt), 1, V3::Zero());
+  cfg.accel_latency = d;
+  Sensors<S> late(cfg, S(dt), 1, V3::Zero());
+  std::vector<V3> readings;
+  for (int k = 0; k <= 100; ++k) {
+    const V3 dd = k == 0 ? V3::Zero() : V3(S(1), S(-2), S(0.5));
+    ControlInput<S> a, b;
+    band.read(V3::Zero(), V3::Zero(), dd, kin, a);
+    late.read(V3::Zero(), V3::Zero(), dd, kin, b);
+    const double step = k == 0 ? 0 : 1 - std::exp(-2 * kPi * fc * k * dt);
+    const double tol = std::is_same_v<S, float> ? 1e-5 : 1e-12;
+    EXPECT_NEAR(double(a.accel(0)), step, tol) << k;
+    EXPECT_NEAR(double(a.accel(1)), -2 * step, 2 * tol) << k;
+    readings.push_back(a.accel);
+    EXPECT_EQ(b.accel, readings[std::size_t(std::max(k - d, 0))]) << k;
+  }
+}
+
+TYPED_TEST(SensorsTest, AccelerometerBandOutOfRangeIsRefused) {
+  using S = TypeParam;
+  SensorConfig<S> cfg;
+  cfg.accel_latency = kMaxSensorLatency + 1;
+  EXPECT_STREQ(cfg.validate().field, "accel_latency");
+  cfg.accel_latency = kMaxSensorLatency;
+  EXPECT_TRUE(cfg.validate().ok());
+  cfg.accel_cutoff_hz = S(-1);
+  EXPECT_STREQ(cfg.validate().field, "accel_cutoff_hz");
+  cfg.accel_cutoff_hz = std::numeric_limits<S>::quiet_NaN();
+  EXPECT_STREQ(cfg.validate().field, "accel_cutoff_hz");
 }
 
 TEST(SimulationConfigTest, DurationOfLessThanOneSampleIsRefused) {

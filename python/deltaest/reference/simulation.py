@@ -89,6 +89,8 @@ _SENSOR_DEFAULTS: dict[str, Any] = {
     "accel_noise_var": 0.001,
     "encoder_counts": 0,
     "accel_bias": (0.0, 0.0, 0.0),
+    "accel_cutoff_hz": 0.0,
+    "accel_latency": 0,
 }
 _PLANT_DEFAULTS: dict[str, Any] = {"integrator": "rk4", "tolerance": 1e-8, "max_steps": 1000}
 INTEGRATORS = ("rk4", "dormand_prince")
@@ -103,6 +105,33 @@ def _section(cfg: dict[str, Any], name: str, allowed: set[str]) -> dict[str, Any
     if unknown:
         raise ValueError(f"unknown keys {sorted(unknown)} in config section {name!r}")
     return dict(sec)
+
+
+class AccelerometerBand:
+    """The accelerometer's bandwidth and latency: y_k = y_{k−1} + α (a_k − y_{k−1}) with
+    α = 1 − exp(−2π f_c T) (f_c = 0: y = a), y_0 = a_0, and the reading at k is y_{k−d}
+    (y_0 before the run's first d samples)."""
+
+    def __init__(self, cutoff_hz: float, latency: int, dt: float) -> None:
+        if not (cutoff_hz >= 0 and math.isfinite(cutoff_hz)):
+            raise ValueError(f"accel_cutoff_hz must be finite and >= 0, got {cutoff_hz}")
+        if not 0 <= latency <= 64:
+            raise ValueError(f"accel_latency must be between 0 and 64, got {latency}")
+        self.filtered = cutoff_hz > 0
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+        self.latency = latency
+        self.history: list[Array] = []
+
+    def read(self, accel: Array) -> Array:
+        if not self.filtered and self.latency == 0:
+            return accel
+        if self.filtered and self.history:
+            y = self.history[-1] + self.alpha * (accel - self.history[-1])
+        else:
+            y = accel
+        self.history.append(y)
+        k = len(self.history) - 1
+        return self.history[max(k - self.latency, 0)]
 
 
 def encoder(theta: Array, counts: int) -> Array:
@@ -314,6 +343,9 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     if counts < 0:
         raise ValueError(f"encoder_counts must be >= 0, got {counts}")
     bias = as_vector(sens["accel_bias"], 3, "accel_bias")
+    accel_sensor = AccelerometerBand(
+        float(sens["accel_cutoff_hz"]), int(sens["accel_latency"]), dt
+    )
     rng = SplitMix64(seed)
 
     n = round(duration / dt)
@@ -348,9 +380,8 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         theta_m = encoder(theta, counts)
         dtheta_m = (theta_m - theta_m_prev) / dt + sigma_v * noise[:3]
         kin = kinematics(params, theta)
-        accel_m = (
-            kin.jac @ ddtheta + _jacobian_dot(kin, dtheta) @ dtheta + bias + sigma_a * noise[3:]
-        )
+        accel = kin.jac @ ddtheta + _jacobian_dot(kin, dtheta) @ dtheta
+        accel_m = accel_sensor.read(accel) + bias + sigma_a * noise[3:]
 
         z_akf = akf.step(np.concatenate([theta_m, dtheta_m]), tau_prev)
         z_lfdm = lfdm.step(dtheta_m, tau_prev)

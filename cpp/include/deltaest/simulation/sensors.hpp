@@ -7,6 +7,7 @@
 // reproducible from the seed alone and the NumPy reference draws the same numbers.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -18,6 +19,9 @@
 
 namespace deltaest {
 
+/// The longest accelerometer latency SensorConfig accepts [samples].
+inline constexpr int kMaxSensorLatency = 64;
+
 /// Sensor models of paper §6: encoder, backward-difference velocity, platform accelerometer.
 template <typename Scalar>
 struct SensorConfig {
@@ -25,6 +29,12 @@ struct SensorConfig {
   Scalar accel_noise_var = Scalar(0.001);     ///< variance of the accelerometer noise per axis
   int encoder_counts = 0;                     ///< counts per revolution; 0 = exact angles
   Vec3<Scalar> accel_bias = Vec3<Scalar>::Zero();  ///< constant accelerometer bias [m/s²]
+  /// Bandwidth of the accelerometer: a first-order low-pass of cut-off f_c [Hz] on the
+  /// acceleration; 0 = ideal (no filter).
+  Scalar accel_cutoff_hz = Scalar(0);
+  /// Samples between the acceleration and its reading (bus and processing), 0 to
+  /// kMaxSensorLatency.
+  int accel_latency = 0;
 
   /// ok() when valid, otherwise the first bad field.
   ConfigError validate() const noexcept {
@@ -37,12 +47,20 @@ struct SensorConfig {
         non_negative("accel_noise_var", accel_noise_var),
         encoder_counts >= 0 ? ConfigError{}
                             : detail::invalid("encoder_counts", encoder_counts, "non-negative"),
-        detail::check_finite("accel_bias", accel_bias));
+        detail::check_finite("accel_bias", accel_bias),
+        non_negative("accel_cutoff_hz", accel_cutoff_hz),
+        accel_latency >= 0 && accel_latency <= kMaxSensorLatency
+            ? ConfigError{}
+            : detail::invalid("accel_latency", accel_latency, "between 0 and 64 samples"));
   }
 };
 
 /// What the controller reads at t_k: θ_m = encoder(θ), θ̇_m = (θ_m,k − θ_m,k−1)/T + σ_v n_v and
-/// a = J θ̈ + J̇ θ̇ + bias + σ_a n_a (eq. 32), with n_v, n_a standard normal per joint/axis.
+/// a_m,k = y_{k−d} + bias + σ_a n_a, with n_v, n_a standard normal per joint/axis, d the latency
+/// and y the platform acceleration a = J θ̈ + J̇ θ̇ (eq. 32) through the accelerometer's
+/// bandwidth: y_k = y_{k−1} + α (a_k − y_{k−1}), α = 1 − exp(−2π f_c T) (the exact discrete
+/// first-order low-pass for an input held over the sample), y_0 = a_0 and y_{k<0} = y_0 (the
+/// robot at rest before the run). With f_c = 0 and d = 0, a_m = a + bias + σ_a n_a.
 template <typename Scalar>
 class Sensors {
  public:
@@ -61,6 +79,9 @@ class Sensors {
     detail::require(config.validate());
     detail::require(detail::check_positive_scalar("dt", dt));
     theta_m_prev_ = encoder(theta0, config.encoder_counts);
+    if (config.accel_cutoff_hz > 0) {
+      alpha_ = Scalar(-std::expm1(-2 * kPi * double(config.accel_cutoff_hz) * double(dt)));
+    }
   }
 
   /// One reading from the true state: angles `theta` [rad], velocities `dtheta` [rad/s], the
@@ -74,8 +95,26 @@ class Sensors {
     for (int i = 0; i < kJoints; ++i) na(i) = Scalar(rng_.normal());
     in.theta = encoder(theta, config_.encoder_counts);
     in.dtheta = (in.theta - theta_m_prev_) / dt_ + sigma_v_ * nv;
-    in.accel = kin.J * ddtheta + kin.Jdot * dtheta + config_.accel_bias + sigma_a_ * na;
     theta_m_prev_ = in.theta;
+    if (config_.accel_cutoff_hz == 0 && config_.accel_latency == 0) {  // the ideal sensor
+      in.accel = kin.J * ddtheta + kin.Jdot * dtheta + config_.accel_bias + sigma_a_ * na;
+      return;
+    }
+    const V3 a = kin.J * ddtheta + kin.Jdot * dtheta;
+    if (samples_ == 0) {
+      filtered_ = a;
+      history_.fill(a);
+    } else if (config_.accel_cutoff_hz > 0) {
+      filtered_ += alpha_ * (a - filtered_);
+    } else {
+      filtered_ = a;
+    }
+    constexpr int kSlots = kMaxSensorLatency + 1;
+    const int head = int(samples_ % kSlots);
+    history_[std::size_t(head)] = filtered_;
+    const int delayed = (head - config_.accel_latency + kSlots) % kSlots;
+    in.accel = history_[std::size_t(delayed)] + config_.accel_bias + sigma_a_ * na;
+    ++samples_;
   }
 
   /// θ rounded to the nearest of `counts` steps per revolution (half away from zero); θ itself
@@ -95,6 +134,10 @@ class Sensors {
   Scalar sigma_v_, sigma_a_;
   SplitMix64 rng_;
   V3 theta_m_prev_ = V3::Zero();
+  Scalar alpha_ = Scalar(1);                      ///< the low-pass's α (1: no filter)
+  V3 filtered_ = V3::Zero();                      ///< y_k, the band-limited acceleration
+  std::array<V3, kMaxSensorLatency + 1> history_;  ///< y of the last samples, a ring
+  std::int64_t samples_ = 0;                      ///< readings so far
 };
 
 }  // namespace deltaest
