@@ -65,13 +65,15 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
                   &r.dtheta_m, &r.accel_m}) {
     c->setZero(n, 3);
   }
+  r.health.setZero(n, kEstimators);
+  FaultInjector<Scalar> faults(cfg.faults, cfg.seed);
 
   Sensors<Scalar> sensors(cfg.sensors, cfg.dt, cfg.seed, plant.theta());
   const Scalar inertia = model.nominal_inertia();  // ζ is defined against the model's Ī
 
   for (Eigen::Index k = 0; k < n; ++k) {
     const Scalar t = Scalar(k) * cfg.dt;
-    const V3 tau_prev = loop.applied_torque();
+    const V3 tau_prev = faults.saturate(loop.applied_torque());  // what the drives deliver
     auto fail = [&](const std::string& what, Status s, const std::string& hint = {}) {
       throw std::runtime_error(what + " failed at t = " + format_number(double(t)) +
                                " s, theta = " + format(plant.theta()) + ": " + to_string(s) +
@@ -92,13 +94,23 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     const TrajectoryPoint<Scalar>& ref = reference[std::size_t(k)];
     in.theta_d = ref.theta;
     in.zeta_external = zeta;
+    faults.apply(t, in);  // after the sensor chain, whose memory keeps the fault-free reading
     V3 tau;
     if (const Status s = loop.step(in, tau); s != Status::kOk) {
-      const std::string stage = loop.failed_stage();
-      fail("control step (" + stage + ")", s,
-           stage == "AKF" && s == Status::kNumericalFailure
-               ? short_window_warning(cfg.control.akf)
-               : std::string());
+      fail(std::string("control step (") + loop.failed_stage() + ")", s);
+    }
+    for (int i = 0; i < kEstimators; ++i) {
+      const Estimator e = Estimator(i);
+      r.health(k, i) = std::int8_t(loop.health(e));
+      if (loop.failed_at(e) == k) {
+        const Status s = loop.failure(e);
+        r.failures[std::size_t(i)] = {
+            k, s,
+            to_string(s) + std::string(e == Estimator::kAkf && s == Status::kNumericalFailure &&
+                                               cfg.control.akf.short_window() >= 0
+                                           ? "; " + short_window_warning(cfg.control.akf)
+                                           : "")};
+      }
     }
 
     r.theta.row(k) = plant.theta().template cast<double>().transpose();
@@ -117,6 +129,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     r.accel_m.row(k) = in.accel.template cast<double>().transpose();
   }
   r.plant_stats = plant.stats();
+  r.faults = faults.counts();
   return r;
 }
 

@@ -13,7 +13,7 @@ include(GoogleTest)
 # Each test file runs its suites for double and float.
 #   deltaest_cpp_tests       the model, the estimators and the plant integrators (test_model.cpp,
 #                            test_estimators.cpp, test_integrator.cpp), inputs at the edges
-#                            (test_robustness.cpp)
+#                            (test_robustness.cpp), the fault policy (test_faults.cpp)
 #   deltaest_realtime_tests  test_realtime.cpp alone: it compiles Eigen with the runtime
 #                            allocation check, and the linker keeps one copy of each inline Eigen
 #                            function per program. Linked together with other test files, an
@@ -27,5 +27,5 @@ function(deltaest_add_test_executable name)
 endfunction()
 
 deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp
-                             test_robustness.cpp test_sensors.cpp)
+                             test_robustness.cpp test_sensors.cpp test_faults.cpp)
 deltaest_add_test_executable(deltaest_realtime_tests test_realtime.cpp)

@@ -711,6 +711,39 @@ TYPED_TEST(Realtime, ControlLoopStepAllocatesNothing) {
   }
 }
 
+TYPED_TEST(Realtime, ControlLoopStepThroughFaultsAllocatesNothing) {
+  // The faulty path: the injector's dropped samples, NaN channels, accelerometer dropouts and a
+  // stuck encoder on the recorded measurements, a torque limit, and (second pass) an AKF whose
+  // short window makes it fail numerically early on, so that the held, predicted, failed and
+  // fading branches all run inside the checked calls.
+  using S = TypeParam;
+  for (const bool failing : {false, true}) {
+    SCOPED_TRACE(failing ? "AKF failing" : "AKF healthy");
+    this->ok = 0;
+    ControlLoopConfig<S> config = akf_compensation<S>(false);
+    config.torque_limit = Vec3<S>::Constant(S(2));
+    config.fade_samples = 5;
+    if (failing) config.akf.n_r = config.akf.n_q = S(100);
+    ControlLoop<S> loop(this->robot, kDt<S>, config);
+    FaultConfig<S> faults;
+    faults.dropout_prob = S(0.05);
+    faults.nan_prob = S(0.01);
+    faults.accel_dropout_prob = S(0.02);
+    faults.stuck_encoder = {2, S(1), S(2)};
+    faults.torque_limit = Vec3<S>::Constant(S(1.5));
+    FaultInjector<S> inject(faults, 5);
+    typename TestFixture::V3 tau = TestFixture::V3::Zero();
+    EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+      ControlInput<S> in = control_input(this->at(k));
+      inject.apply(S(k % 4000) * kDt<S>, in);
+      this->ok += loop.step(in, tau) == Status::kOk;
+      consume(inject.saturate(tau));
+    }));
+    EXPECT_GT(inject.counts().dropped, 0);
+    EXPECT_EQ(loop.health(Estimator::kAkf) == Health::kFailed, failing);
+  }
+}
+
 TYPED_TEST(Realtime, PlantStepAllocatesNothing) {
   // The plant under PD control following the recorded reference (100 s of motion), with each
   // integrator. The number of RK4 substeps only repeats the same loop body (4 model evaluations
@@ -804,6 +837,11 @@ constexpr bool all_step_functions_are_noexcept() {
   static_assert(noexcept(declval<ControlLoop<S>&>().step(declval<const ControlInput<S>&>(),
                                                          declval<V3&>())));
   static_assert(noexcept(declval<ControlLoop<S>&>().reset()));
+  static_assert(noexcept(declval<ControlLoop<S>&>().health(Estimator::kAkf)));
+  static_assert(noexcept(declval<FaultInjector<S>&>().apply(declval<S>(),
+                                                            declval<ControlInput<S>&>())));
+  static_assert(noexcept(declval<FaultInjector<S>&>().saturate(declval<const V3&>())));
+  static_assert(noexcept(declval<const FaultConfig<S>&>().validate()));
   // Configuration without exceptions (firmware): default construction and configure().
   static_assert(std::is_nothrow_default_constructible_v<DeltaRobot<S>>);
   static_assert(std::is_nothrow_default_constructible_v<Friction<S>>);

@@ -1,7 +1,16 @@
 // control_loop.hpp — one full sample of the controller side: the three estimators observe the
 // measurements (AKF, LFDM, AMB side by side), the PD controller of eq. (37) acts on the tracking
 // error, and the estimate chosen for compensation is added, scaled by λ of eq. (35).
+//
+// Invariant: the loop keeps running through missing or non-finite measurements and through an
+// estimator's numerical failure (the fault policy of docs/realtime.md, "Faults"): every step
+// that returns kOk writes a finite torque, within torque_limit where one is set.
 #pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "deltaest/config_error.hpp"
 #include "deltaest/control/adaptive_gain.hpp"
@@ -13,9 +22,68 @@
 
 namespace deltaest {
 
+namespace detail {
+
+/// A per-joint torque limit [N·m] is valid when every entry is ≥ 0 (0 or +inf = none; NaN not).
+template <typename Scalar>
+ConfigError check_torque_limit(const Vec3<Scalar>& limit) noexcept {
+  return check_entries(
+      "torque_limit", limit, [](Scalar v) { return v >= Scalar(0); },
+      "non-negative (0 or inf = none)");
+}
+
+/// Clips each τ_j to ±limit_j where that limit is set (finite and positive); true when some
+/// entry was clipped. Real-time safe: no allocation, no exceptions, bounded time.
+template <typename Scalar>
+bool clip_torque(Vec3<Scalar>& tau, const Vec3<Scalar>& limit) noexcept {
+  bool clipped = false;
+  for (int j = 0; j < kJoints; ++j) {
+    const Scalar lim = limit(j);
+    if (lim > Scalar(0) && lim < std::numeric_limits<Scalar>::infinity() &&
+        !(std::abs(tau(j)) <= lim)) {
+      tau(j) = std::min(std::max(tau(j), -lim), lim);
+      clipped = true;
+    }
+  }
+  return clipped;
+}
+
+}  // namespace detail
+
 /// Which estimate is fed forward: none (PD alone), one of the estimators, or one the caller
 /// supplies (the simulator passes the true ζ to show the ideal compensation).
 enum class Compensation : int { kNone = 0, kAkf = 1, kLfdm = 2, kAmb = 3, kExternal = 4 };
+
+/// The three estimators of the loop, the indices of ControlLoop::health().
+enum class Estimator : int { kAkf = 0, kLfdm = 1, kAmb = 2 };
+inline constexpr int kEstimators = 3;
+
+/// How an estimator's estimate of one sample came about (docs/realtime.md, "Faults").
+enum class Health : std::int8_t {
+  kFresh = 0,   ///< it took this sample's measurements
+  kHeld = 1,    ///< a measurement it needs was missing: the AKF predicted only, the others held
+  kFailed = 2,  ///< it failed numerically at this or an earlier sample; its estimate is frozen
+};
+
+/// "fresh", "held" or "failed" (static storage, never null).
+constexpr const char* to_string(Health h) noexcept {
+  switch (h) {
+    case Health::kFresh: return "fresh";
+    case Health::kHeld: return "held";
+    case Health::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+/// "AKF", "LFDM" or "AMB" (static storage, never null).
+constexpr const char* to_string(Estimator e) noexcept {
+  switch (e) {
+    case Estimator::kAkf: return "AKF";
+    case Estimator::kLfdm: return "LFDM";
+    case Estimator::kAmb: return "AMB";
+  }
+  return "unknown";
+}
 
 /// The tuning of the whole controller. The plant facts are not here: ControlLoop takes the robot
 /// (hence Ī) and the sample time T.
@@ -27,18 +95,33 @@ struct ControlLoopConfig {
   PdConfig<Scalar> pd;
   AdaptiveGainConfig<Scalar> gain;
   Compensation compensation = Compensation::kNone;
+  /// The compensation λζ̂ fades out linearly over this many consecutive samples on which the
+  /// compensating estimator is not fresh (weight w = level/fade_samples, the level one lower per
+  /// such sample, one higher per fresh sample, within [0, fade_samples]), and back in at the same
+  /// rate when data returns. ≥ 1; 50 samples = 50 ms at T = 1 ms.
+  int fade_samples = 50;
+  /// The controller's own torque limit per joint [N·m]: τ_j is clipped to ±torque_limit_j before
+  /// it is output and before the estimators see it as the applied torque. 0 or +inf = none.
+  Vec3<Scalar> torque_limit = Vec3<Scalar>::Zero();
 
   /// ok() when valid, otherwise the first bad field, in the section "akf", "lfdm" or
-  /// "controller" (the PD gains and the adaptive gain).
+  /// "controller" (the PD gains, the adaptive gain, fade_samples and torque_limit).
   ConfigError validate() const noexcept {
-    return detail::first_error(detail::in_section(akf.validate(), "akf"),
-                               detail::in_section(lfdm.validate(), "lfdm"),
-                               detail::in_section(pd.validate(), "controller"),
-                               detail::in_section(gain.validate(), "controller"));
+    return detail::first_error(
+        detail::in_section(akf.validate(), "akf"), detail::in_section(lfdm.validate(), "lfdm"),
+        detail::in_section(pd.validate(), "controller"),
+        detail::in_section(gain.validate(), "controller"),
+        detail::in_section(fade_samples >= 1 ? ConfigError{}
+                                             : detail::invalid("fade_samples", fade_samples,
+                                                               "an integer of at least 1"),
+                           "controller"),
+        detail::in_section(detail::check_torque_limit(torque_limit), "controller"));
   }
 };
 
-/// Measurements and reference of one sample.
+/// Measurements and reference of one sample. A measured channel that is not finite counts as
+/// missing; `valid = false` marks the whole sample missing (e.g. a bus timeout), whatever the
+/// channels hold.
 template <typename Scalar>
 struct ControlInput {
   Vec3<Scalar> theta;    ///< encoder angles θ_m [rad]
@@ -46,6 +129,7 @@ struct ControlInput {
   Vec3<Scalar> accel;    ///< platform acceleration, base frame, gravity removed [m/s²]
   Vec3<Scalar> theta_d;  ///< desired joint angles [rad]
   Vec3<Scalar> zeta_external = Vec3<Scalar>::Zero();  ///< used with Compensation::kExternal
+  bool valid = true;     ///< false: the measurements of this sample are missing
 };
 
 template <typename Scalar>
@@ -55,7 +139,7 @@ class ControlLoop {
   using V3 = Vec3<Scalar>;
 
   /// The paper's loop: the Table 2 robot, T = 1 ms, the default configuration.
-  ControlLoop() noexcept {}
+  ControlLoop() noexcept { reset(); }
 
 #if defined(__cpp_exceptions)
   /// The loop for `robot` sampled every `dt` = T [s]: Ī = robot.nominal_inertia() serves the
@@ -80,37 +164,92 @@ class ControlLoop {
     return Status::kOk;
   }
 
-  /// One sample: all estimators observe (with the torque applied over the last interval, the
-  /// paper's assumption 2), then τ = PD(θ_d − θ_m) + λ ζ̂. On a non-kOk status τ and the
-  /// applied-torque memory are unchanged.
+  /// One sample (the fault policy of docs/realtime.md, "Faults"): every estimator that is not
+  /// failed observes the sample with the torque applied over the last interval (the paper's
+  /// assumption 2) if the measurements it needs are there and finite (AKF: θ, θ̇; LFDM: θ̇;
+  /// AMB: θ, θ̇, a); otherwise the AKF predicts only (its adaptive windows ingest nothing) and
+  /// the LFDM and the AMB hold their estimate. An estimator whose step fails is marked failed
+  /// from this sample on (health(), failure(), failed_at()) and never steps again. Then
+  /// τ = PD(θ_d − θ) + w λ ζ̂, with θ_j the measured angle, or where that is missing the AKF's
+  /// predicted θ̂_j (the last good θ_j once the AKF has failed); w the fade weight (fade_samples);
+  /// ζ̂ the compensating estimate; each τ_j clipped to ±torque_limit_j where one is set.
+  /// Returns kOk with a finite τ, or, with τ, the applied torque and the whole loop unchanged,
+  /// kNonFiniteInput for a non-finite θ_d (or ζ_external under kExternal); kNumericalFailure when
+  /// the PD torque overflows (a finite but absurd error, |e| ≳ 1e306 rad), after the estimators'
+  /// step (failed_stage() "PD controller").
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const ControlInput<Scalar>& in, V3& tau) noexcept {
-    MeasVec<Scalar> z;
-    z << in.theta, in.dtheta;
-    failed_stage_ = "AKF";
-    Status s = config_.akf_decoupled ? akf_decoupled_.step(z, tau_prev_) : akf_.step(z, tau_prev_);
-    if (s != Status::kOk) return s;
-    failed_stage_ = "LFDM";
-    if ((s = lfdm_.step(in.dtheta, tau_prev_)) != Status::kOk) return s;
-    failed_stage_ = "AMB";
-    if ((s = amb_.step(in.theta, in.dtheta, in.accel, tau_prev_)) != Status::kOk) return s;
-    failed_stage_ = "PD controller";
-    const V3 e = in.theta_d - in.theta;
+    if (!in.theta_d.allFinite() ||
+        (config_.compensation == Compensation::kExternal && !in.zeta_external.allFinite())) {
+      failed_stage_ = "reference";
+      return Status::kNonFiniteInput;
+    }
+    const bool theta_ok = in.valid && in.theta.allFinite();
+    const bool dtheta_ok = in.valid && in.dtheta.allFinite();
+    const bool accel_ok = in.valid && in.accel.allFinite();
+
+    // AKF: update, or prediction only when θ or θ̇ is missing.
+    if (health_[0] != Health::kFailed) {
+      Status s;
+      if (theta_ok && dtheta_ok) {
+        MeasVec<Scalar> z;
+        z << in.theta, in.dtheta;
+        s = config_.akf_decoupled ? akf_decoupled_.step(z, tau_prev_) : akf_.step(z, tau_prev_);
+      } else {
+        s = config_.akf_decoupled ? akf_decoupled_.predict(tau_prev_) : akf_.predict(tau_prev_);
+      }
+      observe(0, s, theta_ok && dtheta_ok);
+    }
+    if (health_[1] != Health::kFailed) {
+      observe(1, dtheta_ok ? lfdm_.step(in.dtheta, tau_prev_) : Status::kOk, dtheta_ok);
+    }
+    if (health_[2] != Health::kFailed) {
+      const bool ok = theta_ok && dtheta_ok && accel_ok;
+      observe(2, ok ? amb_.step(in.theta, in.dtheta, in.accel, tau_prev_) : Status::kOk, ok);
+    }
+
+    // The angles the PD acts on: measured where finite, else predicted (or last good).
+    V3 theta = in.theta;
+    if (!theta_ok) {
+      const V3 predicted = config_.akf_decoupled ? V3(akf_decoupled_.x().template head<kJoints>())
+                                                 : V3(akf_.x().template head<kJoints>());
+      const bool use_akf = health_[0] != Health::kFailed;
+      for (int j = 0; j < kJoints; ++j) {
+        if (!in.valid || !std::isfinite(in.theta(j))) {
+          theta(j) = use_akf ? predicted(j) : theta_good_(j);
+        }
+      }
+    }
+    const V3 e = in.theta_d - theta;
     V3 tau_pd;
-    if ((s = pd_.step(e, tau_pd)) != Status::kOk) return s;
-    failed_stage_ = "compensated torque";
+    if (const Status s = pd_.step(e, tau_pd); s != Status::kOk) {
+      failed_stage_ = "PD controller";
+      return s;
+    }
+    theta_good_ = theta;
     lambda_ = adaptive_gain(config_.gain, e);
     V3 zeta = V3::Zero();
+    int source = -1;
     switch (config_.compensation) {
       case Compensation::kNone: break;
-      case Compensation::kAkf: zeta = akf_estimate(); break;
-      case Compensation::kLfdm: zeta = lfdm_.estimate(); break;
-      case Compensation::kAmb: zeta = amb_.estimate(); break;
+      case Compensation::kAkf: zeta = akf_estimate(), source = 0; break;
+      case Compensation::kLfdm: zeta = lfdm_.estimate(), source = 1; break;
+      case Compensation::kAmb: zeta = amb_.estimate(), source = 2; break;
       case Compensation::kExternal: zeta = in.zeta_external; break;
     }
-    const V3 out = tau_pd + lambda_.cwiseProduct(zeta);
-    if (!out.allFinite()) return Status::kNumericalFailure;
+    if (source >= 0) {
+      const bool fresh = health_[source] == Health::kFresh;
+      fade_level_ = fresh ? std::min(fade_level_ + 1, config_.fade_samples)
+                          : std::max(fade_level_ - 1, 0);
+      if (fade_level_ < config_.fade_samples) {
+        zeta *= Scalar(fade_level_) / Scalar(config_.fade_samples);
+      }
+    }
+    V3 out = tau_pd + lambda_.cwiseProduct(zeta);
+    detail::clip_torque(out, config_.torque_limit);
+    if (!out.allFinite()) out = tau_pd;  // cannot happen: every estimate kept is finite
     failed_stage_ = "";
+    ++samples_;
     tau = out;
     tau_prev_ = out;
     return Status::kOk;
@@ -124,6 +263,14 @@ class ControlLoop {
     pd_.reset();
     tau_prev_.setZero();
     lambda_.setOnes();
+    theta_good_ = config_.akf.x0.template head<kJoints>();
+    fade_level_ = config_.fade_samples;
+    samples_ = 0;
+    for (int i = 0; i < kEstimators; ++i) {
+      health_[i] = Health::kFresh;
+      failure_[i] = Status::kOk;
+      failed_at_[i] = -1;
+    }
   }
 
   V3 akf_estimate() const noexcept {
@@ -132,7 +279,19 @@ class ControlLoop {
   const V3& lfdm_estimate() const noexcept { return lfdm_.estimate(); }
   const V3& amb_estimate() const noexcept { return amb_.estimate(); }
   const V3& lambda() const noexcept { return lambda_; }  ///< λ of the last sample (eq. 35)
-  /// The part of the last step() that failed ("AKF", "LFDM", "AMB", ...), "" after success.
+  /// How each estimator's estimate of the last sample came about.
+  Health health(Estimator e) const noexcept { return health_[int(e)]; }
+  /// The status of the step that made `e` fail, kOk while it has not failed.
+  Status failure(Estimator e) const noexcept { return failure_[int(e)]; }
+  /// The sample (0 = the first step() after reset()) at which `e` failed, −1 while it has not.
+  std::int64_t failed_at(Estimator e) const noexcept { return failed_at_[int(e)]; }
+  /// The fade weight w ∈ [0, 1] of the compensation in the last sample (fade_samples).
+  Scalar compensation_weight() const noexcept {
+    return Scalar(fade_level_) / Scalar(config_.fade_samples);
+  }
+  /// Samples stepped since reset().
+  std::int64_t samples() const noexcept { return samples_; }
+  /// The part of the last step() that failed ("reference", "PD controller"), "" after success.
   const char* failed_stage() const noexcept { return failed_stage_; }
   const V3& applied_torque() const noexcept { return tau_prev_; }
   const Config& config() const noexcept { return config_; }
@@ -159,6 +318,18 @@ class ControlLoop {
     reset();
   }
 
+  /// Records estimator i's health for this sample from its status `s` and whether it had its
+  /// measurements (`fresh`).
+  void observe(int i, Status s, bool fresh) noexcept {
+    if (s != Status::kOk) {
+      health_[i] = Health::kFailed;
+      failure_[i] = s;
+      failed_at_[i] = samples_;
+    } else {
+      health_[i] = fresh ? Health::kFresh : Health::kHeld;
+    }
+  }
+
   Config config_;
   Akf<Scalar> akf_;
   AkfDecoupled<Scalar> akf_decoupled_;
@@ -167,6 +338,12 @@ class ControlLoop {
   PdController<Scalar> pd_;
   V3 tau_prev_ = V3::Zero();
   V3 lambda_ = V3::Ones();
+  V3 theta_good_ = V3::Zero();  ///< the angles the PD acted on last
+  int fade_level_ = 0;          ///< fade weight × fade_samples
+  std::int64_t samples_ = 0;
+  Health health_[kEstimators] = {Health::kFresh, Health::kFresh, Health::kFresh};
+  Status failure_[kEstimators] = {Status::kOk, Status::kOk, Status::kOk};
+  std::int64_t failed_at_[kEstimators] = {-1, -1, -1};
   const char* failed_stage_ = "";
 };
 

@@ -2,6 +2,7 @@
 // sensors, the three estimators side by side, the PD controller and the adaptive compensation.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "deltaest/control/control_loop.hpp"
+#include "deltaest/simulation/faults.hpp"
 #include "deltaest/simulation/noise.hpp"
 #include "deltaest/simulation/plant.hpp"
 #include "deltaest/simulation/sensors.hpp"
@@ -33,7 +35,8 @@ struct SimulationConfig {
   Scalar duration = Scalar(10);  ///< [s]
   Scalar dt = Scalar(1e-3);      ///< sample time T [s]
   PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (RK4, 100 substeps)
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;        ///< of the sensor noise, and (offset) of the fault draws
+  FaultConfig<Scalar> faults;    ///< the injected faults (faults.hpp), all off by default
 
   /// The number of samples of the run, round(duration/dt) (≥ 1 for a valid config; 0 when
   /// either is not finite and positive).
@@ -43,8 +46,9 @@ struct SimulationConfig {
   }
 
   /// ok() when valid, otherwise the first bad field, in the section of docs/simulation.md
-  /// ("robot", "model", "friction", "akf", "lfdm", "controller", "sensors", "trajectory"; ""
-  /// for duration and dt). The plant's integration settings are checked by the Plant.
+  /// ("robot", "model", "friction", "akf", "lfdm", "controller", "sensors", "trajectory",
+  /// "faults"; "" for duration and dt). The plant's integration settings are checked by the
+  /// Plant.
   ConfigError validate() const noexcept {
     using detail::in_section;
     return detail::first_error(
@@ -56,7 +60,7 @@ struct SimulationConfig {
         in_section(model ? model->validate() : ConfigError{}, "model"),
         in_section(friction.validate(), "friction"), control.validate(),
         in_section(sensors.validate(), "sensors"),
-        in_section(trajectory.validate(), "trajectory"));
+        in_section(trajectory.validate(), "trajectory"), in_section(faults.validate(), "faults"));
   }
 };
 
@@ -67,13 +71,26 @@ struct SimulationResult {
   Eigen::VectorXd t;
   Channel theta, theta_d, dtheta, tau, zeta, zeta_hat_akf, zeta_hat_lfdm, zeta_hat_amb, lam, p, p_d;
   IntegratorStats plant_stats;  ///< the plant's model evaluations and steps over the run
-  /// The measured signals the estimators see: θ_m, θ̇_m and the accelerometer reading a_m.
+  /// The measured signals the estimators see: θ_m, θ̇_m and the accelerometer reading a_m
+  /// (after the injected faults: NaN where a channel or sample is missing).
   Channel theta_m, dtheta_m, accel_m;
+  /// Row k: the Health (as its integer) of the AKF, the LFDM and the AMB at sample k.
+  Eigen::Matrix<std::int8_t, Eigen::Dynamic, kEstimators, Eigen::RowMajor> health;
+  /// How an estimator failed: at which sample (−1: it did not), with which status, and why.
+  struct Failure {
+    std::int64_t sample = -1;
+    Status status = Status::kOk;
+    std::string reason;  ///< to_string(status), with a hint where one applies
+  };
+  std::array<Failure, kEstimators> failures;  ///< AKF, LFDM, AMB
+  FaultCounts faults;                         ///< what the fault injector did
 };
 
 /// Runs the experiment. Throws std::invalid_argument for an invalid configuration or a
 /// trajectory that leaves the workspace (checked at every sample before the run, naming the
-/// first time and pose that fail), and std::runtime_error if the model fails during the run.
+/// first time and pose that fail), and std::runtime_error if the plant's model fails during the
+/// run. An estimator that fails does not stop the run: the loop's fault policy goes on without
+/// it and `failures` records when and why.
 template <typename Scalar>
 SimulationResult simulate(const SimulationConfig<Scalar>& config);
 
