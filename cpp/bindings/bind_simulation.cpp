@@ -28,6 +28,7 @@ using Traj = TrajectoryConfig<double>;
 using Loop = ControlLoopConfig<double>;
 using Sim = SimulationConfig<double>;
 using PlantCfg = PlantConfig<double>;
+using Faults = FaultConfig<double>;
 
 const Choices<TrajectoryKind> kTrajectoryKinds = {{"paper", TrajectoryKind::kPaper},
                                                   {"circle", TrajectoryKind::kCircle},
@@ -97,6 +98,29 @@ py::dict run(const Sim& c) {
   out["theta_m"] = channel(r.theta_m);
   out["dtheta_m"] = channel(r.dtheta_m);
   out["accel_m"] = channel(r.accel_m);
+  py::array_t<std::int8_t> health({static_cast<py::ssize_t>(r.health.rows()),
+                                   py::ssize_t(kEstimators)});
+  std::copy(r.health.data(), r.health.data() + r.health.size(), health.mutable_data());
+  out["health"] = health;
+  py::dict failures;
+  const char* names[kEstimators] = {"akf", "lfdm", "amb"};
+  for (int i = 0; i < kEstimators; ++i) {
+    const SimulationResult::Failure& f = r.failures[std::size_t(i)];
+    if (f.sample < 0) continue;
+    py::dict d;
+    d["sample"] = f.sample;
+    d["status"] = py::module_::import("deltaest._core").attr("Status")(int(f.status));
+    d["reason"] = f.reason;
+    failures[names[i]] = d;
+  }
+  out["failures"] = failures;
+  py::dict faults;
+  faults["dropped"] = r.faults.dropped;
+  faults["nan_channels"] = r.faults.nan_channels;
+  faults["accel_dropped"] = r.faults.accel_dropped;
+  faults["stuck"] = r.faults.stuck;
+  faults["saturated"] = r.faults.saturated;
+  out["fault_counts"] = faults;
   return out;
 }
 
@@ -182,6 +206,49 @@ void bind_configs(py::module_& m) {
           "compensation", compensations, [](const Loop& c) { return c.compensation; },
           [](Loop& c, Compensation v) { c.compensation = v; },
           "The estimate fed forward: none | akf | lfdm | amb | external.")
+      .integer("fade_samples", &Loop::fade_samples,
+               "Consecutive samples without a fresh compensating estimate over which the "
+               "compensation fades out (and back in), >= 1.")
+      .vector<kJoints>("torque_limit", &Loop::torque_limit,
+                       "The controller's torque limit per joint [N m], finite; 0 = none.")
+      .finish();
+
+  ConfigClass<Faults>(m, "FaultConfig",
+                      "Faults injected into a simulated run (docs/simulation.md, Faults); all off "
+                      "by default.")
+      .number("dropout_prob", &Faults::dropout_prob, "Probability that a whole sample is missing.")
+      .number("nan_prob", &Faults::nan_prob,
+              "Probability that one measured channel reads NaN, per channel and sample.")
+      .number("accel_dropout_prob", &Faults::accel_dropout_prob,
+              "Probability that the accelerometer sample is missing.")
+      .computed(
+          "stuck_encoder",
+          [](const Faults& c) -> py::object {
+            const auto& s = c.stuck_encoder;
+            py::list l;
+            l.append(py::int_(s.joint));
+            l.append(py::float_(s.start));
+            l.append(py::float_(s.stop));
+            return l;
+          },
+          [](Faults& c, const py::handle& v) {
+            const std::string n = "stuck_encoder";
+            if (py::isinstance<py::str>(v) || !py::isinstance<py::sequence>(v) ||
+                py::len(v) != 3) {
+              raise_error(n + " must be [joint, start, stop] (joint 0, 1, 2 or -1 for none; "
+                              "times in s), got " + repr_of(v),
+                          n);
+            }
+            const py::sequence seq = py::reinterpret_borrow<py::sequence>(v);
+            c.stuck_encoder.joint = static_cast<int>(to_integer(seq[0], n + "[0]", -1, 2));
+            c.stuck_encoder.start = to_number(seq[1], n + "[1]");
+            c.stuck_encoder.stop = to_number(seq[2], n + "[2]");
+          },
+          "[joint, start, stop]: that joint's angle reading freezes over [start, stop) s; "
+          "joint -1 = none.")
+      .vector<kJoints>("torque_limit", &Faults::torque_limit,
+                       "Drive saturation per joint [N m]: the plant gets the clipped torque; "
+                       "finite, 0 = none.")
       .finish();
 
   ConfigClass<PlantCfg>(m, "PlantConfig", "How the plant integrates one sample (docs/simulation.md).")
@@ -211,7 +278,7 @@ void bind_configs(py::module_& m) {
             c.plant.substeps = static_cast<int>(to_integer(v, "substeps", INT_MIN, INT_MAX));
           },
           "RK4 steps per sample: plant.substeps, a top-level key of a scenario.")
-      .integer("seed", &Sim::seed, "Seed of the sensor noise.")
+      .integer("seed", &Sim::seed, "Seed of the sensor noise and (offset) of the fault draws.")
       .choice(
           "compensate", compensate,
           [](const Sim& c) { return c.compensate_true ? 4 : int(c.control.compensation); },
@@ -230,6 +297,7 @@ void bind_configs(py::module_& m) {
       .nested("control", &Sim::control, "ControlLoopConfig of the controller side.")
       .nested("sensors", &Sim::sensors, "SensorConfig.")
       .nested("trajectory", &Sim::trajectory, "TrajectoryConfig of the desired motion.")
+      .nested("faults", &Sim::faults, "FaultConfig: the faults injected into the run.")
       .finish();
 }
 

@@ -172,6 +172,8 @@ class ControlLoopConfig:
     pd: PdConfig
     gain: AdaptiveGainConfig
     compensation: str
+    fade_samples: int
+    torque_limit: Array
     def __init__(
         self,
         *,
@@ -181,6 +183,26 @@ class ControlLoopConfig:
         pd: PdConfig | dict[str, Any] = ...,
         gain: AdaptiveGainConfig | dict[str, Any] = ...,
         compensation: str = ...,
+        fade_samples: int = ...,
+        torque_limit: ArrayLike = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
+class FaultConfig:
+    dropout_prob: float
+    nan_prob: float
+    accel_dropout_prob: float
+    stuck_encoder: list[float]
+    torque_limit: Array
+    def __init__(
+        self,
+        *,
+        dropout_prob: float = ...,
+        nan_prob: float = ...,
+        accel_dropout_prob: float = ...,
+        stuck_encoder: list[float] | tuple[float, float, float] = ...,
+        torque_limit: ArrayLike = ...,
     ) -> None: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
@@ -214,6 +236,7 @@ class SimulationConfig:
     control: ControlLoopConfig
     sensors: SensorConfig
     trajectory: TrajectoryConfig
+    faults: FaultConfig
     def __init__(
         self,
         *,
@@ -229,6 +252,7 @@ class SimulationConfig:
         control: ControlLoopConfig | dict[str, Any] = ...,
         sensors: SensorConfig | dict[str, Any] = ...,
         trajectory: TrajectoryConfig | dict[str, Any] = ...,
+        faults: FaultConfig | dict[str, Any] = ...,
     ) -> None: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
@@ -405,4 +429,4 @@ class PdController:
     def dt(self) -> float: ...
 
 def adaptive_gain(e: ArrayLike, config: AdaptiveGainConfig = ...) -> Array: ...
-def _simulate(config: SimulationConfig) -> dict[str, Array]: ...
+def _simulate(config: SimulationConfig) -> dict[str, Any]: ...

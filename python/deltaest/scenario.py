@@ -8,11 +8,13 @@ A scenario is a nested dictionary with the sections of docs/simulation.md ("Scen
     [model]       the same keys: the controller's model of the robot, where it differs from
                   the plant (any key not given takes the plant's value)
     [friction]    the fields of FrictionParams (Table 3)
-    [controller]  the fields of PdConfig and AdaptiveGainConfig (eqs. 35, 37)
+    [controller]  the fields of PdConfig and AdaptiveGainConfig (eqs. 35, 37), fade_samples
+                  and torque_limit (the fault policy of docs/realtime.md)
     [akf]         the fields of AkfConfig (Table 4), and decoupled
     [lfdm]        the fields of LfdmConfig
     [sensors]     the fields of SensorConfig
     [trajectory]  the fields of TrajectoryConfig that its kind uses
+    [faults]      the fields of FaultConfig: the faults injected into the run, all off by default
 
 The keys and their defaults are those of the bound C++ configuration structs; this module only
 says which struct each section belongs to. Per-joint values may be one number or three.
@@ -44,9 +46,16 @@ LAYOUT: dict[str, tuple[str, ...]] = {
     "lfdm": ("control.lfdm",),
     "sensors": ("sensors",),
     "trajectory": ("trajectory",),
+    "faults": ("faults",),
 }
 #: Keys of a section that are single fields elsewhere in the SimulationConfig.
-EXTRA_KEYS: dict[str, dict[str, str]] = {"akf": {"decoupled": "control.akf_decoupled"}}
+EXTRA_KEYS: dict[str, dict[str, str]] = {
+    "akf": {"decoupled": "control.akf_decoupled"},
+    "controller": {
+        "fade_samples": "control.fade_samples",
+        "torque_limit": "control.torque_limit",
+    },
+}
 _OPTIONAL_LIKE = {"model": "robot"}  # an optional section and the section of its class
 
 

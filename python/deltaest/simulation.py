@@ -15,6 +15,10 @@ from .errors import Error
 from .scenario import Scenario
 
 ESTIMATORS = ("akf", "lfdm", "amb")
+#: The health of an estimate (ControlLoop's fault policy, docs/realtime.md "Faults"), by its
+#: value in :attr:`SimulationResult.health`.
+HEALTH = ("fresh", "held", "failed")
+FAULT_COUNTS = ("dropped", "nan_channels", "accel_dropped", "stuck", "saturated")
 CHANNELS = (
     "theta",
     "theta_d",
@@ -43,6 +47,12 @@ class SimulationResult:
     angles, the velocity pseudo-measurement, the accelerometer reading). plant_evaluations,
     plant_steps, plant_rejected: the plant integrator's model evaluations, accepted and
     rejected steps over the run (docs/simulation.md).
+
+    health: per estimator name, an (n,) int8 array of each sample's health (0 fresh, 1 held,
+    2 failed; :data:`HEALTH`); failures: per estimator that failed, ``{"sample", "t", "status",
+    "reason"}`` (the first failed sample, its time, the :class:`deltaest.Status` and why);
+    fault_counts: what the fault injector did (dropped samples, NaN channels, accelerometer
+    dropouts, stuck-encoder samples, saturated samples; docs/simulation.md, "Faults").
     """
 
     t: np.ndarray
@@ -63,14 +73,52 @@ class SimulationResult:
     plant_evaluations: int
     plant_steps: int
     plant_rejected: int
+    health: dict[str, np.ndarray]
+    failures: dict[str, dict[str, Any]]
+    fault_counts: dict[str, int]
 
-    def __init__(self, arrays: Mapping[str, np.ndarray], scenario: Scenario) -> None:
+    def __init__(self, arrays: Mapping[str, Any], scenario: Scenario) -> None:
         self.scenario = scenario
         self.t = np.asarray(arrays["t"], dtype=np.float64)
         for name in CHANNELS:
             setattr(self, name, np.asarray(arrays[name], dtype=np.float64))
         for name in ("plant_evaluations", "plant_steps", "plant_rejected"):
             setattr(self, name, int(arrays.get(name, 0)))
+        health = np.asarray(arrays.get("health", np.zeros((self.t.size, 3))), dtype=np.int8)
+        self.health = {name: health[:, i].copy() for i, name in enumerate(ESTIMATORS)}
+        self.failures = {
+            name: {
+                "sample": int(f["sample"]),
+                "t": float(self.t[int(f["sample"])]),
+                "status": _core.Status(int(f["status"])),
+                "reason": str(f["reason"]),
+            }
+            for name, f in dict(arrays.get("failures", {})).items()
+        }
+        counts = dict(arrays.get("fault_counts", {}))
+        self.fault_counts = {name: int(counts.get(name, 0)) for name in FAULT_COUNTS}
+
+    def health_counts(self) -> dict[str, dict[str, int]]:
+        """Per estimator, how many samples were fresh, held and failed."""
+        return {
+            name: {h: int(np.count_nonzero(self.health[name] == i)) for i, h in enumerate(HEALTH)}
+            for name in ESTIMATORS
+        }
+
+    def all_fresh(self, name: str) -> bool:
+        """True when estimator ``name`` took every sample's measurements (no fault touched it)."""
+        return bool(np.all(self.health[name] == 0))
+
+    def fault_report(self) -> dict[str, Any]:
+        """The record of the faults for results.json: the injector's counts, each estimator's
+        health counts, and the failures (status as its name)."""
+        return {
+            "injected": dict(self.fault_counts),
+            "health": self.health_counts(),
+            "failures": {
+                name: {**f, "status": f["status"].name} for name, f in self.failures.items()
+            },
+        }
 
     def mse(self) -> dict[str, np.ndarray]:
         """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator (eq. 38)."""
@@ -96,7 +144,11 @@ class SimulationResult:
         return np.sqrt(np.mean(e**2, axis=0))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"t": self.t, **{name: getattr(self, name) for name in CHANNELS}}
+        return {
+            "t": self.t,
+            **{name: getattr(self, name) for name in CHANNELS},
+            **{f"health_{name}": self.health[name] for name in ESTIMATORS},
+        }
 
     def save_npz(self, path: str | Path) -> None:
         np.savez_compressed(path, **self.arrays())
@@ -123,6 +175,17 @@ class SimulationResult:
             if self.t.size > 1
             else f"SimulationResult(n={self.t.size})"
         )
+
+
+def failure_lines(failures: Mapping[str, Mapping[str, Any]], label: str = "") -> list[str]:
+    """One line per estimator that failed (the ``failures`` of :meth:`SimulationResult.
+    fault_report`): which, at which sample and time, and why; ``label`` names the run."""
+    where = f" in {label}" if label else ""
+    return [
+        f"{name.upper()} failed{where} at sample {f['sample']} (t = {f['t']:g} s): "
+        f"{f['status']} ({f['reason']}); the run went on without it"
+        for name, f in failures.items()
+    ]
 
 
 #: Memory one sample takes while a run is recorded: t and the channels of 3 float64 each, held

@@ -15,7 +15,7 @@ from ..estimation import simulation_consistency
 from ..paper.metrics import DEFINITIONS, Windows, run_metrics
 from ..paper.report import format_table, heading, mse_table
 from ..scenario import COMPENSATIONS, SECTIONS, TOP_LEVEL, TRAJECTORIES, TRAJECTORY_KEYS, Scenario
-from ..simulation import SimulationResult, check_memory, simulate
+from ..simulation import SimulationResult, check_memory, failure_lines, simulate
 from . import utils
 from .utils import CliError
 
@@ -164,12 +164,18 @@ def simulate_results(result: SimulationResult, seconds: float) -> dict[str, Any]
     duration = float(result.t[-1] + (result.t[1] - result.t[0])) if result.t.size > 1 else 0.0
     windows = Windows.for_duration(duration)
     metrics = run_metrics(result, windows)
+    after = min(0.5, duration / 4)
     return {
         "deltaest_version": __version__,
         "scenario": result.scenario.resolved().to_dict(),
         "definitions": {**DEFINITIONS, **windows.__dict__},
         **{key: metrics[key] for key in REPORTED},
-        "akf_consistency": simulation_consistency(result, after=min(0.5, duration / 4)),
+        "akf_consistency": (
+            simulation_consistency(result, after=after)
+            if result.all_fresh("akf")
+            else {"after": after, "skipped": "the AKF missed samples (faults): no replay"}
+        ),
+        "faults": result.fault_report(),
         "runtime_s": seconds,
     }
 
@@ -185,8 +191,13 @@ def summary(results: dict[str, Any]) -> str:
         ],
     ]
     window = results["definitions"]["lambda_start_window"]
+    consistency = results["akf_consistency"]
+    faults = results.get("faults", {})
+    health = faults.get("health", {})
+    touched = any(h.get("held", 0) or h.get("failed", 0) for h in health.values())
     return "\n".join(
         [
+            *failure_lines(faults.get("failures", {})),
             (
                 f"deltaest {results['deltaest_version']}: compensate={sc['compensate']}, "
                 f"trajectory={sc['trajectory']['kind']}, {sc['duration']:g} s, seed {sc['seed']}"
@@ -197,8 +208,25 @@ def summary(results: dict[str, Any]) -> str:
             format_table(["window", "joint 1", "joint 2", "joint 3"], rows),
             f"lambda start (min over t < {window:g} s): "
             + ", ".join(f"{v:.3f}" for v in results["lambda_start"]),
-            heading(f"AKF consistency, t ≥ {results['akf_consistency']['after']:g} s"),
-            *summary_lines(results["akf_consistency"]),
+            *(
+                [
+                    heading("Faults"),
+                    "injected: "
+                    + ", ".join(f"{k} {v}" for k, v in faults["injected"].items()),
+                    format_table(
+                        ["estimator", "fresh", "held", "failed"],
+                        [[name.upper(), *map(str, h.values())] for name, h in health.items()],
+                    ),
+                ]
+                if touched or any(faults.get("injected", {}).values())
+                else []
+            ),
+            heading(f"AKF consistency, t ≥ {consistency['after']:g} s"),
+            *(
+                [consistency["skipped"]]
+                if "skipped" in consistency
+                else summary_lines(consistency)
+            ),
         ]
     )
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..simulation import ESTIMATORS
+from ..simulation import ESTIMATORS, failure_lines
 from .data import PAPER
 from .metrics import METHODS
 
@@ -225,9 +225,19 @@ def _findings(results: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def _failures(results: Mapping[str, Any]) -> list[str]:
+    """One line per estimator that failed in some run (none with the defaults)."""
+    return [
+        line
+        for run, failures in results.get("estimator_failures", {}).items()
+        for line in failure_lines(failures, f"run {run!r}")
+    ]
+
+
 def reproduce_summary(results: Mapping[str, Any]) -> str:
     """The printed summary of ``deltaest reproduce``."""
-    out = [_title(results), *_table5(results), *_tracking(results), *_lambda(results)]
+    out = [_title(results), *_failures(results), *_table5(results), *_tracking(results)]
+    out += _lambda(results)
     if "evidence" in results:
         out += _evidence(results)
     out += _findings(results)

@@ -75,9 +75,18 @@ def reproduce(
         main = _main_runs(runner.collect(main_futures))
         if on_main_runs is not None:
             on_main_runs(main)
-        runs = runner.collect(ev_futures, lambda r: run_metrics(r, windows))
+        reduced = runner.collect(
+            ev_futures, lambda r: (run_metrics(r, windows), r.fault_report()["failures"])
+        )
+    runs = {k: v if isinstance(v, Exception) else v[0] for k, v in reduced.items()}
     metrics = {name: run_metrics(result, windows) for name, result in main.items()}
     results = _assemble(scenario, windows, metrics)
+    # An estimator that failed in any run (none does with the defaults): which, when and why.
+    failed = [
+        *((name, result.fault_report()["failures"]) for name, result in main.items()),
+        *((name, v[1]) for name, v in reduced.items() if not isinstance(v, Exception)),
+    ]
+    results["estimator_failures"] = {name: f for name, f in failed if f}
     if evidence:
         results["evidence"] = build_evidence(main["pd"], all_sweeps, runs, windows, metrics["pd"])
     results["findings"] = findings(results)

@@ -7,6 +7,7 @@ and AMB observe the same run side by side and at most one of them compensates (e
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -82,8 +83,29 @@ _TOP_KEYS = {
     "lfdm",
     "sensors",
     "trajectory",
+    "faults",
 }
-_CONTROLLER_DEFAULTS: dict[str, Any] = {"kp": 25.0, "kd": 1.0, "n": 100.0, "e_m": 1.0, "k_t": 0.3}
+_CONTROLLER_DEFAULTS: dict[str, Any] = {
+    "kp": 25.0,
+    "kd": 1.0,
+    "n": 100.0,
+    "e_m": 1.0,
+    "k_t": 0.3,
+    "fade_samples": 50,
+    "torque_limit": 0.0,
+}
+_FAULT_DEFAULTS: dict[str, Any] = {
+    "dropout_prob": 0.0,
+    "nan_prob": 0.0,
+    "accel_dropout_prob": 0.0,
+    "stuck_encoder": (-1, 0.0, 0.0),
+    "torque_limit": 0.0,
+}
+#: The fault draws' generator starts from the scenario seed plus this constant (mod 2⁶⁴).
+FAULT_SEED_OFFSET = 0xFA0175EED
+#: The health of an estimate: fresh (took this sample), held (its measurements were missing),
+#: failed (failed numerically at this or an earlier sample).
+FRESH, HELD, FAILED = 0, 1, 2
 _SENSOR_DEFAULTS: dict[str, Any] = {
     "velocity_noise_var": 0.001,
     "accel_noise_var": 0.001,
@@ -241,6 +263,107 @@ class DormandPrince:
 
 
 # --------------------------------------------------------------------------------------------
+# Faults (docs/simulation.md, "Faults") and the controller's answer (docs/realtime.md, "Faults")
+# --------------------------------------------------------------------------------------------
+
+
+def _limits(values: Any, name: str) -> Array:
+    """A per-joint torque limit: 0 or inf means none (returned as inf)."""
+    lim = as_per_joint(values, name)
+    if np.any(np.isnan(lim)) or np.any(lim < 0.0):
+        raise ValueError(f"{name} must be non-negative (0 or inf = none), got {lim}")
+    return np.where(lim == 0.0, math.inf, lim)
+
+
+class Faults:
+    """The fault injector: its own SplitMix64 stream (seed + FAULT_SEED_OFFSET), eleven uniforms
+    a sample (dropout, the nine channels θ, θ̇, a for NaN, the accelerometer dropout), a fault of
+    probability p hitting when u < p; the stuck encoder freezes a joint's reading over
+    [start, stop) at the reading of the last sample before start."""
+
+    def __init__(self, cfg: dict[str, Any], seed: int) -> None:
+        for key in ("dropout_prob", "nan_prob", "accel_dropout_prob"):
+            p = float(cfg[key])
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"faults.{key} must be a probability in [0, 1], got {p!r}")
+        self.p_drop = float(cfg["dropout_prob"])
+        self.p_nan = float(cfg["nan_prob"])
+        self.p_accel = float(cfg["accel_dropout_prob"])
+        joint, start, stop = cfg["stuck_encoder"]
+        self.joint, self.start, self.stop = int(joint), float(start), float(stop)
+        if self.joint not in (-1, 0, 1, 2):
+            raise ValueError(f"faults.stuck_encoder joint must be 0, 1, 2 or -1, got {joint!r}")
+        self.limit = _limits(cfg["torque_limit"], "faults.torque_limit")
+        self.rng = SplitMix64((int(seed) + FAULT_SEED_OFFSET) & MASK64)
+        self.frozen: float | None = None
+        self.counts = dict.fromkeys(
+            ("dropped", "nan_channels", "accel_dropped", "stuck", "saturated"), 0
+        )
+
+    def measure(
+        self, t: float, theta: Array, dtheta: Array, accel: Array
+    ) -> tuple[bool, Array, Array, Array]:
+        """(valid, θ_m, θ̇_m, a_m) of sample t after the faults."""
+        theta, dtheta, accel = theta.copy(), dtheta.copy(), accel.copy()
+        if self.joint >= 0:
+            if t < self.start or self.frozen is None:
+                self.frozen = float(theta[self.joint])
+            if self.start <= t < self.stop:
+                theta[self.joint] = self.frozen
+                self.counts["stuck"] += 1
+        u = [self.rng.uniform() for _ in range(11)]
+        if u[0] < self.p_drop:
+            self.counts["dropped"] += 1
+            nan = np.full(3, math.nan)
+            return False, nan, nan.copy(), nan.copy()
+        channels = np.concatenate([theta, dtheta, accel])
+        hit = np.array(u[1:10]) < self.p_nan
+        channels[hit] = math.nan
+        self.counts["nan_channels"] += int(hit.sum())
+        theta, dtheta, accel = channels[:3], channels[3:6], channels[6:]
+        if u[10] < self.p_accel:
+            accel = np.full(3, math.nan)
+            self.counts["accel_dropped"] += 1
+        return True, theta, dtheta, accel
+
+    def drive(self, tau: Array) -> Array:
+        """The torque the saturated drives deliver."""
+        out = np.clip(tau, -self.limit, self.limit)
+        self.counts["saturated"] += int(np.any(out != tau))
+        return out
+
+
+def _attempt(estimator: Any, call: Any) -> tuple[bool, Array | None]:
+    """(True, ``call()``), or (False, None) with ``estimator`` put back as it was when the call
+    raises or leaves anything of the estimator's state non-finite (it has failed)."""
+    saved = copy.deepcopy(estimator.__dict__)
+    try:
+        out = call()
+        ok = bool(np.all(np.isfinite(out))) and all(
+            np.all(np.isfinite(np.asarray(v, dtype=np.float64)))
+            for v in _numbers(estimator.__dict__)
+        )
+    except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+        ok, out = False, None
+    if not ok:
+        estimator.__dict__.clear()
+        estimator.__dict__.update(saved)
+        return False, None
+    return True, out
+
+
+def _numbers(state: Any) -> list[Any]:
+    """The arrays and floats in an estimator's state (tuples and lists searched too)."""
+    if isinstance(state, dict):
+        return [x for v in state.values() for x in _numbers(v)]
+    if isinstance(state, (tuple, list)):
+        return [x for v in state for x in _numbers(v)]
+    if isinstance(state, (np.ndarray, float)):
+        return [state]
+    return []
+
+
+# --------------------------------------------------------------------------------------------
 # The loop
 # --------------------------------------------------------------------------------------------
 
@@ -312,6 +435,11 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     friction = FrictionParams(**_section(cfg, "friction", set(FrictionParams.__dataclass_fields__)))
     ctrl = {**_CONTROLLER_DEFAULTS, **_section(cfg, "controller", set(_CONTROLLER_DEFAULTS))}
     sens = {**_SENSOR_DEFAULTS, **_section(cfg, "sensors", set(_SENSOR_DEFAULTS))}
+    faults = Faults({**_FAULT_DEFAULTS, **_section(cfg, "faults", set(_FAULT_DEFAULTS))}, seed)
+    fade = int(ctrl["fade_samples"])
+    if fade < 1:
+        raise ValueError(f"controller.fade_samples must be at least 1, got {fade}")
+    tau_limit = _limits(ctrl["torque_limit"], "controller.torque_limit")
     plant_cfg = {**_PLANT_DEFAULTS, **_section(cfg, "plant", set(_PLANT_DEFAULTS))}
     if plant_cfg["integrator"] not in INTEGRATORS:
         raise ValueError(
@@ -357,41 +485,88 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     dtheta = np.zeros(3)  # the robot starts at rest
     tau_prev = np.zeros(3)
     theta_m_prev = encoder(theta, counts)
+    rec["health"] = np.zeros((n, 3), dtype=np.int8)
+    health = {"akf": FRESH, "lfdm": FRESH, "amb": FRESH}
+    held = {"akf": akf.zeta_hat, "lfdm": np.zeros(3), "amb": np.zeros(3)}
+    failures: dict[str, int] = {}
+    level = fade  # the fade weight is level / fade_samples
+    theta_used = akf.x[:3].copy()
 
     for k in range(n):
         t_k = k * dt
+        tau_drive = faults.drive(tau_prev)  # what the (saturated) drives deliver
         if k > 0:  # plant over [t_{k−1}, t_k], τ_prev held (zero-order hold)
             if dopri is None:
                 for _ in range(substeps):
-                    theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_prev, h)
+                    theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_drive, h)
             else:
                 y = dopri.advance(
-                    lambda y_, tau=tau_prev: np.concatenate(
+                    lambda y_, tau=tau_drive: np.concatenate(
                         [y_[3:], forward_dynamics(params, y_[:3], y_[3:], tau, friction)]
                     ),
                     np.concatenate([theta, dtheta]),
                     dt,
                 )
                 theta, dtheta = y[:3], y[3:]
-        ddtheta = forward_dynamics(params, theta, dtheta, tau_prev, friction)
-        zeta = tau_prev - inertia * ddtheta  # true ζ, eq. (2), with the model's Ī
+        ddtheta = forward_dynamics(params, theta, dtheta, tau_drive, friction)
+        zeta = tau_drive - inertia * ddtheta  # true ζ, eq. (2), with the model's Ī
 
         noise = np.array([rng.normal() for _ in range(6)])
         theta_m = encoder(theta, counts)
         dtheta_m = (theta_m - theta_m_prev) / dt + sigma_v * noise[:3]
+        theta_m_prev = theta_m
         kin = kinematics(params, theta)
         accel = kin.jac @ ddtheta + _jacobian_dot(kin, dtheta) @ dtheta
         accel_m = accel_sensor.read(accel) + bias + sigma_a * noise[3:]
 
-        z_akf = akf.step(np.concatenate([theta_m, dtheta_m]), tau_prev)
-        z_lfdm = lfdm.step(dtheta_m, tau_prev)
-        z_amb = amb.step(theta_m, dtheta_m, accel_m, tau_prev)
+        valid, theta_m, dtheta_m, accel_m = faults.measure(t_k, theta_m, dtheta_m, accel_m)
 
+        # Each estimator that has not failed takes the sample if its inputs are all finite;
+        # otherwise the AKF predicts only and the LFDM and the AMB keep their estimate.
+        has_z = valid and bool(np.all(np.isfinite(np.concatenate([theta_m, dtheta_m]))))
+        has_v = valid and bool(np.all(np.isfinite(dtheta_m)))
+        has_a = has_z and bool(np.all(np.isfinite(accel_m)))
+        wanted = {
+            "akf": (
+                has_z,
+                (lambda: akf.step(np.concatenate([theta_m, dtheta_m]), tau_prev))
+                if has_z
+                else (lambda: akf.predict(tau_prev)),
+                akf,
+            ),
+            "lfdm": (has_v, lambda: lfdm.step(dtheta_m, tau_prev), lfdm),
+            "amb": (has_a, lambda: amb.step(theta_m, dtheta_m, accel_m, tau_prev), amb),
+        }
+        for name, (fresh, call, est) in wanted.items():
+            if health[name] == FAILED:
+                continue
+            if name == "akf" or fresh:
+                ok, out = _attempt(est, call)
+                if not ok:
+                    health[name] = FAILED
+                    failures[name] = k
+                    continue
+                held[name] = out
+            health[name] = FRESH if fresh else HELD
+        z_akf, z_lfdm, z_amb = held["akf"], held["lfdm"], held["amb"]
+
+        # The angles the PD acts on: the measured ones where finite, else the AKF's prediction
+        # (the last angles used, once the AKF has failed).
+        theta_pd = theta_m.copy()
+        for j in range(3):
+            if not (valid and math.isfinite(theta_m[j])):
+                theta_pd[j] = akf.x[j] if health["akf"] != FAILED else theta_used[j]
+        theta_used = theta_pd
         theta_d, _, _ = traj(t_k)
-        e = theta_d - theta_m
+        e = theta_d - theta_pd
         lam = adaptive_gain(e, e_m, k_t)
         comp = {"none": np.zeros(3), "akf": z_akf, "lfdm": z_lfdm, "amb": z_amb, "true": zeta}
-        tau = pd.step(e) + lam * comp[compensate]
+        if compensate in ("akf", "lfdm", "amb"):
+            level = min(level + 1, fade) if health[compensate] == FRESH else max(level - 1, 0)
+        tau = pd.step(e) + lam * (level / fade) * comp[compensate]
+        tau = np.clip(tau, -tau_limit, tau_limit)
+        for i, name in enumerate(("akf", "lfdm", "amb")):
+            rec["health"][k, i] = health[name]
 
         rec["theta"][k] = theta
         rec["theta_d"][k] = theta_d
@@ -408,7 +583,8 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         rec["dtheta_m"][k] = dtheta_m
         rec["accel_m"][k] = accel_m
         tau_prev = tau
-        theta_m_prev = theta_m
+    rec["failures"] = failures
+    rec["fault_counts"] = faults.counts
     return rec
 
 
