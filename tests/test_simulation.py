@@ -174,13 +174,17 @@ def test_scenario_files_load(tmp_path) -> None:
 
 
 def test_failure_during_the_run_names_the_estimator() -> None:
-    """Short AKF windows make eq. (14) drive R negative (docs/estimators.md): the run stops with
-    a ValueError naming the estimator, the time and the pose, never with NaN in the record."""
-    with pytest.raises(ValueError, match=r"control step \(AKF\) failed at t = 0\.00\d+ s, theta"):
-        de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+    """Short AKF windows make eq. (14) drive R negative (docs/estimators.md): the run goes on
+    without the AKF (the fault policy of docs/realtime.md) and says which estimator failed, when
+    and why, never with NaN in the record."""
+    run = de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+    assert run.t.size == 100 and set(run.failures) == {"akf"}
+    failure = run.failures["akf"]
+    assert failure["status"] == de.Status.NUMERICAL_FAILURE and failure["t"] < 0.01
     # and says why: N_R below P(0)/R(0) = 100/0.1
-    with pytest.raises(ValueError, match=r"N_R = 100 is below p0\[0\]/r0\[0\] = 1000"):
-        de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+    assert "N_R = 100 is below p0[0]/r0[0] = 1000" in failure["reason"]
+    for name in CHANNELS:
+        assert np.all(np.isfinite(getattr(run, name))), name
 
 
 @pytest.mark.parametrize(

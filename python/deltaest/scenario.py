@@ -187,7 +187,7 @@ def to_dict(sim: _core.SimulationConfig) -> dict[str, Any]:
             obj = _get(sim, path)
             values.update({key: _plain(getattr(obj, key)) for key in _fields(path)})
         for key, path in EXTRA_KEYS.get(section, {}).items():
-            values[key] = _get(sim, path)
+            values[key] = _plain(_get(sim, path))
         if section == "trajectory":
             keys = _core.TrajectoryConfig.keys_of(values["kind"])
             values = {key: values[key] for key in keys}

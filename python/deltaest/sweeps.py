@@ -27,7 +27,8 @@ Each run yields one row: the swept keys (columns named by their dotted key), ``s
 metrics (the MSE of eq. 38 per estimator and joint, the RMS tracking error per joint over the
 whole run and over its steady part, t ≥ steady_after of deltaest.paper.metrics, the plant's
 model evaluations per sample), ``key`` (a hash of the resolved scenario, which makes a rerun
-skip the runs already done), ``error`` (empty, or why the run failed: the sweep goes on) and
+skip the runs already done), ``error`` (empty, or why the run failed: the sweep goes on; or
+which estimator failed during the run, when and why: its MSE columns are then empty) and
 ``seconds``. Runs go to a Dask cluster: a ``LocalCluster`` of worker processes by default, or
 an existing scheduler (``scheduler=`` or the ``DASK_SCHEDULER_ADDRESS`` environment variable).
 """
@@ -52,7 +53,7 @@ import numpy as np
 
 from .paper.metrics import Windows
 from .scenario import SECTIONS, TOP_LEVEL, Scenario
-from .simulation import ESTIMATORS, simulate
+from .simulation import ESTIMATORS, failure_lines, simulate
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform")
 JOURNAL = "runs.jsonl"  # one JSON object per finished run: the resumable record
@@ -278,7 +279,10 @@ def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
     except (ValueError, RuntimeError) as exc:
         return {"error": f"{type(exc).__name__}: {exc}", "seconds": time.perf_counter() - start}
     row: dict[str, Any] = {}
+    failures = result.fault_report()["failures"]
     for name, mse in result.mse().items():
+        if name in failures:  # failed during the run: no MSE, and the error says why
+            continue
         for j in range(3):
             row[f"mse_{name}_{j + 1}"] = float(mse[j])
     rms = result.tracking_rms()
@@ -287,7 +291,7 @@ def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
         row[f"tracking_rms_{j + 1}"] = float(rms[j])
         row[f"tracking_rms_steady_{j + 1}"] = float(steady[j])
     row["plant_evaluations_per_sample"] = result.plant_evaluations / max(result.t.size - 1, 1)
-    row["error"] = ""
+    row["error"] = "; ".join(failure_lines(failures))
     row["seconds"] = time.perf_counter() - start
     return row
 

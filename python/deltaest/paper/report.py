@@ -115,8 +115,10 @@ def sweep_table(table: Mapping[str, Any]) -> str:
         label = f"{float(value):g}" if table["numeric"] else str(value)
         if value == table["paper_value"]:
             label += " (base)"
-        if "error" in point:
-            rows.append([label, "fails¹", "fails¹", "fails¹"])
+        if "error" in point:  # the run failed, or some estimator in it (the others' are kept)
+            kept = point.get("kept", {}).get("mse", {})
+            cells = [number(float(np.mean(kept[n]))) if n in kept else "fails¹" for n in ESTIMATORS]
+            rows.append([label, *cells])
             notes.append(f"¹ {label}: {point['error']}")
             continue
         rows.append([label, *(number(float(np.mean(point["mse"][n]))) for n in ESTIMATORS)])
@@ -226,19 +228,23 @@ def _findings(results: Mapping[str, Any]) -> list[str]:
 
 
 def _failures(results: Mapping[str, Any]) -> list[str]:
-    """One line per estimator that failed in some run (none with the defaults)."""
-    return [
+    """A heading and one line per estimator that failed in some run (with the defaults: the
+    AKF of the N_R = N_Q = 100 evidence run)."""
+    lines = [
         line
         for run, failures in results.get("estimator_failures", {}).items()
         for line in failure_lines(failures, f"run {run!r}")
     ]
+    if not lines:
+        return []
+    return [heading("Estimators that failed (the runs went on without them)"), *lines]
 
 
 def reproduce_summary(results: Mapping[str, Any]) -> str:
     """The printed summary of ``deltaest reproduce``."""
-    out = [_title(results), *_failures(results), *_table5(results), *_tracking(results)]
-    out += _lambda(results)
+    out = [_title(results), *_table5(results), *_tracking(results), *_lambda(results)]
     if "evidence" in results:
         out += _evidence(results)
     out += _findings(results)
+    out += _failures(results)
     return "\n".join(out)

@@ -78,7 +78,10 @@ def reproduce(
         reduced = runner.collect(
             ev_futures, lambda r: (run_metrics(r, windows), r.fault_report()["failures"])
         )
-    runs = {k: v if isinstance(v, Exception) else v[0] for k, v in reduced.items()}
+    runs = {
+        k: v if isinstance(v, Exception) else {**v[0], "failures": v[1]}
+        for k, v in reduced.items()
+    }
     metrics = {name: run_metrics(result, windows) for name, result in main.items()}
     results = _assemble(scenario, windows, metrics)
     # An estimator that failed in any run (none does with the defaults): which, when and why.

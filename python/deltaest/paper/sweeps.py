@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..scenario import Scenario
+from ..simulation import failure_lines
 from .data import scalar
 from .runner import RunSpec
 
@@ -210,15 +211,23 @@ def sweep_specs(all_sweeps: Sequence[Sweep]) -> list[RunSpec]:
 
 
 def sweep_table(sweep: Sweep, runs: Mapping[str, Any]) -> dict[str, Any]:
-    """A sweep's results (run metrics or the ValueError of a failed run) as JSON-ready rows."""
+    """A sweep's results (run metrics or the ValueError of a failed run) as JSON-ready rows. A
+    run in which an estimator failed (docs/simulation.md, "Faults") counts as failed too, its
+    ``error`` saying which estimator, when and why, and ``kept`` holds the MSE of the others."""
     rows: list[dict[str, Any]] = []
     for i, point in enumerate(sweep.points):
         got = runs[EVIDENCE_BASE if point.overrides is None else f"{sweep.name}/{i}"]
         row: dict[str, Any] = {"value": point.value}
+        keys = ("mse", "mse_after_transient")
         if isinstance(got, Exception):
             row["error"] = str(got)
+        elif failures := got.get("failures"):
+            row["error"] = "; ".join(failure_lines(failures))
+            row["kept"] = {
+                key: {n: v for n, v in got[key].items() if n not in failures} for key in keys
+            }
         else:
-            row.update({key: got[key] for key in ("mse", "mse_after_transient")})
+            row.update({key: got[key] for key in keys})
         rows.append(row)
     return {
         "parameter": sweep.parameter,
