@@ -98,7 +98,11 @@ def test_reproduce_writes_every_promised_file(reproduced: tuple[Path, str, str])
     png_size(out / "evidence_sensitivity.png")
     for name in NPZ.values():
         with np.load(out / name) as z:
-            assert set(z.files) == {"t", *de.simulation.CHANNELS}
+            assert set(z.files) == {
+                "t",
+                *de.simulation.CHANNELS,
+                *(f"health_{name}" for name in de.simulation.ESTIMATORS),
+            }
             assert z["t"].shape == (1000,) and z["theta"].shape == (1000, 3)
     results = load(out / "results.json")
     assert results["files"]["npz"] == NPZ

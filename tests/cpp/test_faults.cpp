@@ -217,7 +217,7 @@ TYPED_TEST(FaultTest, BadReferenceLeavesEverythingUnchanged) {
   ControlInput<S> in = this->sample(1);
   in.theta_d(0) = std::numeric_limits<S>::quiet_NaN();
   EXPECT_EQ(loop.step(in, tau), Status::kNonFiniteInput);
-  EXPECT_STREQ(loop.failed_stage(), "reference");
+  EXPECT_STREQ(loop.failed_stage(), "PD controller");
   EXPECT_TRUE(this->same(tau, before));
   EXPECT_EQ(loop.akf().x(), x);
   EXPECT_EQ(loop.samples(), 1);

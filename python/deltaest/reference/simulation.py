@@ -383,6 +383,7 @@ RESULT_KEYS = (
     "theta_m",
     "dtheta_m",
     "accel_m",
+    "health",
 )
 
 
@@ -398,12 +399,18 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     friction ({FrictionParams fields}), controller ({kp, kd, n, e_m, k_t}),
     akf ({Akf arguments except dt/inertia, plus decoupled=False}), lfdm ({sigma}),
     sensors ({velocity_noise_var=0.001, accel_noise_var=0.001, encoder_counts=0,
-    accel_bias=[0, 0, 0]}), trajectory ({kind="paper", ...} see ``make_trajectory``).
+    accel_bias=[0, 0, 0]}), trajectory ({kind="paper", ...} see ``make_trajectory``),
+    faults ({dropout_prob=0, nan_prob=0, accel_dropout_prob=0, stuck_encoder=(-1, 0, 0),
+    torque_limit=0}: docs/simulation.md "Faults"); controller also takes fade_samples (50) and
+    torque_limit (0 = none), the fault policy of docs/realtime.md "Faults".
 
     Returns float64 arrays: ``t`` (n) and, each (n, 3), ``theta`` (true θ), ``theta_d``,
     ``dtheta`` (true θ̇), ``tau`` (torque applied from t_k on), ``zeta`` (true ζ, eq. 2),
     ``zeta_hat_akf``, ``zeta_hat_lfdm``, ``zeta_hat_amb``, ``lam`` (eq. 35), ``p`` (FK(θ)),
-    ``p_d``; n = round(duration/dt), t_k = k·dt.
+    ``p_d``, ``theta_m``, ``dtheta_m``, ``accel_m`` (what the loop saw, NaN where missing),
+    ``health`` (n, 3) int8 (0 fresh, 1 held, 2 failed; columns AKF, LFDM, AMB); n =
+    round(duration/dt), t_k = k·dt. Besides: ``failures`` (estimator name → the sample at which
+    it failed) and ``fault_counts`` (what the injector did).
     """
     cfg = dict(cfg or {})
     unknown = set(cfg) - _TOP_KEYS
@@ -478,7 +485,7 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
 
     n = round(duration / dt)
     h = dt / substeps
-    rec = {key: np.zeros((n, 3)) for key in RESULT_KEYS if key != "t"}
+    rec: dict[str, Any] = {key: np.zeros((n, 3)) for key in RESULT_KEYS if key != "t"}
     rec["t"] = np.arange(n) * dt
 
     theta = traj.initial_theta()

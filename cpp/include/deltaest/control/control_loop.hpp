@@ -173,15 +173,19 @@ class ControlLoop {
   /// τ = PD(θ_d − θ) + w λ ζ̂, with θ_j the measured angle, or where that is missing the AKF's
   /// predicted θ̂_j (the last good θ_j once the AKF has failed); w the fade weight (fade_samples);
   /// ζ̂ the compensating estimate; each τ_j clipped to ±torque_limit_j where one is set.
-  /// Returns kOk with a finite τ, or, with τ, the applied torque and the whole loop unchanged,
-  /// kNonFiniteInput for a non-finite θ_d (or ζ_external under kExternal); kNumericalFailure when
-  /// the PD torque overflows (a finite but absurd error, |e| ≳ 1e306 rad), after the estimators'
-  /// step (failed_stage() "PD controller").
+  /// Returns kOk with a finite τ; or kNonFiniteInput, with τ, the applied torque and the whole
+  /// loop unchanged, for a non-finite θ_d (failed_stage() "PD controller") or ζ_external under
+  /// kExternal ("compensated torque"); or kNumericalFailure ("PD controller", τ and the applied
+  /// torque unchanged, the estimators having taken their step) when the PD torque overflows (a
+  /// finite but absurd error, |e| ≳ 1e306 rad).
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const ControlInput<Scalar>& in, V3& tau) noexcept {
-    if (!in.theta_d.allFinite() ||
-        (config_.compensation == Compensation::kExternal && !in.zeta_external.allFinite())) {
-      failed_stage_ = "reference";
+    if (!in.theta_d.allFinite()) {  // the PD's set point
+      failed_stage_ = "PD controller";
+      return Status::kNonFiniteInput;
+    }
+    if (config_.compensation == Compensation::kExternal && !in.zeta_external.allFinite()) {
+      failed_stage_ = "compensated torque";
       return Status::kNonFiniteInput;
     }
     const bool theta_ok = in.valid && in.theta.allFinite();
@@ -291,7 +295,8 @@ class ControlLoop {
   }
   /// Samples stepped since reset().
   std::int64_t samples() const noexcept { return samples_; }
-  /// The part of the last step() that failed ("reference", "PD controller"), "" after success.
+  /// The part of the last step() that failed ("PD controller", "compensated torque"), "" after
+  /// success.
   const char* failed_stage() const noexcept { return failed_stage_; }
   const V3& applied_torque() const noexcept { return tau_prev_; }
   const Config& config() const noexcept { return config_; }
