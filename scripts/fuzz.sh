@@ -40,21 +40,24 @@ if [ ${#harnesses[@]} -eq 0 ]; then
 fi
 
 # Seed inputs, the same for every harness (each reads the bytes its own way, fuzz_input.hpp):
-# the first byte picks double (odd) or float (even), the second the model or tuning (even: the
-# paper's); then numbers, each a selector byte ≥ 48 and two bytes: 0x7fff is the centre of
-# the argument's typical range, 0xffff its upper end; selector bytes 0–31 are special values.
+# the first byte picks double (odd) or float (even); then the flags and choices of the
+# configuration (a zero byte: the paper's robot, tuning, T; up to 9 of them, for the control
+# loop), then numbers, each a selector byte >= 48 and two bytes: 0x7fff is the centre of the
+# argument's typical range, 0xffff its upper end; selector bytes 0-31 are special values.
 write_seeds() {
   local dir=$1 i
   mkdir -p "$dir"
-  local centre='' edge='' specials=''
+  local centre='' edge='' specials='' paper='\x00\x00\x00\x00\x00\x00\x00\x00\x00'
   for i in $(seq 1 120); do centre+='\xff\x7f\xff'; edge+='\xff\xff\xff'; done
   for i in $(seq 0 31); do specials+="$(printf '\\x%02x' "$i")"'\xff\x7f\xff'; done
   printf '\x01\x00'"$centre" > "$dir/double_centre"
   printf '\x00\x00'"$centre" > "$dir/float_centre"
   printf '\x01\x01'"$centre" > "$dir/double_tuned"
+  printf '\x01'"$paper$centre" > "$dir/double_paper"
+  printf '\x00'"$paper$centre" > "$dir/float_paper"
   printf '\x01\x00'"$edge" > "$dir/double_edge"
-  printf '\x01\x00'"$specials$centre" > "$dir/double_specials"
-  printf '\x00\x00'"$specials$centre" > "$dir/float_specials"
+  printf '\x01'"$paper$specials$centre" > "$dir/double_specials"
+  printf '\x00'"$paper$specials$centre" > "$dir/float_specials"
 }
 
 if [ "$smoke" = yes ]; then

@@ -1,11 +1,17 @@
-# tests/fuzz/CMakeLists.txt — one libFuzzer executable per per-sample model function
+# tests/fuzz/CMakeLists.txt — one libFuzzer executable per per-sample function
 # (docs/realtime.md, "Sanitizers and fuzzing"). Configured by -DDELTAEST_BUILD_FUZZERS=ON with
 # Clang, which instruments the whole build with AddressSanitizer, UndefinedBehaviorSanitizer and
 # coverage (top-level CMakeLists.txt); scripts/fuzz.sh builds and runs them.
 set(DELTAEST_FUZZERS
-  fuzz_ik fuzz_fk fuzz_jacobian fuzz_jacobian_dot fuzz_forward_dynamics)
+  fuzz_ik fuzz_fk fuzz_jacobian fuzz_jacobian_dot fuzz_forward_dynamics
+  fuzz_akf fuzz_akf_decoupled fuzz_lfdm fuzz_amb fuzz_pd_controller fuzz_control_loop)
 foreach(name IN LISTS DELTAEST_FUZZERS)
-  add_executable(${name} ${name}.cpp)
+  if(name STREQUAL "fuzz_akf_decoupled")  # the AKF harness, on the other filter
+    add_executable(${name} fuzz_akf.cpp)
+    target_compile_definitions(${name} PRIVATE DELTAEST_FUZZ_AKF_DECOUPLED)
+  else()
+    add_executable(${name} ${name}.cpp)
+  endif()
   target_link_libraries(${name} PRIVATE deltaest::deltaest)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)

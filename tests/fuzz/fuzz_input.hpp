@@ -1,14 +1,20 @@
 // fuzz_input.hpp — what every libFuzzer harness of tests/fuzz shares: a decoder that turns the
 // fuzzer's bytes into numbers that include the values which break numerical code (NaN, ±inf,
-// ±0, the largest and smallest normal numbers, subnormals, raw bit patterns), and the checks of
-// the per-sample contract of docs/realtime.md.
+// ±0, the largest and smallest normal numbers, subnormals, raw bit patterns) and into
+// configurations, and the checks of the per-sample contract of docs/realtime.md.
 //
-// The contract checked by every harness, per call: no crash and no sanitizer report (the build
-// adds AddressSanitizer and UndefinedBehaviorSanitizer); a call that returns Status::kOk gives
-// finite outputs; a call that returns any other status leaves its outputs and the object's
-// bytes exactly as they were (memcmp against a copy taken before the call).
+// The contract checked by every harness, per call (checked()): no crash and no sanitizer report
+// (the build adds AddressSanitizer and UndefinedBehaviorSanitizer); the status is one a
+// per-sample function may return; a call that returns Status::kOk leaves finite results (and,
+// for the AKFs, P exactly symmetric and positive semi-definite); a call that returns any other
+// status leaves the object and its output arguments exactly as they were (memcmp against a
+// copy of their bytes taken before the call); and kNonFiniteInput is returned exactly when an
+// input holds NaN or ±inf. Configurations are built through the noexcept configure() calls,
+// with fuzzed values: kOk exactly when validate() accepts them, and a refused one leaves the
+// object as it was (configured()).
 #pragma once
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +22,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <tuple>
 #include <type_traits>
 
 #include "deltaest/deltaest.hpp"
@@ -51,14 +58,22 @@ class Input {
     if (selector < 48) {
       using Bits = std::conditional_t<sizeof(Scalar) == 8, std::uint64_t, std::uint32_t>;
       Bits bits = 0;
-      for (std::size_t i = 0; i < sizeof(Scalar); ++i) bits = (bits << 8) | byte();
+      for (std::size_t i = 0; i < sizeof(Scalar); ++i) bits = Bits(bits << 8) | byte();
       Scalar out;
       std::memcpy(&out, &bits, sizeof(out));
       return out;
     }
-    const int raw = int(byte()) << 8 | int(byte());  // 0 … 65535
+    const int high = byte();
+    const int raw = high << 8 | int(byte());  // 0 … 65535
     const double s = (raw - 32767.5) / 32767.5;
     return Scalar(centre + half_width * s);
+  }
+
+  /// 10^e with e = number(centre, half_width): a tuning value over many decades (and, through
+  /// the special values of e, 0, +inf and NaN).
+  template <typename Scalar>
+  Scalar decades(double centre, double half_width) noexcept {
+    return Scalar(std::pow(10.0, double(number<Scalar>(centre, half_width))));
   }
 
   template <typename Scalar, int N>
@@ -73,18 +88,82 @@ class Input {
     return vector<Scalar, kJoints>(centre, half_width);
   }
 
-  /// A robot model: the Table 2 robot, or (one input in two) one with its geometry perturbed by
-  /// up to ±30 %, kept only if it passes validation.
+  /// The default `Config` or, one input in two, the default changed by `fuzz(config)`.
+  template <typename Config, typename Fuzz>
+  Config either_default(Fuzz&& fuzz) noexcept {
+    Config c;
+    if (flag()) fuzz(c);
+    return c;
+  }
+
+  /// Robot parameters: Table 2, or its geometry perturbed by up to ±30 % (which may fail
+  /// validation).
   template <typename Scalar>
   DeltaParams<Scalar> robot_params() noexcept {
-    DeltaParams<Scalar> p;
-    if (!flag()) return p;
-    DeltaParams<Scalar> q = p;
-    q.f = number<Scalar>(double(p.f), 0.3 * double(p.f));
-    q.r = number<Scalar>(double(p.r), 0.3 * double(p.r));
-    q.la = number<Scalar>(double(p.la), 0.3 * double(p.la));
-    q.lb = number<Scalar>(double(p.lb), 0.3 * double(p.lb));
-    return valid(q) ? q : p;
+    return either_default<DeltaParams<Scalar>>([this](DeltaParams<Scalar>& p) {
+      p.f = number<Scalar>(double(p.f), 0.3 * double(p.f));
+      p.r = number<Scalar>(double(p.r), 0.3 * double(p.r));
+      p.la = number<Scalar>(double(p.la), 0.3 * double(p.la));
+      p.lb = number<Scalar>(double(p.lb), 0.3 * double(p.lb));
+    });
+  }
+
+  /// The sample time T: 1 ms, or (one input in two) 10^(−3 ± 3) s or a special value.
+  template <typename Scalar>
+  Scalar dt() noexcept {
+    return flag() ? decades<Scalar>(-3.0, 3.0) : Scalar(kPaperSampleTime);
+  }
+
+  /// The nominal inertia Ī: the Table 2 robot's, or (one input in two) 10^(−2 ± 3) kg·m².
+  template <typename Scalar>
+  Scalar inertia() noexcept {
+    return flag() ? decades<Scalar>(-2.0, 3.0) : DeltaRobot<Scalar>().nominal_inertia();
+  }
+
+  /// AKF tuning: Table 4, or N_R, N_Q, R(0), Q(0), P(0) over decades and x̂(0), ē(0), ω̄(0)
+  /// fuzzed (which may fail validation).
+  template <typename Scalar>
+  AkfConfig<Scalar> akf_config() noexcept {
+    return either_default<AkfConfig<Scalar>>([this](AkfConfig<Scalar>& c) {
+      c.adaptive = flag();
+      c.n_r = decades<Scalar>(3.0, 3.5);
+      c.n_q = decades<Scalar>(3.0, 3.5);
+      c.r0.setConstant(decades<Scalar>(-1.0, 4.0));
+      c.q0.setConstant(decades<Scalar>(-3.0, 4.0));
+      c.p0.setConstant(decades<Scalar>(2.0, 4.0));
+      c.r0(byte() % kMeasurements) = decades<Scalar>(-1.0, 4.0);
+      c.q0(byte() % kStates) = decades<Scalar>(-3.0, 4.0);
+      c.x0 = vector<Scalar, kStates>(0.0, 1.0);
+      c.e_bar0(byte() % kMeasurements) = number<Scalar>(0.0, 1.0);
+      c.omega_bar0(byte() % kStates) = number<Scalar>(0.0, 1.0);
+    });
+  }
+
+  /// LFDM tuning: σ = 5, or σ per joint over decades.
+  template <typename Scalar>
+  LfdmConfig<Scalar> lfdm_config() noexcept {
+    return either_default<LfdmConfig<Scalar>>([this](LfdmConfig<Scalar>& c) {
+      for (int i = 0; i < kJoints; ++i) c.sigma(i) = decades<Scalar>(1.0, 3.0);
+    });
+  }
+
+  /// PD gains: Section 6.1, or k_p, k_d, N fuzzed.
+  template <typename Scalar>
+  PdConfig<Scalar> pd_config() noexcept {
+    return either_default<PdConfig<Scalar>>([this](PdConfig<Scalar>& c) {
+      c.kp = vec3<Scalar>(100.0, 100.0);
+      c.kd = vec3<Scalar>(10.0, 10.0);
+      c.n = decades<Scalar>(2.0, 3.0);
+    });
+  }
+
+  /// The adaptive gain of eq. 35: the defaults, or e_m and k_t fuzzed.
+  template <typename Scalar>
+  AdaptiveGainConfig<Scalar> gain_config() noexcept {
+    return either_default<AdaptiveGainConfig<Scalar>>([this](AdaptiveGainConfig<Scalar>& c) {
+      c.e_m = vec3<Scalar>(1.0, 1.0);
+      c.k_t = vec3<Scalar>(0.5, 0.5);
+    });
   }
 
  private:
@@ -98,36 +177,108 @@ class Input {
     return table[k];
   }
 
-  template <typename Scalar>
-  static bool valid(const DeltaParams<Scalar>& p) noexcept {
-    try {
-      return p.validate().empty();
-    } catch (...) {  // validate() builds a message and may allocate
-      return false;
-    }
-  }
-
   const std::uint8_t* data_;
   std::size_t size_;
   std::size_t pos_ = 0;
 };
 
-/// The bytes of an object, to prove that a failed call changed nothing.
-template <typename T>
+/// The bytes of one or more objects, to prove that a failed call changed nothing.
+template <typename... T>
 class Snapshot {
  public:
-  explicit Snapshot(const T& object) noexcept { std::memcpy(bytes_, &object, sizeof(T)); }
-  bool unchanged(const T& object) const noexcept {
-    return std::memcmp(bytes_, &object, sizeof(T)) == 0;
+  explicit Snapshot(const T&... objects) noexcept {
+    std::size_t at = 0;
+    ((std::memcpy(bytes_ + at, &objects, sizeof(T)), at += sizeof(T)), ...);
+  }
+  bool unchanged(const T&... objects) const noexcept {
+    std::size_t at = 0;
+    bool same = true;
+    ((same = same && std::memcmp(bytes_ + at, &objects, sizeof(T)) == 0, at += sizeof(T)), ...);
+    return same;
   }
 
  private:
-  alignas(T) unsigned char bytes_[sizeof(T)];
+  unsigned char bytes_[(sizeof(T) + ...)];
 };
 
-/// A status the library defines.
+/// A status a per-sample function may return (kInvalidConfig is configure()'s alone).
 inline bool known(Status s) noexcept {
   return int(s) >= int(Status::kOk) && int(s) <= int(Status::kNumericalFailure);
+}
+
+/// One call of a per-sample function under the contract: `call()` makes the call and returns its
+/// status, `ok()` tells whether the results of a kOk call are as they must be (finite, ...), and
+/// `state...` is everything the call may change (the object, the output arguments): for any
+/// other status it must be bit-identical afterwards. `inputs_finite`: whether every input is
+/// finite, which is exactly when kNonFiniteInput must not come back.
+template <typename Call, typename Ok, typename... State>
+Status checked(bool inputs_finite, Call&& call, Ok&& ok, const State&... state) {
+  const Snapshot<State...> before(state...);
+  const Status s = call();
+  FUZZ_CHECK(known(s));
+  if (s == Status::kOk) {
+    FUZZ_CHECK(ok());
+  } else {
+    FUZZ_CHECK(before.unchanged(state...));
+  }
+  FUZZ_CHECK((s == Status::kNonFiniteInput) == !inputs_finite);
+  return s;
+}
+
+/// A configure() call (`configure()` makes it) on `object`: kOk exactly when `valid` (what the
+/// matching validate() said), and a refused configuration leaves the object bit-identical.
+template <typename Object, typename Configure>
+void configured(const Object& object, bool valid, Configure&& configure) {
+  const Snapshot<Object> before(object);
+  const Status s = configure();
+  FUZZ_CHECK(s == (valid ? Status::kOk : Status::kInvalidConfig));
+  if (s != Status::kOk) FUZZ_CHECK(before.unchanged(object));
+}
+
+/// An `Object` (an estimator or the controller) built by configure(args...) on the fuzzed
+/// `args`, checked by configured(). A tuple, so that its braced initialisation reads the input
+/// in order.
+template <typename Object, typename... Args>
+Object configured_from(const std::tuple<Args...>& args) {
+  Object out;
+  std::apply(
+      [&out](const Args&... a) {
+        configured(out, Object::validate(a...).ok(), [&] { return out.configure(a...); });
+      },
+      args);
+  return out;
+}
+
+/// A robot from robot_params(), through DeltaRobot::configure (the Table 2 robot when refused).
+template <typename Scalar>
+DeltaRobot<Scalar> robot(Input& in) {
+  DeltaRobot<Scalar> out;
+  const DeltaParams<Scalar> p = in.robot_params<Scalar>();
+  configured(out, p.validate().ok(), [&] { return out.configure(p); });
+  return out;
+}
+
+/// P symmetric bit for bit and its smallest eigenvalue ≥ −tol·(largest |eigenvalue|).
+template <typename Scalar>
+bool symmetric_psd(const StateMat<Scalar>& P) {
+  if (!(P == P.transpose())) return false;
+  // Eigenvalues in double whatever Scalar is: the check must not add rounding of its own.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kStates, kStates>> eig(
+      P.template cast<double>(), Eigen::EigenvaluesOnly);
+  if (eig.info() != Eigen::Success) return false;
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  const double tol = 64.0 * kStates * double(std::numeric_limits<Scalar>::epsilon()) * largest;
+  return eig.eigenvalues().minCoeff() >= -tol;
+}
+
+/// The state of an Akf or AkfDecoupled after a kOk call: x̂, P, diag Q, diag R, ē, ω̄ finite,
+/// P symmetric positive semi-definite, diag Q and diag R non-negative (eqs. 23, 25).
+template <typename Filter>
+bool akf_state_ok(const Filter& f) {
+  return f.x().allFinite() && f.P().allFinite() && f.q_diag().allFinite() &&
+         f.r_diag().allFinite() && f.e_bar().allFinite() && f.omega_bar().allFinite() &&
+         (f.q_diag().array() >= 0).all() && (f.r_diag().array() >= 0).all() &&
+         symmetric_psd(f.P());
 }
 
 }  // namespace deltaest::fuzz
