@@ -30,7 +30,7 @@ done
 build=${FUZZ_BUILD_DIR:-build/fuzz}
 if [ "$build_first" = yes ]; then
   CXX=${FUZZ_CXX:-clang++-14} cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
-    -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DDELTAEST_BUILD_FUZZERS=ON -DDELTAEST_BUILD_PYTHON=OFF \
+    -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" -DDELTAEST_BUILD_FUZZERS=ON -DDELTAEST_BUILD_PYTHON=OFF \
     > "$build.log" 2>&1 || { cat "$build.log"; exit 1; }
   rm -f "$build.log"
   cmake --build "$build" -j 2 --target deltaest_fuzzers
