@@ -69,5 +69,37 @@ firmware_tests() {
 firmware_tests
 # ---- end of embedded targets ----------------------------------------------------------------
 
+# ---- sanitizer build (docs/realtime.md, "Sanitizers and fuzzing") ----------------------------
+# sanitize_tests: the C++ suite built with -DDELTAEST_SANITIZE=ON (GCC, AddressSanitizer and
+# UndefinedBehaviorSanitizer, every report fatal) at -O1 with line tables (the Debug type, so
+# Eigen's index and size assertions are on too), run by ctest. Nothing is left out: AkfLongRun
+# (10^6 steps) takes about a minute here; deltaest_realtime_tests runs as one ctest test, one
+# process (tests/cpp/CMakeLists.txt), as each of its processes first records a 2 s closed loop.
+sanitize_tests() {
+  local dir=build/cpp-tests-sanitize
+  echo "== C++ tests, -DDELTAEST_SANITIZE=ON (AddressSanitizer, UndefinedBehaviorSanitizer)"
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
+    -DDELTAEST_SANITIZE=ON -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF \
+    > build-sanitize.log || { cat build-sanitize.log; exit 1; }
+  rm -f build-sanitize.log
+  cmake --build "$dir" -j 2
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir "$dir" --output-on-failure -j 2
+}
+sanitize_tests
+# ---- end of sanitizer build -------------------------------------------------------------------
+
+# ---- fuzzing (docs/realtime.md, "Sanitizers and fuzzing") ------------------------------------
+# fuzz_smoke: every libFuzzer harness of tests/fuzz (clang++-14, AddressSanitizer,
+# UndefinedBehaviorSanitizer) for 5 s from the seeds of scripts/fuzz.sh (a minute in all); a
+# crash, a sanitizer report or a failed contract check fails the command. Long campaigns with a
+# kept corpus: bash scripts/fuzz.sh.
+fuzz_smoke() {
+  echo "== libFuzzer harnesses, 5 s each (scripts/fuzz.sh --smoke)"
+  bash scripts/fuzz.sh --smoke
+}
+fuzz_smoke
+# ---- end of fuzzing ---------------------------------------------------------------------------
+
 echo "== Python tests"
 "$DELTAEST_PYTHON" -m pytest tests -q

@@ -23,7 +23,13 @@ function(deltaest_add_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE deltaest::sim GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(DELTAEST_SANITIZE AND name STREQUAL "deltaest_realtime_tests")
+    # One ctest test for the whole program: each of its processes first records a 2 s closed
+    # loop, which takes some 20 s under AddressSanitizer, once per test if each ran alone.
+    add_test(NAME ${name} COMMAND ${name})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp
