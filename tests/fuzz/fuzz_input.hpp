@@ -258,7 +258,8 @@ DeltaRobot<Scalar> robot(Input& in) {
   return out;
 }
 
-/// P symmetric bit for bit and its smallest eigenvalue ≥ −tol·(largest |eigenvalue|).
+/// P symmetric bit for bit and its smallest eigenvalue ≥ −tol·(largest |eigenvalue|); prints
+/// the two eigenvalues when it is not.
 template <typename Scalar>
 bool symmetric_psd(const StateMat<Scalar>& P) {
   if (!(P == P.transpose())) return false;
@@ -268,17 +269,23 @@ bool symmetric_psd(const StateMat<Scalar>& P) {
   if (eig.info() != Eigen::Success) return false;
   const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
   const double tol = 64.0 * kStates * double(std::numeric_limits<Scalar>::epsilon()) * largest;
-  return eig.eigenvalues().minCoeff() >= -tol;
+  if (eig.eigenvalues().minCoeff() >= -tol) return true;
+  std::fprintf(stderr, "P: smallest eigenvalue %.17g, largest |eigenvalue| %.17g\n",
+               eig.eigenvalues().minCoeff(), largest);
+  return false;
 }
 
 /// The state of an Akf or AkfDecoupled after a kOk call: x̂, P, diag Q, diag R, ē, ω̄ finite,
-/// P symmetric positive semi-definite, diag Q and diag R non-negative (eqs. 23, 25).
+/// diag Q and diag R non-negative (eqs. 23, 25), P symmetric positive semi-definite. True, or
+/// a failed check naming what is wrong.
 template <typename Filter>
 bool akf_state_ok(const Filter& f) {
-  return f.x().allFinite() && f.P().allFinite() && f.q_diag().allFinite() &&
-         f.r_diag().allFinite() && f.e_bar().allFinite() && f.omega_bar().allFinite() &&
-         (f.q_diag().array() >= 0).all() && (f.r_diag().array() >= 0).all() &&
-         symmetric_psd(f.P());
+  FUZZ_CHECK(f.x().allFinite() && f.P().allFinite());
+  FUZZ_CHECK(f.q_diag().allFinite() && f.r_diag().allFinite());
+  FUZZ_CHECK(f.e_bar().allFinite() && f.omega_bar().allFinite());
+  FUZZ_CHECK((f.q_diag().array() >= 0).all() && (f.r_diag().array() >= 0).all());
+  FUZZ_CHECK(symmetric_psd(f.P()));
+  return true;
 }
 
 }  // namespace deltaest::fuzz
