@@ -72,6 +72,10 @@ mkdir -p "$crashes"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+# Reports with file and line: Debian's llvm-14 installs the symbolizer under a versioned name.
+if [ -z "${ASAN_SYMBOLIZER_PATH:-}" ] && [ -x /usr/lib/llvm-14/bin/llvm-symbolizer ]; then
+  export ASAN_SYMBOLIZER_PATH=/usr/lib/llvm-14/bin/llvm-symbolizer
+fi
 printf '%-24s %12s %10s %8s\n' harness executions 'exec/s' corpus
 failed=()
 for h in "${harnesses[@]}"; do

@@ -12,7 +12,7 @@ apt_packages=(
   python3-dev python3-venv                      # headers for the extension, venv for PEP 668
   libeigen3-dev libgtest-dev libbenchmark-dev   # Eigen, GoogleTest, Google Benchmark
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm qemu-user g++-aarch64-linux-gnu googletest  # docs/embedded.md
-  clang-14 libclang-rt-14-dev                   # libFuzzer and its sanitizers (scripts/fuzz.sh)
+  clang-14 libclang-rt-14-dev llvm-14           # libFuzzer, its sanitizers, llvm-symbolizer (scripts/fuzz.sh)
 )
 missing=()
 for pkg in "${apt_packages[@]}"; do
