@@ -28,6 +28,11 @@ from deltaest.simulation import CHANNELS
         {"compensate": "amb", "model": {"la": 0.1818, "ma": 0.209, "f": 0.1005}},
         {"compensate": "amb", "sensors": {"accel_cutoff_hz": 50.0, "accel_latency": 3}},
         {"compensate": "amb", "sensors": {"accel_latency": 2}},
+        {
+            "compensate": "akf",
+            "drive": {"delay": 2, "torque_noise_var": 1e-3, "payload_change": -0.05,
+                      "payload_time": 0.1},
+        },
     ],
     ids=[
         "pd",
@@ -40,6 +45,7 @@ from deltaest.simulation import CHANNELS
         "amb-model-mismatch",
         "amb-accel-band-latency",
         "amb-accel-latency",
+        "akf-drive",
     ],
 )
 def test_cpp_loop_equals_reference_loop(config) -> None:
@@ -352,3 +358,74 @@ def test_accelerometer_band_and_latency_reach_only_the_reading() -> None:
 def test_bad_accelerometer_band_is_refused(sensors, message) -> None:
     with pytest.raises(de.Error, match=message):
         de.simulate({"duration": 0.01, "sensors": sensors})
+
+
+def _delivered_torque(run: de.SimulationResult, robot: de.DeltaRobot) -> np.ndarray:
+    """τ the plant received over [t_{k−1}, t_k], from the record alone: eq. (1) at sample k with
+    θ̈ from the true ζ (ζ = τ_{k−1} − Ī θ̈, eq. 2) and the friction of eq. (36)."""
+    inertia = de.DeltaRobot().nominal_inertia
+    friction = de.Friction()
+    tau_cmd = np.vstack([np.zeros(3), run.tau[:-1]])  # the command held before sample k
+    out = np.empty_like(run.theta)
+    for k in range(run.t.size):
+        th, w = run.theta[k], run.dtheta[k]
+        dd = (tau_cmd[k] - run.zeta[k]) / inertia
+        out[k] = (
+            robot.mass_matrix(th) @ dd + robot.coriolis(th, w) @ w + robot.gravity(th)
+            + friction.torque(w)
+        )
+    return out
+
+
+def test_drive_delay_delivers_the_command_of_d_samples_ago() -> None:
+    d = 4
+    run = de.simulate(
+        {"duration": 0.3, "substeps": 10, "compensate": "akf", "drive": {"delay": d}}
+    )
+    delivered = _delivered_torque(run, de.DeltaRobot())
+    tau_cmd = np.vstack([np.zeros(3), run.tau[:-1]])
+    # Sample k ≥ 1 receives the command of sample k − 1 − d, the first command before that.
+    expected = np.vstack([tau_cmd[:1], np.repeat(tau_cmd[1:2], d, axis=0), tau_cmd[1:-d]])
+    np.testing.assert_allclose(delivered, expected, rtol=0, atol=1e-9)
+    assert np.max(np.abs(run.tau[d + 1 :] - run.tau[1:-d])) > 1e-3  # the shift is visible
+
+
+def test_drive_torque_noise_has_its_variance_and_only_its_own_stream() -> None:
+    var = 0.04
+    base = {"duration": 1.0, "substeps": 10, "compensate": "akf"}
+    noisy = de.simulate({**base, "drive": {"torque_noise_var": var}})
+    noise = (_delivered_torque(noisy, de.DeltaRobot()) - np.vstack([np.zeros(3), noisy.tau[:-1]]))[1:]
+    assert abs(float(np.mean(noise))) < 0.02
+    assert float(np.var(noise)) == pytest.approx(var, rel=0.1)
+    # The sensor noise is drawn as before: at sample 0 the readings are those of the quiet drive.
+    quiet = de.simulate(base)
+    np.testing.assert_array_equal(noisy.dtheta_m[0], quiet.dtheta_m[0])
+    np.testing.assert_array_equal(noisy.accel_m[0], quiet.accel_m[0])
+
+
+def test_payload_change_takes_effect_at_its_time() -> None:
+    dm, t_change = 0.3, 0.15
+    run = de.simulate(
+        {"duration": 0.3, "substeps": 10, "drive": {"payload_change": dm, "payload_time": t_change}}
+    )
+    robot = de.DeltaRobot()
+    heavier = de.DeltaRobot(de.DeltaParams(mp=robot.params.mp + dm))
+    tau_cmd = np.vstack([np.zeros(3), run.tau[:-1]])
+    after = run.t >= t_change - 1e-12
+    np.testing.assert_allclose(_delivered_torque(run, robot)[~after], tau_cmd[~after], atol=1e-9)
+    np.testing.assert_allclose(_delivered_torque(run, heavier)[after], tau_cmd[after], atol=1e-9)
+    # ...and the AKF sees the extra weight as a jump of ζ.
+    assert np.max(np.abs(run.zeta[after][5:] - run.zeta[~after][-1])) > 0.1
+
+
+@pytest.mark.parametrize(
+    ("drive", "message"),
+    [
+        ({"delay": 65}, r"drive\.delay must be between 0 and 64 samples, got 65"),
+        ({"torque_noise_var": -1.0}, r"drive\.torque_noise_var must be finite and non-negative"),
+        ({"payload_change": -1.0}, r"drive\.payload_change must be such that robot\.mp \+ payload_change is positive, got -1"),
+    ],
+)
+def test_bad_drive_is_refused(drive, message) -> None:
+    with pytest.raises(de.Error, match=message):
+        de.simulate({"duration": 0.01, "drive": drive})

@@ -24,6 +24,7 @@ namespace {
 using Pd = PdConfig<double>;
 using Gain = AdaptiveGainConfig<double>;
 using Sensors = SensorConfig<double>;
+using DriveCfg = DriveConfig<double>;
 using Traj = TrajectoryConfig<double>;
 using Loop = ControlLoopConfig<double>;
 using Sim = SimulationConfig<double>;
@@ -151,6 +152,18 @@ void bind_configs(py::module_& m) {
               "Accelerometer bandwidth: first-order low-pass cut-off [Hz]; 0 = ideal.")
       .integer("accel_latency", &Sensors::accel_latency,
                "Samples between the acceleration and its reading, 0 to 64.")
+      .finish();
+
+  ConfigClass<DriveCfg>(m, "DriveConfig",
+                        "Drive effects between the controller and the plant, and a payload "
+                        "change (docs/simulation.md, \"Drive effects\"); all off by default.")
+      .integer("delay", &DriveCfg::delay,
+               "Actuation delay: samples between a torque command and the plant, 0 to 64.")
+      .number("torque_noise_var", &DriveCfg::torque_noise_var,
+              "Variance of the actuator torque noise per joint [(N m)^2].")
+      .number("payload_change", &DriveCfg::payload_change,
+              "Mass added to the payload m_p at payload_time [kg] (negative: a part placed).")
+      .number("payload_time", &DriveCfg::payload_time, "When the payload changes [s].")
       .finish();
 
   ConfigClass<Traj> traj(m, "TrajectoryConfig",
@@ -296,6 +309,7 @@ void bind_configs(py::module_& m) {
       .nested("friction", &Sim::friction, "FrictionParams of the plant.")
       .nested("control", &Sim::control, "ControlLoopConfig of the controller side.")
       .nested("sensors", &Sim::sensors, "SensorConfig.")
+      .nested("drive", &Sim::drive, "DriveConfig: actuation delay, torque noise, payload change.")
       .nested("trajectory", &Sim::trajectory, "TrajectoryConfig of the desired motion.")
       .nested("faults", &Sim::faults, "FaultConfig: the faults injected into the run.")
       .finish();

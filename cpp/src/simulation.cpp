@@ -70,24 +70,39 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
 
   Sensors<Scalar> sensors(cfg.sensors, cfg.dt, cfg.seed, plant.theta());
   const Scalar inertia = model.nominal_inertia();  // ζ is defined against the model's Ī
+  Drive<Scalar> drive(cfg.drive, cfg.seed);
+  bool payload_pending = cfg.drive.payload_changes();
 
   for (Eigen::Index k = 0; k < n; ++k) {
     const Scalar t = Scalar(k) * cfg.dt;
-    const V3 tau_prev = faults.saturate(loop.applied_torque());  // what the drives deliver
+    // The command held over [t_{k−1}, t_k], the torque the estimators are given, and what the
+    // plant receives for it (docs/simulation.md, "Drive effects"): delayed, with noise, then
+    // saturated by the drives (faults.torque_limit); before the first command, the zero torque
+    // the loop starts from.
+    const V3 tau_prev = loop.applied_torque();
+    const V3 delivered = faults.saturate(k == 0 ? tau_prev : drive.deliver(tau_prev));
     auto fail = [&](const std::string& what, Status s, const std::string& hint = {}) {
       throw std::runtime_error(what + " failed at t = " + format_number(double(t)) +
                                " s, theta = " + format(plant.theta()) + ": " + to_string(s) +
                                (hint.empty() ? "" : "; " + hint));
     };
     if (k > 0) {
-      if (const Status s = plant.step(tau_prev); s != Status::kOk) fail("plant integration", s);
+      if (const Status s = plant.step(delivered); s != Status::kOk) fail("plant integration", s);
+    }
+    if (payload_pending && t >= cfg.drive.payload_time) {  // from t_k on (validated)
+      if (const Status s = plant.set_robot(cfg.robot_after_payload_change()); s != Status::kOk) {
+        fail("payload change", s);
+      }
+      payload_pending = false;
     }
     V3 ddtheta;
     KinematicsData<Scalar> kin;
-    if (const Status s = plant.acceleration(tau_prev, ddtheta, kin); s != Status::kOk) {
+    if (const Status s = plant.acceleration(delivered, ddtheta, kin); s != Status::kOk) {
       fail("plant dynamics", s);
     }
-    const V3 zeta = tau_prev - inertia * ddtheta;  // true ζ, eq. (2), with the model's Ī
+    // True ζ, eq. (2), with the model's Ī, against the command the estimators are given: what
+    // the drive does to it is part of the disturbance.
+    const V3 zeta = tau_prev - inertia * ddtheta;
 
     ControlInput<Scalar> in;
     sensors.read(plant.theta(), plant.dtheta(), ddtheta, kin, in);

@@ -135,6 +135,22 @@ class SensorConfig:
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
 
+class DriveConfig:
+    delay: int
+    torque_noise_var: float
+    payload_change: float
+    payload_time: float
+    def __init__(
+        self,
+        *,
+        delay: int = ...,
+        torque_noise_var: float = ...,
+        payload_change: float = ...,
+        payload_time: float = ...,
+    ) -> None: ...
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
+
 class TrajectoryConfig:
     kind: str
     center: Array
@@ -235,6 +251,7 @@ class SimulationConfig:
     friction: FrictionParams
     control: ControlLoopConfig
     sensors: SensorConfig
+    drive: DriveConfig
     trajectory: TrajectoryConfig
     faults: FaultConfig
     def __init__(
@@ -251,6 +268,7 @@ class SimulationConfig:
         friction: FrictionParams | dict[str, Any] = ...,
         control: ControlLoopConfig | dict[str, Any] = ...,
         sensors: SensorConfig | dict[str, Any] = ...,
+        drive: DriveConfig | dict[str, Any] = ...,
         trajectory: TrajectoryConfig | dict[str, Any] = ...,
         faults: FaultConfig | dict[str, Any] = ...,
     ) -> None: ...

@@ -13,6 +13,7 @@ A scenario is a nested dictionary with the sections of docs/simulation.md ("Scen
     [akf]         the fields of AkfConfig (Table 4), and decoupled
     [lfdm]        the fields of LfdmConfig
     [sensors]     the fields of SensorConfig
+    [drive]       the fields of DriveConfig (actuation delay, torque noise, payload change)
     [trajectory]  the fields of TrajectoryConfig that its kind uses
     [faults]      the fields of FaultConfig: the faults injected into the run, all off by default
 
@@ -45,6 +46,7 @@ LAYOUT: dict[str, tuple[str, ...]] = {
     "akf": ("control.akf",),
     "lfdm": ("control.lfdm",),
     "sensors": ("sensors",),
+    "drive": ("drive",),
     "trajectory": ("trajectory",),
     "faults": ("faults",),
 }

@@ -151,6 +151,31 @@ TYPED_TEST(SensorsTest, AccelerometerBandOutOfRangeIsRefused) {
   EXPECT_STREQ(cfg.validate().field, "accel_cutoff_hz");
 }
 
+// The drive delivers the command of d samples ago (the first one until then), and its noise
+// comes from a stream of its own.
+TYPED_TEST(SensorsTest, DriveDelaysTheCommandAndAddsItsNoise) {
+  using S = TypeParam;
+  using V3 = Vec3<S>;
+  DriveConfig<S> cfg;
+  cfg.delay = 5;
+  ASSERT_TRUE(cfg.validate().ok());
+  Drive<S> drive(cfg, 9);
+  for (int k = 0; k < 200; ++k) {
+    const V3 out = drive.deliver(V3::Constant(S(k)));
+    EXPECT_EQ(out, V3::Constant(S(std::max(k - 5, 0)))) << k;
+  }
+  cfg.delay = 0;
+  cfg.torque_noise_var = S(0.25);
+  Drive<S> noisy(cfg, 9);
+  SplitMix64 rng(9 ^ Drive<S>::kDriveNoiseStream);
+  for (int k = 0; k < 10; ++k) {
+    const V3 out = noisy.deliver(V3::Constant(S(1)));
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(out(i), S(1) + S(0.5) * S(rng.normal()));
+  }
+  cfg.delay = kMaxDriveDelay + 1;
+  EXPECT_STREQ(cfg.validate().field, "delay");
+}
+
 TEST(SimulationConfigTest, DurationOfLessThanOneSampleIsRefused) {
   SimulationConfig<double> cfg;
   cfg.dt = 2e-3;

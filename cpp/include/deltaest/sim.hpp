@@ -6,6 +6,8 @@
 #include "deltaest/deltaest.hpp"
 #include "deltaest/format.hpp"
 
+#include "deltaest/simulation/delay_line.hpp"
+#include "deltaest/simulation/drive.hpp"
 #include "deltaest/simulation/faults.hpp"
 #include "deltaest/simulation/noise.hpp"
 #include "deltaest/simulation/plant.hpp"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -82,6 +83,7 @@ _TOP_KEYS = {
     "akf",
     "lfdm",
     "sensors",
+    "drive",
     "trajectory",
     "faults",
 }
@@ -114,6 +116,14 @@ _SENSOR_DEFAULTS: dict[str, Any] = {
     "accel_cutoff_hz": 0.0,
     "accel_latency": 0,
 }
+_DRIVE_DEFAULTS: dict[str, Any] = {
+    "delay": 0,
+    "torque_noise_var": 0.0,
+    "payload_change": 0.0,
+    "payload_time": 0.0,
+}
+#: XOR-ed into the seed for the drive's torque noise (a stream of its own).
+DRIVE_NOISE_STREAM = 0xD1B54A32D192ED03
 _PLANT_DEFAULTS: dict[str, Any] = {"integrator": "rk4", "tolerance": 1e-8, "max_steps": 1000}
 INTEGRATORS = ("rk4", "dormand_prince")
 _AKF_KEYS = {"r0", "q0", "p0", "x0", "e_bar0", "omega_bar0", "n_r", "n_q", "adaptive", "decoupled"}
@@ -399,10 +409,12 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     friction ({FrictionParams fields}), controller ({kp, kd, n, e_m, k_t}),
     akf ({Akf arguments except dt/inertia, plus decoupled=False}), lfdm ({sigma}),
     sensors ({velocity_noise_var=0.001, accel_noise_var=0.001, encoder_counts=0,
-    accel_bias=[0, 0, 0]}), trajectory ({kind="paper", ...} see ``make_trajectory``),
-    faults ({dropout_prob=0, nan_prob=0, accel_dropout_prob=0, stuck_encoder=(-1, 0, 0),
-    torque_limit=0}: docs/simulation.md "Faults"); controller also takes fade_samples (50) and
-    torque_limit (0 = none), the fault policy of docs/realtime.md "Faults".
+    accel_bias=[0, 0, 0], accel_cutoff_hz=0, accel_latency=0}), drive ({delay=0,
+    torque_noise_var=0, payload_change=0, payload_time=0}), trajectory ({kind="paper", ...} see
+    ``make_trajectory``), faults ({dropout_prob=0, nan_prob=0, accel_dropout_prob=0,
+    stuck_encoder=(-1, 0, 0), torque_limit=0}: docs/simulation.md "Faults"); controller also
+    takes fade_samples (50) and torque_limit (0 = none), the fault policy of docs/realtime.md
+    "Faults".
 
     Returns float64 arrays: ``t`` (n) and, each (n, 3), ``theta`` (true θ), ``theta_d``,
     ``dtheta`` (true θ̇), ``tau`` (torque applied from t_k on), ``zeta`` (true ζ, eq. 2),
@@ -448,6 +460,13 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         raise ValueError(f"controller.fade_samples must be at least 1, got {fade}")
     tau_limit = _limits(ctrl["torque_limit"], "controller.torque_limit")
     plant_cfg = {**_PLANT_DEFAULTS, **_section(cfg, "plant", set(_PLANT_DEFAULTS))}
+    drive = {**_DRIVE_DEFAULTS, **_section(cfg, "drive", set(_DRIVE_DEFAULTS))}
+    delay = int(drive["delay"])
+    if not 0 <= delay <= 64:
+        raise ValueError(f"drive.delay must be between 0 and 64, got {delay}")
+    sigma_tau = math.sqrt(float(drive["torque_noise_var"]))
+    payload_change, payload_time = float(drive["payload_change"]), float(drive["payload_time"])
+    params_after = replace(params, mp=params.mp + payload_change)
     if plant_cfg["integrator"] not in INTEGRATORS:
         raise ValueError(
             f"plant.integrator must be one of {INTEGRATORS}, got {plant_cfg['integrator']!r}"
@@ -499,24 +518,38 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     level = fade  # the fade weight is level / fade_samples
     theta_used = akf.x[:3].copy()
 
+    drive_rng = SplitMix64(seed ^ DRIVE_NOISE_STREAM)
+    commands: list[Array] = []  # every command so far: the delay line
+
     for k in range(n):
         t_k = k * dt
-        tau_drive = faults.drive(tau_prev)  # what the (saturated) drives deliver
-        if k > 0:  # plant over [t_{k−1}, t_k], τ_prev held (zero-order hold)
+        # The drive: the command of d samples ago (the first one before that) plus noise, then
+        # the drives' saturation (docs/simulation.md, "Drive effects").
+        applied = tau_prev
+        if k > 0 and (delay > 0 or sigma_tau > 0):
+            commands.append(tau_prev)
+            applied = commands[max(len(commands) - 1 - delay, 0)]
+            if sigma_tau > 0:
+                applied = applied + sigma_tau * np.array([drive_rng.normal() for _ in range(3)])
+        applied = faults.drive(applied)
+        if k > 0:  # plant over [t_{k−1}, t_k], the delivered torque held (zero-order hold)
             if dopri is None:
                 for _ in range(substeps):
-                    theta, dtheta = rk4_step(params, friction, theta, dtheta, tau_drive, h)
+                    theta, dtheta = rk4_step(params, friction, theta, dtheta, applied, h)
             else:
                 y = dopri.advance(
-                    lambda y_, tau=tau_drive: np.concatenate(
+                    lambda y_, tau=applied: np.concatenate(
                         [y_[3:], forward_dynamics(params, y_[:3], y_[3:], tau, friction)]
                     ),
                     np.concatenate([theta, dtheta]),
                     dt,
                 )
                 theta, dtheta = y[:3], y[3:]
-        ddtheta = forward_dynamics(params, theta, dtheta, tau_drive, friction)
-        zeta = tau_drive - inertia * ddtheta  # true ζ, eq. (2), with the model's Ī
+        if payload_change != 0.0 and t_k >= payload_time:  # the payload changes from t_k on
+            params, payload_change = params_after, 0.0
+        ddtheta = forward_dynamics(params, theta, dtheta, applied, friction)
+        # True ζ, eq. (2), with the model's Ī, against the torque the estimators are given.
+        zeta = tau_prev - inertia * ddtheta
 
         noise = np.array([rng.normal() for _ in range(6)])
         theta_m = encoder(theta, counts)

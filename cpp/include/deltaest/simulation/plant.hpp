@@ -99,6 +99,10 @@ class Plant {
     return Status::kOk;
   }
 
+  /// The simulated robot becomes `params` from now on (a payload picked or placed: the state
+  /// θ, θ̇ carries over). kInvalidConfig and nothing changed when `params` fail validation.
+  Status set_robot(const DeltaParams<Scalar>& params) noexcept { return robot_.configure(params); }
+
   /// θ̈ and the kinematics at the current state under torque `tau`.
   Status acceleration(const V3& tau, V3& ddtheta, KinematicsData<Scalar>& kin) const noexcept {
     return robot_.forward_dynamics(theta_, dtheta_, tau, &friction_, ddtheta, kin);

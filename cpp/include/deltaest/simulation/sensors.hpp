@@ -7,7 +7,6 @@
 // reproducible from the seed alone and the NumPy reference draws the same numbers.
 #pragma once
 
-#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -15,6 +14,7 @@
 #include "deltaest/control/control_loop.hpp"
 #include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
+#include "deltaest/simulation/delay_line.hpp"
 #include "deltaest/simulation/noise.hpp"
 
 namespace deltaest {
@@ -101,20 +101,13 @@ class Sensors {
       return;
     }
     const V3 a = kin.J * ddtheta + kin.Jdot * dtheta;
-    if (samples_ == 0) {
-      filtered_ = a;
-      history_.fill(a);
-    } else if (config_.accel_cutoff_hz > 0) {
+    if (started_ && config_.accel_cutoff_hz > 0) {
       filtered_ += alpha_ * (a - filtered_);
     } else {
       filtered_ = a;
     }
-    constexpr int kSlots = kMaxSensorLatency + 1;
-    const int head = int(samples_ % kSlots);
-    history_[std::size_t(head)] = filtered_;
-    const int delayed = (head - config_.accel_latency + kSlots) % kSlots;
-    in.accel = history_[std::size_t(delayed)] + config_.accel_bias + sigma_a_ * na;
-    ++samples_;
+    started_ = true;
+    in.accel = latency_.push(filtered_, config_.accel_latency) + config_.accel_bias + sigma_a_ * na;
   }
 
   /// θ rounded to the nearest of `counts` steps per revolution (half away from zero); θ itself
@@ -135,9 +128,9 @@ class Sensors {
   SplitMix64 rng_;
   V3 theta_m_prev_ = V3::Zero();
   Scalar alpha_ = Scalar(1);                      ///< the low-pass's α (1: no filter)
-  V3 filtered_ = V3::Zero();                      ///< y_k, the band-limited acceleration
-  std::array<V3, kMaxSensorLatency + 1> history_;  ///< y of the last samples, a ring
-  std::int64_t samples_ = 0;                      ///< readings so far
+  V3 filtered_ = V3::Zero();  ///< y_k, the band-limited acceleration
+  bool started_ = false;      ///< y has its first value
+  DelayLine<V3, kMaxSensorLatency> latency_;
 };
 
 }  // namespace deltaest

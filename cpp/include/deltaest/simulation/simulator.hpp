@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "deltaest/control/control_loop.hpp"
+#include "deltaest/simulation/drive.hpp"
 #include "deltaest/simulation/faults.hpp"
 #include "deltaest/simulation/noise.hpp"
 #include "deltaest/simulation/plant.hpp"
@@ -31,6 +32,7 @@ struct SimulationConfig {
   ControlLoopConfig<Scalar> control;
   bool compensate_true = false;  ///< feed the true ζ (the ideal estimator) instead
   SensorConfig<Scalar> sensors;
+  DriveConfig<Scalar> drive;  ///< actuation delay, torque noise, a payload change (all off)
   TrajectoryConfig<Scalar> trajectory;
   Scalar duration = Scalar(10);  ///< [s]
   Scalar dt = Scalar(1e-3);      ///< sample time T [s]
@@ -43,6 +45,13 @@ struct SimulationConfig {
   long long samples() const noexcept {
     const double n = double(duration / dt);  // as the run counts them, in Scalar
     return n >= 0.5 && n < 9e18 ? std::llround(n) : 0;
+  }
+
+  /// The plant's parameters after the payload change of `drive`.
+  DeltaParams<Scalar> robot_after_payload_change() const noexcept {
+    DeltaParams<Scalar> after = robot;
+    after.mp += drive.payload_change;
+    return after;
   }
 
   /// ok() when valid, otherwise the first bad field, in the section of docs/simulation.md
@@ -59,8 +68,16 @@ struct SimulationConfig {
         in_section(robot.validate(), "robot"),
         in_section(model ? model->validate() : ConfigError{}, "model"),
         in_section(friction.validate(), "friction"), control.validate(),
-        in_section(sensors.validate(), "sensors"),
+        in_section(sensors.validate(), "sensors"), in_section(drive.validate(), "drive"),
+        in_section(payload_error(), "drive"),
         in_section(trajectory.validate(), "trajectory"), in_section(faults.validate(), "faults"));
+  }
+
+ private:
+  ConfigError payload_error() const noexcept {
+    if (!drive.payload_changes() || robot_after_payload_change().validate().ok()) return {};
+    return detail::invalid("payload_change", double(drive.payload_change),
+                           "such that robot.mp + payload_change is positive");
   }
 };
 
