@@ -20,6 +20,9 @@
 //   BM_PlantStepRk4      the same with RK4 at the default 100 substeps (400 model evaluations),
 //                        the baseline
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
+//   BM_MomentumObserverStep  MomentumObserver<double>::step (kinematics, M, Cᵀθ̇, G, a 3×3 LLT)
+//   BM_EsoStep           Eso<double>::step, three 3-state current observers
+//   BM_ModelAidedAkfStep ModelAidedAkf<double>::step with the friction model (AKF + model)
 //
 // Inputs are realistic: one closed-loop run of docs/simulation.md (the paper trajectory, AKF
 // compensating, default sensor noise) is recorded once, 4000 samples, and every benchmark cycles
@@ -418,6 +421,45 @@ void BM_Kinematics(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_Kinematics)->UseManualTime();
+
+// ---- the observers beyond the paper (docs/estimators.md) -------------------------------------
+
+void BM_MomentumObserverStep(benchmark::State& state) {
+  const auto& d = data();
+  MomentumObserver<double> observer(MomentumObserverConfig<double>(), DeltaRobot<double>(), kDt);
+  run_timed(state, [&](std::size_t k) {
+    const Status s = observer.step(d[k].in.theta, d[k].in.dtheta, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(observer.estimate().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_MomentumObserverStep)->UseManualTime();
+
+void BM_EsoStep(benchmark::State& state) {
+  const auto& d = data();
+  Eso<double> eso(EsoConfig<double>(), DeltaRobot<double>().nominal_inertia(), kDt);
+  run_timed(state, [&](std::size_t k) {
+    const Status s = eso.step(d[k].in.theta, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(eso.estimate().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_EsoStep)->UseManualTime();
+
+void BM_ModelAidedAkfStep(benchmark::State& state) {
+  const auto& d = data();
+  const Friction<double> friction;
+  ModelAidedAkf<double> filter(AkfConfig<double>(), DeltaRobot<double>(), kDt, &friction);
+  run_timed(state, [&](std::size_t k) {
+    const Status s = filter.step(d[k].z, d[k].tau_prev);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(filter.estimate().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_ModelAidedAkfStep)->UseManualTime();
 
 }  // namespace
 

@@ -60,6 +60,9 @@ BENCHMARKS = (
     "BM_PlantStep",
     "BM_PlantStepRk4",
     "BM_Kinematics",
+    "BM_MomentumObserverStep",
+    "BM_EsoStep",
+    "BM_ModelAidedAkfStep",
 )
 EXPERIMENT_SET = ("none", "akf", "lfdm", "amb")  # PD alone, then the three compensations
 CONTROL_BUDGET_NS = 5000.0  # 0.5 % of the 1 ms sample

@@ -22,7 +22,7 @@ CORE_FILES = sorted(
     [
         *(INCLUDE / d / f.name for d in ("model", "estimation", "control") for f in (INCLUDE / d).glob("*.hpp")),
         *(INCLUDE / f for f in ("status.hpp", "types.hpp", "config_error.hpp", "deltaest.hpp")),
-        *(REPO / "cpp" / "src" / f for f in ("model.cpp", "estimation.cpp", "control.cpp")),
+        *(REPO / "cpp" / "src" / f for f in ("model.cpp", "estimation.cpp", "observers.cpp", "control.cpp")),
     ]
 )
 

@@ -3,10 +3,11 @@
 // per-sample binding, so the results are bit-identical to N calls of `step`. A sample whose step
 // fails stops the run with ValueError naming its index; the estimator is then left as it was
 // after the last good sample (a failed step changes nothing). Attached to the classes that
-// bind_estimation.cpp registers, so it must run after it.
+// bind_estimation.cpp and bind_observers.cpp register, so it must run after them.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -20,7 +21,10 @@
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
+#include "deltaest/estimation/eso.hpp"
 #include "deltaest/estimation/lfdm.hpp"
+#include "deltaest/estimation/model_aided_akf.hpp"
+#include "deltaest/estimation/momentum_observer.hpp"
 #include "deltaest/format.hpp"
 
 namespace deltaest::python {
@@ -222,65 +226,82 @@ void def_akf_run(py::handle cls_handle, const char* name) {
       "index; the filter is then left as after the sample before it.");
 }
 
+/// run(a, b, ...) for an estimator whose step takes `sizeof...(Cols)` arrays of the given widths
+/// and whose estimate() is ζ̂: the arrays (N, Cols) named `names`, the loop as run_samples.
+template <typename Filter, int... Cols, std::size_t... I>
+py::array_t<double> run_arrays(Filter& f, const std::string& what,
+                               const std::array<const char*, sizeof...(Cols)>& names,
+                               const std::array<py::object, sizeof...(Cols)>& args,
+                               std::index_sequence<I...>) {
+  py::ssize_t n = -1;
+  const std::array<Array, sizeof...(Cols)> arrays{batch(args[I], names[I], Cols, n)...};
+  const std::array<const double*, sizeof...(Cols)> data{arrays[I].data()...};
+  Array zeta = empty(n, kJoints);
+  Status status = Status::kOk;
+  const py::ssize_t failed = run_samples(
+      n, zeta.mutable_data(), status,
+      [&](py::ssize_t k) { return f.step(row<Cols>(data[I], k)...); },
+      [&] { return f.estimate(); });
+  check_sample(what, failed, status);
+  return zeta;
+}
+
+template <typename Filter, int... Cols, typename... Names>
+void def_run(py::handle cls_handle, const char* name, const char* doc, Names... names) {
+  static_assert(sizeof...(Cols) == sizeof...(Names));
+  auto cls = py::reinterpret_borrow<py::class_<Filter>>(cls_handle);
+  const std::string what = std::string(name) + ".run";
+  const std::array<const char*, sizeof...(Cols)> arg_names{names...};
+  cls.def(
+      "run",
+      [what, arg_names](Filter& f, decltype((void)names, py::object())... args) {
+        return run_arrays<Filter, Cols...>(f, what, arg_names, {args...},
+                                           std::make_index_sequence<sizeof...(Cols)>());
+      },
+      py::arg(names)..., doc);
+}
+
 }  // namespace
 
 void bind_batch(py::module_& m) {
   def_akf_run<Akf<double>>(m.attr("Akf"), "Akf");
   def_akf_run<AkfDecoupled<double>>(m.attr("AkfDecoupled"), "AkfDecoupled");
 
-  auto lfdm = py::reinterpret_borrow<py::class_<Lfdm<double>>>(m.attr("Lfdm"));
-  lfdm.def(
-      "run",
-      [](Lfdm<double>& f, const py::object& dtheta, const py::object& tau) {
-        py::ssize_t n = -1;
-        const Array va = batch(dtheta, "dtheta", kJoints, n);
-        const Array ta = batch(tau, "tau", kJoints, n);
-        Array zeta = empty(n, kJoints);
-        const double* vp = va.data();
-        const double* tp = ta.data();
-        double* out = zeta.mutable_data();
-        Status status = Status::kOk;
-        const py::ssize_t failed = run_samples(
-            n, out, status,
-            [&](py::ssize_t k) { return f.step(row<kJoints>(vp, k), row<kJoints>(tp, k)); },
-            [&] { return f.estimate(); });
-        check_sample("Lfdm.run", failed, status);
-        return zeta;
-      },
-      py::arg("dtheta"), py::arg("tau"),
+  def_run<Lfdm<double>, kJoints, kJoints>(
+      m.attr("Lfdm"), "Lfdm",
       "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
       "of step. dtheta, tau: (N, 3). Returns zeta_f (N, 3) [N m]. A sample that fails raises "
-      "ValueError naming its index; the filter is then left as after the sample before it.");
-
-  auto amb = py::reinterpret_borrow<py::class_<Amb<double>>>(m.attr("Amb"));
-  amb.def(
-      "run",
-      [](Amb<double>& f, const py::object& theta, const py::object& dtheta,
-         const py::object& accel, const py::object& tau) {
-        py::ssize_t n = -1;
-        const Array tha = batch(theta, "theta", kJoints, n);
-        const Array va = batch(dtheta, "dtheta", kJoints, n);
-        const Array aa = batch(accel, "accel", kJoints, n);
-        const Array ta = batch(tau, "tau", kJoints, n);
-        Array zeta = empty(n, kJoints);
-        const double *thp = tha.data(), *vp = va.data(), *ap = aa.data(), *tp = ta.data();
-        double* out = zeta.mutable_data();
-        Status status = Status::kOk;
-        const py::ssize_t failed = run_samples(
-            n, out, status,
-            [&](py::ssize_t k) {
-              return f.step(row<kJoints>(thp, k), row<kJoints>(vp, k), row<kJoints>(ap, k),
-                            row<kJoints>(tp, k));
-            },
-            [&] { return f.estimate(); });
-        check_sample("Amb.run", failed, status);
-        return zeta;
-      },
-      py::arg("theta"), py::arg("dtheta"), py::arg("accel"), py::arg("tau"),
+      "ValueError naming its index; the filter is then left as after the sample before it.",
+      "dtheta", "tau");
+  def_run<Amb<double>, kJoints, kJoints, kJoints, kJoints>(
+      m.attr("Amb"), "Amb",
       "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
       "of step. theta, dtheta, accel, tau: (N, 3). Returns zeta_hat (N, 3) [N m]. A sample "
       "that fails raises ValueError naming its index; the estimate is then that of the sample "
-      "before it.");
+      "before it.",
+      "theta", "dtheta", "accel", "tau");
+
+  def_run<MomentumObserver<double>, kJoints, kJoints, kJoints>(
+      m.attr("MomentumObserver"), "MomentumObserver",
+      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
+      "of step. theta, dtheta, tau: (N, 3). Returns zeta_hat (N, 3) [N m]. A sample that fails "
+      "raises deltaest.Error naming its index; the observer is then left as after the sample "
+      "before it.",
+      "theta", "dtheta", "tau");
+  def_run<Eso<double>, kJoints, kJoints>(
+      m.attr("Eso"), "Eso",
+      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
+      "of step. theta, tau: (N, 3). Returns zeta_hat (N, 3) [N m]. A sample that fails raises "
+      "deltaest.Error naming its index; the observer is then left as after the sample before "
+      "it.",
+      "theta", "tau");
+  def_run<ModelAidedAkf<double>, kMeasurements, kJoints>(
+      m.attr("ModelAidedAkf"), "ModelAidedAkf",
+      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
+      "of step. z: (N, 6) [rad, rad/s]; u: (N, 3) [N m], the torque held over the interval "
+      "before each sample. Returns zeta_hat (N, 3) [N m]. A sample that fails raises "
+      "deltaest.Error naming its index; the filter is then left as after the sample before it.",
+      "z", "u");
 }
 
 }  // namespace deltaest::python

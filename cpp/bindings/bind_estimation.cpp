@@ -9,6 +9,7 @@
 
 #include "config_class.hpp"
 #include "convert.hpp"
+#include "estimator_args.hpp"
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
@@ -23,50 +24,14 @@ using AkfCfg = AkfConfig<double>;
 using LfdmCfg = LfdmConfig<double>;
 using Robot = DeltaRobot<double>;
 
-/// Ī from `robot` (a DeltaRobot), else from `inertia` (a number, for a robot that is not a
-/// Delta), else the Table 2 robot's; giving both is an error.
-double inertia_of(const py::object& robot, const py::object& inertia) {
-  if (!robot.is_none() && !inertia.is_none()) {
-    raise_error("give robot= or inertia=, not both (robot= takes its nominal inertia)", "inertia");
-  }
-  if (!robot.is_none()) {
-    if (!py::isinstance<Robot>(robot)) {
-      raise_error("robot must be a DeltaRobot, got " + repr_of(robot), "robot");
-    }
-    return robot.cast<const Robot&>().nominal_inertia();
-  }
-  if (!inertia.is_none()) return to_number(inertia, "inertia");
-  return Robot().nominal_inertia();
-}
-
-/// A fixed-size vector or matrix from a NumPy array of exactly its shape (pickled state).
-template <typename M>
-M from_numpy(const py::handle& obj, const char* name) {
-  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a || a.size() != M::SizeAtCompileTime) raise_error(std::string(name) + ": bad shape", name);
-  M m;
-  for (Eigen::Index i = 0; i < m.rows(); ++i)
-    for (Eigen::Index j = 0; j < m.cols(); ++j) m(i, j) = a.data()[i * m.cols() + j];
-  return m;
-}
-
 template <typename Filter>
 py::tuple akf_state(const Filter& f) {
-  const auto s = f.state();
-  return py::make_tuple(to_numpy(s.x), to_numpy(s.P), to_numpy(s.q), to_numpy(s.r),
-                        to_numpy(s.e_bar), to_numpy(s.omega_bar));
+  return akf_state_tuple(f.state());
 }
 
 template <typename Filter>
 void akf_restore(Filter& f, const py::tuple& t) {
-  typename Filter::State s;
-  s.x = from_numpy<StateVec<double>>(t[0], "x");
-  s.P = from_numpy<StateMat<double>>(t[1], "P");
-  s.q = from_numpy<StateVec<double>>(t[2], "Q");
-  s.r = from_numpy<MeasVec<double>>(t[3], "R");
-  s.e_bar = from_numpy<MeasVec<double>>(t[4], "e_bar");
-  s.omega_bar = from_numpy<StateVec<double>>(t[5], "omega_bar");
-  check(f.restore(s), "restoring the filter state");
+  check(f.restore(akf_state_from(t)), "restoring the filter state");
 }
 
 template <typename Filter>

@@ -11,7 +11,8 @@ namespace py = pybind11;
 namespace deltaest::python {
 void bind_model(py::module_& m);
 void bind_estimation(py::module_& m);
-void bind_batch(py::module_& m);  // after bind_estimation: adds run() to its classes
+void bind_observers(py::module_& m);
+void bind_batch(py::module_& m);  // after bind_estimation and bind_observers: adds run()
 void bind_simulation(py::module_& m);
 }  // namespace deltaest::python
 
@@ -30,6 +31,7 @@ PYBIND11_MODULE(_core, m) {
       .finalize();
   deltaest::python::bind_model(m);
   deltaest::python::bind_estimation(m);
+  deltaest::python::bind_observers(m);
   deltaest::python::bind_batch(m);
   deltaest::python::bind_simulation(m);
 }

@@ -14,6 +14,7 @@ include(GoogleTest)
 #   deltaest_cpp_tests       the model, the estimators and the plant integrators (test_model.cpp,
 #                            test_estimators.cpp, test_integrator.cpp), inputs at the edges
 #                            (test_robustness.cpp), the fault policy (test_faults.cpp)
+#   deltaest_observer_tests  the momentum observer, the ESO, the model-aided AKF (test_observers.cpp)
 #   deltaest_realtime_tests  test_realtime.cpp alone: it compiles Eigen with the runtime
 #                            allocation check, and the linker keeps one copy of each inline Eigen
 #                            function per program. Linked together with other test files, an
@@ -34,4 +35,5 @@ endfunction()
 
 deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp
                              test_robustness.cpp test_sensors.cpp test_faults.cpp)
+deltaest_add_test_executable(deltaest_observer_tests test_observers.cpp)
 deltaest_add_test_executable(deltaest_realtime_tests test_realtime.cpp)

@@ -662,6 +662,33 @@ TYPED_TEST(Realtime, AmbStepAllocatesNothing) {
   }));
 }
 
+TYPED_TEST(Realtime, MomentumObserverStepAllocatesNothing) {
+  MomentumObserver<TypeParam> observer;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    const auto& s = this->at(k);
+    this->ok += observer.step(s.theta_m, s.dtheta_m, s.tau_prev) == Status::kOk;
+    consume(observer.estimate());
+  }));
+}
+
+TYPED_TEST(Realtime, EsoStepAllocatesNothing) {
+  Eso<TypeParam> eso;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    this->ok += eso.step(this->at(k).theta_m, this->at(k).tau_prev) == Status::kOk;
+    consume(eso.estimate());
+  }));
+}
+
+TYPED_TEST(Realtime, ModelAidedAkfStepAllocatesNothing) {
+  ModelAidedAkf<TypeParam> filter;
+  ASSERT_EQ(filter.configure(AkfConfig<TypeParam>(), this->robot, TypeParam(1e-3), &this->friction),
+            Status::kOk);
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    this->ok += filter.step(this->at(k).z, this->at(k).tau_prev) == Status::kOk;
+    consume(filter.estimate());
+  }));
+}
+
 TYPED_TEST(Realtime, PdControllerStepAllocatesNothing) {
   PdController<TypeParam> pd;
   typename TestFixture::V3 tau = TestFixture::V3::Zero();
@@ -687,6 +714,32 @@ TYPED_TEST(Realtime, ConfigureAllocatesNothing) {
     this->ok += (loop.configure(robot, kDt<S>, ok ? good : bad) == Status::kOk) == ok;
     this->ok += (model.configure(ok ? DeltaParams<S>() : bad_params) == Status::kOk) == ok;
     consume(loop.lambda());
+  }));
+}
+
+TYPED_TEST(Realtime, ObserverConfigureAllocatesNothing) {
+  // The observers' configure(), on success and on a rejected value (every other call is bad).
+  using S = TypeParam;
+  const DeltaRobot<S> robot;
+  const Friction<S> friction;
+  MomentumObserver<S> momentum;
+  Eso<S> eso;
+  ModelAidedAkf<S> aided;
+  MomentumObserverConfig<S> bad_gain;
+  bad_gain.gain(1) = S(0);
+  EsoConfig<S> bad_bandwidth;
+  bad_bandwidth.bandwidth(2) = -S(1);
+  AkfConfig<S> bad_akf;
+  bad_akf.n_r = S(1);
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls / 2, [&](int k) {
+    const bool ok = k % 2 == 0;  // two checks per call: this->ok counts kNoAllocCalls in all
+    this->ok += (momentum.configure(ok ? MomentumObserverConfig<S>() : bad_gain, robot, kDt<S>) ==
+                 Status::kOk) == ok;
+    this->ok += (eso.configure(ok ? EsoConfig<S>() : bad_bandwidth, robot.nominal_inertia(),
+                               kDt<S>) == Status::kOk) == ok;
+    const Status s = aided.configure(ok ? AkfConfig<S>() : bad_akf, robot, kDt<S>, &friction);
+    consume(aided.estimate());
+    if ((s == Status::kOk) != ok) this->ok -= 1;
   }));
 }
 
@@ -830,6 +883,14 @@ constexpr bool all_step_functions_are_noexcept() {
   static_assert(noexcept(declval<Lfdm<S>&>().reset()));
   static_assert(noexcept(declval<Amb<S>&>().step(declval<const V3&>(), declval<const V3&>(),
                                                  declval<const V3&>(), declval<const V3&>())));
+  static_assert(noexcept(declval<MomentumObserver<S>&>().step(
+      declval<const V3&>(), declval<const V3&>(), declval<const V3&>())));
+  static_assert(noexcept(declval<MomentumObserver<S>&>().reset()));
+  static_assert(noexcept(declval<Eso<S>&>().step(declval<const V3&>(), declval<const V3&>())));
+  static_assert(noexcept(declval<Eso<S>&>().reset()));
+  static_assert(noexcept(declval<ModelAidedAkf<S>&>().step(declval<const MeasVec<S>&>(),
+                                                           declval<const V3&>())));
+  static_assert(noexcept(declval<ModelAidedAkf<S>&>().reset()));
   // Control.
   static_assert(noexcept(declval<PdController<S>&>().step(declval<const V3&>(), declval<V3&>())));
   static_assert(noexcept(adaptive_gain(declval<const AdaptiveGainConfig<S>&>(),
@@ -849,6 +910,9 @@ constexpr bool all_step_functions_are_noexcept() {
   static_assert(std::is_nothrow_default_constructible_v<AkfDecoupled<S>>);
   static_assert(std::is_nothrow_default_constructible_v<Lfdm<S>>);
   static_assert(std::is_nothrow_default_constructible_v<Amb<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<MomentumObserver<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<Eso<S>>);
+  static_assert(std::is_nothrow_default_constructible_v<ModelAidedAkf<S>>);
   static_assert(std::is_nothrow_default_constructible_v<PdController<S>>);
   static_assert(std::is_nothrow_default_constructible_v<ControlLoop<S>>);
   static_assert(noexcept(declval<DeltaRobot<S>&>().configure(declval<const DeltaParams<S>&>())));
@@ -860,6 +924,18 @@ constexpr bool all_step_functions_are_noexcept() {
   static_assert(noexcept(declval<Lfdm<S>&>().configure(declval<const LfdmConfig<S>&>(),
                                                        declval<S>(), declval<S>())));
   static_assert(noexcept(declval<Amb<S>&>().configure(declval<const DeltaRobot<S>&>())));
+  static_assert(noexcept(declval<MomentumObserver<S>&>().configure(
+      declval<const MomentumObserverConfig<S>&>(), declval<const DeltaRobot<S>&>(), declval<S>())));
+  static_assert(noexcept(declval<Eso<S>&>().configure(declval<const EsoConfig<S>&>(),
+                                                      declval<S>(), declval<S>())));
+  static_assert(noexcept(declval<ModelAidedAkf<S>&>().configure(
+      declval<const AkfConfig<S>&>(), declval<const DeltaRobot<S>&>(), declval<S>(),
+      declval<const Friction<S>*>())));
+  static_assert(noexcept(declval<MomentumObserver<S>&>().restore(
+      declval<const typename MomentumObserver<S>::State&>())));
+  static_assert(noexcept(declval<Eso<S>&>().restore(declval<const typename Eso<S>::State&>())));
+  static_assert(noexcept(declval<ModelAidedAkf<S>&>().restore(
+      declval<const typename ModelAidedAkf<S>::State&>())));
   static_assert(noexcept(declval<PdController<S>&>().configure(declval<const PdConfig<S>&>(),
                                                                declval<S>())));
   static_assert(noexcept(declval<ControlLoop<S>&>().configure(
@@ -943,6 +1019,24 @@ TYPED_TEST(Realtime, LfdmAndAmbAreDeterministic) {
     ASSERT_EQ(ab.step(s.theta_m, s.dtheta_m, s.accel, s.tau_prev), Status::kOk);
     ASSERT_TRUE(same_bits(la.estimate(), lb.estimate())) << "step " << k;
     ASSERT_TRUE(same_bits(aa.estimate(), ab.estimate())) << "step " << k;
+  }
+}
+
+TYPED_TEST(Realtime, ObserversAreDeterministic) {
+  MomentumObserver<TypeParam> ma, mb;
+  Eso<TypeParam> ea, eb;
+  ModelAidedAkf<TypeParam> fa, fb;
+  for (int k = 0; k < kDeterminismSteps; ++k) {
+    const auto& s = this->at(k);
+    ASSERT_EQ(ma.step(s.theta_m, s.dtheta_m, s.tau_prev), Status::kOk);
+    ASSERT_EQ(mb.step(s.theta_m, s.dtheta_m, s.tau_prev), Status::kOk);
+    ASSERT_EQ(ea.step(s.theta_m, s.tau_prev), Status::kOk);
+    ASSERT_EQ(eb.step(s.theta_m, s.tau_prev), Status::kOk);
+    ASSERT_EQ(fa.step(s.z, s.tau_prev), Status::kOk);
+    ASSERT_EQ(fb.step(s.z, s.tau_prev), Status::kOk);
+    ASSERT_TRUE(same_bits(ma.estimate(), mb.estimate())) << "step " << k;
+    ASSERT_TRUE(same_bits(ea.estimate(), eb.estimate())) << "step " << k;
+    ASSERT_TRUE(same_bits(fa.estimate(), fb.estimate())) << "step " << k;
   }
 }
 

@@ -14,7 +14,10 @@
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
+#include "deltaest/estimation/eso.hpp"
 #include "deltaest/estimation/lfdm.hpp"
+#include "deltaest/estimation/model_aided_akf.hpp"
+#include "deltaest/estimation/momentum_observer.hpp"
 
 #include "deltaest/control/adaptive_gain.hpp"
 #include "deltaest/control/control_loop.hpp"

@@ -87,6 +87,15 @@ class DeltaRobot {
   Status coriolis(const V3& theta, const V3& dtheta, M3& C) const noexcept;
   /// Gravity torque G(θ) = −Jᵀ(m_p + m_b)(0, 0, −g) − γ m g cos θ [N·m].
   Status gravity(const V3& theta, V3& G) const noexcept;
+  /// M(θ), C(θ, θ̇) θ̇ and G(θ) of eq. (1) from the kinematics `k` = kinematics(θ, θ̇): no
+  /// solve, no failure (what forward_dynamics and the model-based observers share).
+  void rigid_body_terms(const V3& theta, const V3& dtheta, const KinematicsData<Scalar>& k, M3& M,
+                        V3& c_dtheta, V3& G) const noexcept {
+    M = platform_mass_ * k.J.transpose() * k.J + nominal_inertia_ * M3::Identity();
+    c_dtheta = platform_mass_ * (k.J.transpose() * (k.Jdot * dtheta));
+    G = platform_mass_ * params_.g * k.J.row(2).transpose() -
+        arm_gravity_ * theta.array().cos().matrix();
+  }
   /// Friction-free forward dynamics θ̈ = M⁻¹(τ − C θ̇ − G) [rad/s²].
   Status forward_dynamics(const V3& theta, const V3& dtheta, const V3& tau,
                           V3& ddtheta) const noexcept;
@@ -312,10 +321,10 @@ Status DeltaRobot<Scalar>::forward_dynamics(const V3& theta, const V3& dtheta, c
   if (!tau.allFinite()) return Status::kNonFiniteInput;
   KinematicsData<Scalar> k;
   if (const Status s = kinematics(theta, dtheta, k); s != Status::kOk) return s;
-  const M3 M = platform_mass_ * k.J.transpose() * k.J + nominal_inertia_ * M3::Identity();
-  const V3 G = platform_mass_ * params_.g * k.J.row(2).transpose() -
-               arm_gravity_ * theta.array().cos().matrix();
-  V3 rhs = tau - platform_mass_ * (k.J.transpose() * (k.Jdot * dtheta)) - G;
+  M3 M;
+  V3 c_dtheta, G;
+  rigid_body_terms(theta, dtheta, k, M, c_dtheta, G);
+  V3 rhs = tau - c_dtheta - G;
   if (friction != nullptr) rhs -= friction->torque(dtheta);
   const Eigen::LLT<M3> llt(M);
   if (llt.info() != Eigen::Success) return Status::kNumericalFailure;

@@ -1,0 +1,323 @@
+// bind_observers.cpp — Python bindings (double) of the observers deltaest compares the paper's
+// estimators with: MomentumObserverConfig, EsoConfig, MomentumObserver, Eso and ModelAidedAkf.
+// As in bind_estimation.cpp: inputs pass through convert.hpp, so a wrong shape or a non-finite
+// value raises deltaest.Error naming the argument; a step whose status is not kOk raises
+// deltaest.Error with the reason and the status; either way the state is left as it was. Each
+// observer pickles and copies with its whole state (state()/restore()). run() is bind_batch.cpp's.
+#include <pybind11/pybind11.h>
+
+#include <string>
+
+#include "config_class.hpp"
+#include "convert.hpp"
+#include "estimator_args.hpp"
+#include "deltaest/estimation/akf.hpp"
+#include "deltaest/estimation/eso.hpp"
+#include "deltaest/estimation/model_aided_akf.hpp"
+#include "deltaest/estimation/momentum_observer.hpp"
+#include "deltaest/model/delta_robot.hpp"
+#include "deltaest/model/friction.hpp"
+
+namespace deltaest::python {
+
+namespace {
+
+using Robot = DeltaRobot<double>;
+using MoCfg = MomentumObserverConfig<double>;
+using EsoCfg = EsoConfig<double>;
+using Mo = MomentumObserver<double>;
+using EsoD = Eso<double>;
+using Maa = ModelAidedAkf<double>;
+
+/// `friction` as a Friction model, or None; deltaest.Error naming "friction" otherwise.
+const Friction<double>* friction_of(const py::object& friction) {
+  if (friction.is_none()) return nullptr;
+  if (!py::isinstance<Friction<double>>(friction)) {
+    raise_error("friction must be a Friction or None, got " + repr_of(friction), "friction");
+  }
+  return &friction.cast<const Friction<double>&>();
+}
+
+void bind_momentum_observer(py::module_& m) {
+  py::class_<Mo> cls(m, "MomentumObserver",
+                     "Generalised momentum observer on the robot model M, C, G: its residual r "
+                     "follows the unmodelled joint torque d through first-order lags of bandwidth "
+                     "K_O, and zeta_hat = tau - I M^-1 (tau - C dtheta - G - r) is the paper's "
+                     "zeta (docs/estimators.md, Momentum observer).");
+  cls.def(py::init([](const py::object& robot, const py::object& gain, const py::object& dt) {
+            MoCfg c;
+            c.gain = per_entry<kJoints>(gain, "gain");
+            const Robot r = robot_of(robot);
+            const double t = to_number(dt, "dt");
+            raise_if_invalid(Mo::validate(c, t));
+            return Mo(c, r, t);
+          }),
+          py::arg("robot") = py::none(), py::kw_only(), py::arg("gain") = MoCfg().gain(0),
+          py::arg("dt") = kPaperSampleTime,
+          "robot: the model (a DeltaRobot; None for the Table 2 robot); gain: K_O [1/s], one "
+          "number or shape (3,); dt: sample time T [s]. Raises deltaest.Error naming a bad value.")
+      .def(
+          "step",
+          [](Mo& o, const py::object& theta, const py::object& dtheta, const py::object& tau) {
+            const Vec3<double> th = to_vec3(theta, "theta");
+            const Vec3<double> w = to_vec3(dtheta, "dtheta");
+            const Vec3<double> t = to_vec3(tau, "tau");
+            check(o.step(th, w, t), "MomentumObserver.step", "theta");
+            return to_numpy(o.estimate());
+          },
+          py::arg("theta"), py::arg("dtheta"), py::arg("tau"),
+          "One sample: theta [rad] and dtheta [rad/s] measured at t_k, tau held over "
+          "[t_(k-1), t_k] [N m], each shape (3,). Returns zeta_hat, shape (3,) [N m]. Raises "
+          "deltaest.Error (state unchanged) for a wrong shape, a non-finite input, or a pose the "
+          "model cannot evaluate.")
+      .def("reset", &Mo::reset, "Back to rest: the next step starts the observer again.")
+      .def_property_readonly(
+          "estimate", [](const Mo& o) { return to_numpy(o.estimate()); },
+          "zeta_hat after the last step, shape (3,) [N m].")
+      .def_property_readonly(
+          "residual", [](const Mo& o) { return to_numpy(o.residual()); },
+          "The residual r, the estimate of the unmodelled joint torque d, shape (3,) [N m].")
+      .def_property_readonly(
+          "momentum", [](const Mo& o) { return to_numpy(o.momentum()); },
+          "The generalised momentum p = M dtheta of the last step, shape (3,) [kg m^2/s].")
+      .def_property_readonly(
+          "poles", [](const Mo& o) { return to_numpy(o.poles()); },
+          "The discrete poles exp(-K_O T) of the residual, shape (3,).")
+      .def_property_readonly(
+          "gain", [](const Mo& o) { return to_numpy(o.config().gain); }, "K_O, shape (3,) [1/s].")
+      .def_property_readonly(
+          "config", [](const Mo& o) { return o.config(); }, "A copy of the configuration.")
+      .def_property_readonly(
+          "robot", [](const Mo& o) { return o.robot(); }, "A copy of the robot model.")
+      .def_property_readonly("inertia", &Mo::inertia, "Nominal inertia I of the robot [kg m^2].")
+      .def_property_readonly("dt", &Mo::dt, "Sample time T [s].")
+      .def("__repr__", [](const Mo& o) {
+        return "MomentumObserver(" + repr_of(py::cast(o.robot())) +
+               ", gain=" + vector_repr(o.config().gain) + ", dt=" + float_repr(o.dt()) + ")";
+      });
+  def_copy_and_pickle(
+      cls,
+      [](const Mo& o) {
+        const auto s = o.state();
+        return py::make_tuple(o.robot(), o.config(), o.dt(), to_numpy(s.residual),
+                              to_numpy(s.momentum), to_numpy(s.beta), to_numpy(s.estimate),
+                              s.started);
+      },
+      [](const py::tuple& t) {
+        Mo o(t[1].cast<MoCfg>(), t[0].cast<Robot>(), t[2].cast<double>());
+        typename Mo::State s;
+        s.residual = from_numpy<Vec3<double>>(t[3], "residual");
+        s.momentum = from_numpy<Vec3<double>>(t[4], "momentum");
+        s.beta = from_numpy<Vec3<double>>(t[5], "beta");
+        s.estimate = from_numpy<Vec3<double>>(t[6], "estimate");
+        s.started = t[7].cast<bool>();
+        check(o.restore(s), "restoring the momentum observer state");
+        return o;
+      });
+}
+
+void bind_eso(py::module_& m) {
+  py::class_<EsoD> cls(m, "Eso",
+                       "Linear extended state observer per joint on I theta'' + zeta = tau (Gao's "
+                       "bandwidth parameterisation, b0 = 1/I: all three error poles at "
+                       "exp(-omega_o T)), current-observer form, theta measured "
+                       "(docs/estimators.md, ESO).");
+  cls.def(py::init([](const py::object& bandwidth, const py::object& robot,
+                      const py::object& inertia, const py::object& dt) {
+            EsoCfg c;
+            c.bandwidth = per_entry<kJoints>(bandwidth, "bandwidth");
+            const double i = inertia_of(robot, inertia), t = to_number(dt, "dt");
+            raise_if_invalid(EsoD::validate(c, i, t));
+            return EsoD(c, i, t);
+          }),
+          py::arg("bandwidth") = EsoCfg().bandwidth(0), py::kw_only(),
+          py::arg("robot") = py::none(), py::arg("inertia") = py::none(),
+          py::arg("dt") = kPaperSampleTime,
+          "bandwidth: omega_o [rad/s], one number or shape (3,); the nominal inertia I from "
+          "robot= (a DeltaRobot), or inertia= for a robot that is not a Delta, else from the "
+          "Table 2 robot; dt: sample time T [s]. Raises deltaest.Error naming a bad value.")
+      .def(
+          "step",
+          [](EsoD& o, const py::object& theta, const py::object& tau) {
+            const Vec3<double> th = to_vec3(theta, "theta");
+            const Vec3<double> t = to_vec3(tau, "tau");
+            check(o.step(th, t), "Eso.step");
+            return to_numpy(o.estimate());
+          },
+          py::arg("theta"), py::arg("tau"),
+          "One sample: theta measured at t_k [rad], tau held over [t_(k-1), t_k] [N m], each "
+          "shape (3,). Returns zeta_hat, shape (3,) [N m].")
+      .def("reset", &EsoD::reset, "Back to rest: the next step starts the observer again.")
+      .def_property_readonly(
+          "estimate", [](const EsoD& o) { return to_numpy(o.estimate()); },
+          "zeta_hat after the last step, shape (3,) [N m].")
+      .def_property_readonly(
+          "x",
+          [](const EsoD& o) {
+            StateVec<double> x;
+            x.head<kJoints>() = o.theta();
+            x.segment<kJoints>(kJoints) = o.dtheta();
+            x.tail<kJoints>() = o.estimate();
+            return to_numpy(x);
+          },
+          "[theta_hat (rad), dtheta_hat (rad/s), zeta_hat (N m)], shape (9,), the AKF's layout.")
+      .def(
+          "gain",
+          [](const EsoD& o, const py::object& joint) {
+            const long long j = to_integer(joint, "joint", 0, kJoints - 1);
+            return to_numpy(o.gain(static_cast<int>(j)));
+          },
+          py::arg("joint"), "The current-observer gain L = [l_theta, l_dtheta, l_zeta] of joint "
+                            "0, 1 or 2, shape (3,).")
+      .def_property_readonly(
+          "transition", [](const EsoD& o) { return to_numpy(o.transition()); },
+          "The transition matrix Phi of one joint's [theta, dtheta, zeta], shape (3, 3).")
+      .def_property_readonly(
+          "bandwidth", [](const EsoD& o) { return to_numpy(o.config().bandwidth); },
+          "omega_o, shape (3,) [rad/s].")
+      .def_property_readonly(
+          "config", [](const EsoD& o) { return o.config(); }, "A copy of the configuration.")
+      .def_property_readonly("inertia", &EsoD::inertia, "Nominal inertia I [kg m^2].")
+      .def_property_readonly("dt", &EsoD::dt, "Sample time T [s].")
+      .def("__repr__", [](const EsoD& o) {
+        return "Eso(bandwidth=" + vector_repr(o.config().bandwidth) +
+               ", inertia=" + float_repr(o.inertia()) + ", dt=" + float_repr(o.dt()) + ")";
+      });
+  def_copy_and_pickle(
+      cls,
+      [](const EsoD& o) {
+        const auto s = o.state();
+        return py::make_tuple(o.config(), o.inertia(), o.dt(), to_numpy(s.theta),
+                              to_numpy(s.dtheta), to_numpy(s.estimate), s.started);
+      },
+      [](const py::tuple& t) {
+        EsoD o(t[0].cast<EsoCfg>(), t[1].cast<double>(), t[2].cast<double>());
+        typename EsoD::State s;
+        s.theta = from_numpy<Vec3<double>>(t[3], "theta");
+        s.dtheta = from_numpy<Vec3<double>>(t[4], "dtheta");
+        s.estimate = from_numpy<Vec3<double>>(t[5], "estimate");
+        s.started = t[6].cast<bool>();
+        check(o.restore(s), "restoring the ESO state");
+        return o;
+      });
+}
+
+void bind_model_aided_akf(py::module_& m) {
+  using AkfCfg = AkfConfig<double>;
+  py::class_<Maa> cls(m, "ModelAidedAkf",
+                      "The paper's AKF with the known part of zeta predicted from the robot model "
+                      "(the rigid-body terms, and friction when a Friction model is given), so "
+                      "that its random walk follows only what the model leaves out "
+                      "(docs/estimators.md, Model-aided AKF).");
+  cls.def(py::init([](const AkfCfg& config, const py::object& robot, const py::object& friction,
+                      const py::object& dt) {
+            const Robot r = robot_of(robot);
+            const Friction<double>* f = friction_of(friction);
+            const double t = to_number(dt, "dt");
+            raise_if_invalid(Maa::validate(config, r, t));
+            return Maa(config, r, t, f);
+          }),
+          py::arg("config") = AkfCfg(), py::kw_only(), py::arg("robot") = py::none(),
+          py::arg("friction") = py::none(), py::arg("dt") = kPaperSampleTime,
+          "config: the AKF's tuning (an AkfConfig, Table 4 by default); robot: the model (a "
+          "DeltaRobot; None for the Table 2 robot), whose nominal inertia is the AKF's I; "
+          "friction: a Friction model whose torque is predicted too, or None; dt: sample time "
+          "T [s]. Raises deltaest.Error naming a bad value.")
+      .def(
+          "step",
+          [](Maa& o, const py::object& z, const py::object& u) {
+            const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");
+            const Vec3<double> uv = to_vec3(u, "u");
+            const Status s = o.step(zv, uv);
+            const std::string hint =
+                s == Status::kNumericalFailure ? short_window_warning(o.config()) : std::string();
+            check(s, hint.empty() ? "ModelAidedAkf.step" : "ModelAidedAkf.step (" + hint + ")",
+                  "z");
+            return to_numpy(o.estimate());
+          },
+          py::arg("z"), py::arg("u"),
+          "One sample: z = [theta, dtheta] measured at t_k, shape (6,) [rad, rad/s]; u = the "
+          "torque held over [t_(k-1), t_k], shape (3,) [N m]. Returns zeta_hat = zeta_m + "
+          "zeta_r_hat, shape (3,) [N m]. Raises deltaest.Error (state unchanged) for a wrong "
+          "shape, a non-finite input, a failed factorisation or a posterior the model cannot "
+          "evaluate.")
+      .def("reset", &Maa::reset, "Back to the AKF's initial values; the model part to zero.")
+      .def_property_readonly(
+          "estimate", [](const Maa& o) { return to_numpy(o.estimate()); },
+          "zeta_hat after the last step, shape (3,) [N m].")
+      .def_property_readonly(
+          "model_part", [](const Maa& o) { return to_numpy(o.model_part()); },
+          "zeta_m of the last step, the part of zeta the model predicts, shape (3,) [N m].")
+      .def_property_readonly(
+          "remainder", [](const Maa& o) { return to_numpy(o.remainder()); },
+          "zeta_r_hat, the inner AKF's estimate of what the model leaves out, shape (3,) [N m].")
+      .def_property_readonly(
+          "x", [](const Maa& o) { return to_numpy(o.akf().x()); },
+          "The inner AKF's state [theta, dtheta, zeta_r], shape (9,).")
+      .def_property_readonly(
+          "P", [](const Maa& o) { return to_numpy(o.akf().P()); },
+          "The inner AKF's estimation error covariance, shape (9, 9).")
+      .def_property_readonly(
+          "config", [](const Maa& o) { return o.config(); }, "A copy of the AKF's configuration.")
+      .def_property_readonly(
+          "robot", [](const Maa& o) { return o.robot(); }, "A copy of the robot model.")
+      .def_property_readonly(
+          "friction",
+          [](const Maa& o) -> py::object {
+            return o.has_friction() ? py::cast(o.friction()) : py::none();
+          },
+          "A copy of the friction model, or None.")
+      .def_property_readonly("has_friction", &Maa::has_friction,
+                             "Whether a friction model is predicted.")
+      .def_property_readonly("inertia", &Maa::inertia, "Nominal inertia I of the robot [kg m^2].")
+      .def_property_readonly("dt", &Maa::dt, "Sample time T [s].")
+      .def("__repr__", [](const Maa& o) {
+        return "ModelAidedAkf(" + repr_of(py::cast(o.config())) +
+               ", robot=" + repr_of(py::cast(o.robot())) + ", friction=" +
+               (o.has_friction() ? repr_of(py::cast(o.friction())) : std::string("None")) +
+               ", dt=" + float_repr(o.dt()) + ")";
+      });
+  def_copy_and_pickle(
+      cls,
+      [](const Maa& o) {
+        const auto s = o.state();
+        return py::make_tuple(o.config(), o.robot(),
+                              o.has_friction() ? py::cast(o.friction()) : py::none(), o.dt(),
+                              akf_state_tuple(s.akf), to_numpy(s.w), to_numpy(s.n),
+                              to_numpy(s.model_part), to_numpy(s.estimate));
+      },
+      [](const py::tuple& t) {
+        const Friction<double>* f = friction_of(t[2]);
+        Maa o(t[0].cast<AkfCfg>(), t[1].cast<Robot>(), t[3].cast<double>(), f);
+        typename Maa::State s;
+        s.akf = akf_state_from(t[4].cast<py::tuple>());
+        s.w = from_numpy<Mat3<double>>(t[5], "w");
+        s.n = from_numpy<Vec3<double>>(t[6], "n");
+        s.model_part = from_numpy<Vec3<double>>(t[7], "model_part");
+        s.estimate = from_numpy<Vec3<double>>(t[8], "estimate");
+        check(o.restore(s), "restoring the model-aided AKF state");
+        return o;
+      });
+}
+
+}  // namespace
+
+void bind_observers(py::module_& m) {
+  ConfigClass<MoCfg>(m, "MomentumObserverConfig",
+                     "Tuning of the momentum observer (default: docs/estimators.md). The robot "
+                     "and the sample time are the observer's, not the tuning's.")
+      .vector<kJoints>("gain", &MoCfg::gain,
+                       "Observer gains K_O [1/s], one number or shape (3,); > 0.")
+      .finish();
+  ConfigClass<EsoCfg>(m, "EsoConfig",
+                      "Tuning of the ESO (default: docs/estimators.md). The nominal inertia and "
+                      "the sample time are the observer's, not the tuning's.")
+      .vector<kJoints>("bandwidth", &EsoCfg::bandwidth,
+                       "Observer bandwidths omega_o [rad/s], one number or shape (3,); > 0.")
+      .finish();
+  bind_momentum_observer(m);
+  bind_eso(m);
+  bind_model_aided_akf(m);
+}
+
+}  // namespace deltaest::python
