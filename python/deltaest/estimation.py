@@ -5,8 +5,10 @@ with the log's sample time T and the robot's nominal inertia Ī. Dropped samples
 samples in the log's times) are handled per estimator: the AKF predicts across them (eqs. 9–10,
 the torque of the row after the gap held over the whole gap); the LFDM, whose filters need every
 interval, steps through them with the velocity interpolated linearly across the gap and the same
-held torque; the AMB, which has no state, is evaluated at the rows present only. Estimates are
-reported at the log's rows.
+held torque; the AMB, which has no state, is evaluated at the rows present only. Beyond the
+paper's three, the momentum observer, the ESO and the model-aided AKF (docs/estimators.md) run
+on request; they too step through dropped samples, with the angles and velocities interpolated
+linearly across the gap and the same held torque. Estimates are reported at the log's rows.
 """
 
 from __future__ import annotations
@@ -21,10 +23,15 @@ import numpy as np
 
 from . import _core
 from .consistency import consistency
+from .errors import Error
 from .logs import Log, LogError, load_log
 from .scenario import Scenario
 
+#: The paper's estimators: what runs when none are named.
 ESTIMATORS = ("akf", "lfdm", "amb")
+#: The observers beyond the paper (docs/estimators.md), run when named.
+OBSERVERS = ("momentum", "eso", "akf_model")
+KNOWN = ESTIMATORS + OBSERVERS
 #: Samples per batch call when a progress bar is shown.
 CHUNK = 50_000
 #: Logs at least this long get a progress bar (when tqdm is installed and progress is asked).
@@ -66,6 +73,25 @@ def make_akf(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
 
 def make_lfdm(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
     return _core.Lfdm(sigma=section.get("sigma", 5.0), dt=dt, inertia=inertia)
+
+
+def friction_from(friction: Any) -> _core.Friction | None:
+    """A Friction model from a Friction, FrictionParams, FrictionFit (de.identify_friction), a
+    mapping of the scenario's [friction] keys, or None (no friction model)."""
+    if friction is None or isinstance(friction, _core.Friction):
+        return friction
+    if isinstance(friction, _core.FrictionParams):
+        return _core.Friction(friction)
+    if isinstance(friction, Mapping):
+        Scenario({"friction": dict(friction)})  # names an unknown key or a bad value
+        return _core.Friction(_core.FrictionParams(**dict(friction)))
+    if callable(getattr(friction, "params", None)):  # a FrictionFit
+        return _core.Friction(friction.params())
+    raise Error(
+        "friction must be a Friction, FrictionParams, FrictionFit, a mapping of [friction] keys "
+        f"or None, got {friction!r}",
+        "friction",
+    )
 
 
 @dataclass(eq=False)
@@ -221,26 +247,41 @@ def estimate(
     estimators: Sequence[str] | None = None,
     config: Mapping[str, Any] | Scenario | None = None,
     *,
+    friction: Any = None,
     progress: bool = False,
 ) -> EstimationResult:
     """Run the estimators side by side over ``log`` (a :class:`~deltaest.logs.Log` or a path
     for :func:`~deltaest.logs.load_log`).
 
     ``robot``: the robot model (DeltaRobot, DeltaParams, a mapping of [robot] keys or None for
-    Table 2): Ī of every estimator and the AMB's kinematics. ``estimators``: any of "akf",
-    "lfdm", "amb"; None runs all that the log allows (the AMB needs ax..az). ``config``: a
-    scenario-like mapping whose [akf] and [lfdm] sections tune the filters. ``progress``: a
-    tqdm progress bar on long logs.
+    Table 2): Ī of every estimator, the kinematics of the AMB and the model of the momentum
+    observer and the model-aided AKF. ``estimators``: any of "akf", "lfdm", "amb" (the
+    paper's) and "momentum", "eso", "akf_model" (docs/estimators.md); None runs the paper's
+    three as far as the log allows (the AMB needs ax..az). ``config``: a scenario-like mapping
+    whose [akf] and [lfdm] sections tune the filters ([akf] tunes the model-aided AKF too; the
+    momentum observer and the ESO run at their default gains). ``friction``: the friction model
+    the model-aided AKF predicts (a Friction, FrictionParams, FrictionFit or a mapping of
+    [friction] keys; None: rigid-body terms only). ``progress``: a tqdm progress bar on long
+    logs.
     """
     if not isinstance(log, Log):
         log = load_log(log)
     model = robot_from(robot)
     if estimators is None:
         estimators = tuple(e for e in ESTIMATORS if e != "amb" or log.accel is not None)
+    if isinstance(estimators, str):
+        raise Error(f"estimators must be a sequence of names, got {estimators!r}", "estimators")
     estimators = tuple(estimators)
     for name in estimators:
-        if name not in ESTIMATORS:
-            raise ValueError(f"estimators: unknown estimator {name!r}; choose from {ESTIMATORS}")
+        if name not in KNOWN:
+            raise Error(
+                f"estimators: unknown estimator {name!r}; choose from {', '.join(KNOWN)}",
+                "estimators",
+            )
+    friction_model = friction_from(friction)
+    if friction_model is not None and "akf_model" not in estimators:
+        raise Error("friction is used by the estimator 'akf_model' only, which is not among "
+                    f"estimators {estimators!r}", "friction")
     if "amb" in estimators and log.accel is None:
         raise LogError(
             "the AMB needs the platform acceleration, columns ax, ay, az", path=log.source,
@@ -257,6 +298,14 @@ def estimate(
     after = np.searchsorted(rows, np.arange(grid))  # the row at or after each grid sample
     u_grid = log.tau[after]
     velocity = log.velocity()
+
+    def on_grid(values: np.ndarray) -> np.ndarray:
+        """Per-joint ``values`` at the rows, linearly interpolated at the dropped samples."""
+        if not log.dropped:
+            return values
+        return np.column_stack(
+            [np.interp(np.arange(grid), rows, values[:, j]) for j in range(values.shape[1])]
+        )
 
     def grid_row(k: int) -> str:
         r = int(np.searchsorted(rows, k))
@@ -290,9 +339,7 @@ def estimate(
             akf_out = {k: v[rows] for k, v in res.items()}
         if "lfdm" in estimators:
             lfdm = make_lfdm(lfdm_section, inertia, dt)
-            v_grid = velocity if not log.dropped else np.column_stack(
-                [np.interp(np.arange(grid), rows, velocity[:, j]) for j in range(3)]
-            )
+            v_grid = on_grid(velocity)
             out["lfdm"] = _chunked(grid, bar, lambda s: lfdm.run(v_grid[s], u_grid[s]), grid_row,
                                    log.source)[rows]
         if "amb" in estimators:
@@ -304,6 +351,28 @@ def estimate(
                 lambda s: amb.run(log.theta[s], velocity[s], accel[s], log.tau[s]), row,
                 log.source,
             )
+        if any(name in estimators for name in OBSERVERS):
+            th_grid, v_grid = on_grid(log.theta), on_grid(velocity)
+        if "momentum" in estimators:
+            momentum = _core.MomentumObserver(model, dt=dt)
+            out["momentum"] = _chunked(
+                grid, bar, lambda s: momentum.run(th_grid[s], v_grid[s], u_grid[s]), grid_row,
+                log.source,
+            )[rows]
+        if "eso" in estimators:
+            eso = _core.Eso(inertia=inertia, dt=dt)
+            out["eso"] = _chunked(grid, bar, lambda s: eso.run(th_grid[s], u_grid[s]), grid_row,
+                                  log.source)[rows]
+        if "akf_model" in estimators:
+            akf_section = dict(akf_section)
+            if akf_section.pop("decoupled", False):
+                raise Error("akf.decoupled: the model-aided AKF has no decoupled form; run "
+                            "'akf_model' with decoupled = false", "akf.decoupled")
+            aided = _core.ModelAidedAkf(_core.AkfConfig(**akf_section), robot=model,
+                                        friction=friction_model, dt=dt)
+            zv_grid = np.hstack([th_grid, v_grid])
+            out["akf_model"] = _chunked(grid, bar, lambda s: aided.run(zv_grid[s], u_grid[s]),
+                                        grid_row, log.source)[rows]
     finally:
         if bar is not None:
             bar.close()

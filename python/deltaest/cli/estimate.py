@@ -4,8 +4,9 @@
                       [--map theta1=joint_a_pos ...] [log options] [--out DIR]
 
 ROBOT.toml is scenario-like: [robot] (with [model] on top where given: the model the controller
-used) is the robot model, [akf] and [lfdm] the tuning. Writes estimates.csv, summary.json and
-figures. The log options here are shared with ``identify``.
+used) is the robot model, [akf] and [lfdm] the tuning, [friction] (e.g. written by ``identify``)
+the friction model the model-aided AKF ("akf_model") predicts. Writes estimates.csv,
+summary.json and figures. The log options here are shared with ``identify``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..consistency import summary_lines
-from ..estimation import ESTIMATORS, estimate
+from ..estimation import ESTIMATORS, OBSERVERS, estimate
 from ..logs import Log, load_log, parse_mapping
 from ..scenario import Scenario
 from . import utils
@@ -25,8 +26,9 @@ from .simulate import apply_override
 
 HELP = "run the estimators over a recorded log"
 DESCRIPTION = (
-    "Run the AKF, LFDM and AMB side by side over a log (CSV, NPZ, Parquet or a ROS 2 bag; "
-    "docs/logs.md) and write estimates.csv, summary.json and figures."
+    "Run the AKF, LFDM and AMB (and on request the momentum observer, the ESO and the "
+    "model-aided AKF) side by side over a log (CSV, NPZ, Parquet or a ROS 2 bag; docs/logs.md) "
+    "and write estimates.csv, summary.json and figures."
 )
 #: Seconds at the start of the log left out of the consistency report by default.
 WARMUP = 0.5
@@ -36,7 +38,8 @@ def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None
     """The log, the robot and tuning, the reader's options and the output directory."""
     parser.add_argument("log", type=Path, metavar="LOG", help=".csv, .npz, .parquet or .mcap")
     parser.add_argument("--robot", type=Path, metavar="ROBOT.toml",
-                        help="scenario-like TOML/JSON: [robot] (and [model]), [akf], [lfdm]")
+                        help="scenario-like TOML/JSON: [robot] (and [model]), [akf], [lfdm], "
+                        "[friction]")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="SECTION.KEY=VALUE", help="override a value of ROBOT.toml")
     parser.add_argument("--map", dest="mapping", action="append", default=[],
@@ -64,7 +67,7 @@ def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None
 
 
 def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(robot keys, {akf, lfdm}) from --robot and --set."""
+    """(robot keys, {akf, lfdm, friction}) from --robot and --set."""
     config: dict[str, Any] = {}
     if args.robot is not None:
         config = Scenario.from_file(args.robot).to_dict()
@@ -72,7 +75,7 @@ def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str
         apply_override(config, assignment)
     Scenario(config)
     robot = {**config.get("robot", {}), **config.get("model", {})}
-    return robot, {k: v for k, v in config.items() if k in ("akf", "lfdm")}
+    return robot, {k: v for k, v in config.items() if k in ("akf", "lfdm", "friction")}
 
 
 def log_from_args(args: argparse.Namespace) -> Log:
@@ -88,8 +91,9 @@ def log_from_args(args: argparse.Namespace) -> Log:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_log_arguments(parser, "deltaest-estimate")
     parser.add_argument("--estimators", metavar="LIST",
-                        help=f"comma-separated subset of {','.join(ESTIMATORS)} (default: all "
-                        "the log allows; the AMB needs ax, ay, az)")
+                        help=f"comma-separated subset of {','.join(ESTIMATORS + OBSERVERS)} "
+                        f"(default: {','.join(ESTIMATORS)} as far as the log allows; the AMB "
+                        "needs ax, ay, az)")
     parser.add_argument("--warmup", type=utils.nonnegative_float, default=WARMUP, metavar="S",
                         help=f"seconds left out of the consistency report (default {WARMUP:g})")
 
@@ -99,7 +103,11 @@ def run(args: argparse.Namespace) -> int:
     estimators = None if not args.estimators else [s.strip() for s in args.estimators.split(",")]
     log = log_from_args(args)
     out = utils.prepare_out(args.out, args.force)
-    res = estimate(log, robot=robot, estimators=estimators, config=config, progress=True)
+    friction = config.pop("friction", None)
+    if friction is not None and "akf_model" not in (estimators or ()):
+        friction = None  # the [friction] section tunes only the model-aided AKF
+    res = estimate(log, robot=robot, estimators=estimators, config=config, friction=friction,
+                   progress=True)
     after = args.warmup if log.t[-1] - log.t[0] > 2 * args.warmup else 0.0
     cols = res.columns()
     files = [utils.write_atomic(out / "estimates.csv", res.write_csv)]
@@ -112,8 +120,9 @@ def run(args: argparse.Namespace) -> int:
           f"{len(cols) - 1} estimate columns ({', '.join(res.estimates)})")
     if res.zeta is not None:
         print("MSE against the log's ground truth, (N·m)^2, joints 1/2/3:")
+        width = max(5, *(len(name) + 1 for name in res.estimates))
         for name, mse in res.mse().items():
-            print(f"  {name.upper():5s} " + " / ".join(f"{v:.3e}" for v in np.asarray(mse)))
+            print(f"  {name.upper():{width}s} " + " / ".join(f"{v:.3e}" for v in np.asarray(mse)))
     if "innovation" in res.akf:
         print(f"AKF consistency (t ≥ {after:g} s after the first sample):")
         for line in summary_lines(summary["consistency"]):

@@ -1,0 +1,153 @@
+"""The momentum observer, the ESO and the model-aided AKF in ``de.estimate`` and
+``deltaest estimate``: on a simulated log with a known ζ each gives a finite MSE and the same
+numbers as the estimator's own run() over the log's signals; a constant disturbance on a robot
+at rest is recovered with zero steady-state error; dropped samples; the friction model of the
+model-aided AKF; errors that name the argument."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import deltaest as de
+from deltaest.cli import main
+from deltaest.logs import LogError, make_log
+
+NEW = ("momentum", "eso", "akf_model")
+
+
+@pytest.fixture(scope="module")
+def sim() -> tuple[de.SimulationResult, de.Log]:
+    run = de.simulate({"duration": 1.5, "substeps": 4, "compensate": "akf"})
+    return run, run.to_log()
+
+
+def test_each_new_estimator_runs_over_a_simulated_log(sim) -> None:
+    run, log = sim
+    res = de.estimate(log, estimators=("akf", *NEW), friction=de.Friction())
+    assert list(res.estimates) == ["akf", *NEW]
+    mse = res.mse()
+    for name in NEW:
+        assert res.estimates[name].shape == (log.n, 3)
+        assert np.all(np.isfinite(mse[name])) and np.all(mse[name] > 0), name
+        # an estimate, not noise: well below the variance of ζ itself
+        assert np.all(mse[name] < 0.5 * np.var(run.zeta, axis=0)), name
+    # the numbers are the estimators' own over the log's signals (plumbing, not a copy)
+    robot, v = de.DeltaRobot(), log.velocity()
+    same = {
+        "momentum": de.MomentumObserver(robot, dt=log.dt).run(log.theta, v, log.tau),
+        "eso": de.Eso(robot=robot, dt=log.dt).run(log.theta, log.tau),
+        "akf_model": de.ModelAidedAkf(robot=robot, friction=de.Friction(), dt=log.dt).run(
+            np.hstack([log.theta, v]), log.tau),
+    }
+    for name, expected in same.items():
+        np.testing.assert_array_equal(res.estimates[name], expected, err_msg=name)
+
+
+def test_the_plants_friction_model_helps_the_model_aided_akf(sim) -> None:
+    """With the plant's own friction model the AKF's random walk is left only noise to follow:
+    its MSE is below that of the rigid-body model alone on every joint."""
+    _, log = sim
+    with_friction = de.estimate(log, estimators=("akf_model",), friction=de.Friction()).mse()
+    rigid = de.estimate(log, estimators=("akf_model",)).mse()
+    assert np.all(with_friction["akf_model"] < rigid["akf_model"])
+    # the same model given as FrictionParams, a mapping of [friction] keys or a FrictionFit-like
+    # object with params(): identical numbers
+    params = de.FrictionParams()
+    fit_like = type("Fit", (), {"params": lambda self: params})()
+    for friction in (params, {}, params._asdict(), fit_like):
+        got = de.estimate(log, estimators=("akf_model",), friction=friction).estimates
+        np.testing.assert_array_equal(
+            got["akf_model"],
+            de.estimate(log, estimators=("akf_model",), friction=de.Friction()).estimates["akf_model"],
+        )
+
+
+def _at_rest(n: int, drop: list[int] | None = None) -> tuple[de.Log, np.ndarray]:
+    """The robot held at rest against a constant external torque d: τ = G(θ₀) + d, θ̈ = 0, so
+    ζ = τ − Ī θ̈ = τ at every sample (eq. 2)."""
+    robot = de.DeltaRobot()
+    theta0 = robot.ik([0.03, 0.02, -0.4])
+    tau = robot.gravity(theta0) + np.array([0.4, -0.3, 0.2])
+    keep = np.ones(n, dtype=bool)
+    if drop:
+        keep[drop] = False
+    t = np.arange(n)[keep] * 1e-3
+    m = int(keep.sum())
+    rows = np.ones((m, 1))
+    log = make_log(t, rows * theta0, rows * tau, np.zeros((m, 3)), None, rows * tau, dt=1e-3)
+    return log, tau
+
+
+def test_a_constant_disturbance_is_recovered_with_zero_steady_state_error() -> None:
+    log, tau = _at_rest(3000)
+    res = de.estimate(log, estimators=("akf", *NEW))
+    for name in NEW:
+        err = np.abs(res.estimates[name][-500:] - tau).max()
+        assert err < 1e-9, (name, err)
+
+
+def test_dropped_samples_step_through_interpolated_signals() -> None:
+    """At rest the interpolated angles and velocities across a gap are the true ones, so a log
+    with gaps gives the full log's estimates at its rows."""
+    full, _ = _at_rest(800)
+    gappy, _ = _at_rest(800, drop=[100, 101, 102, 400])
+    assert gappy.dropped == 4
+    a = de.estimate(full, estimators=NEW).estimates
+    b = de.estimate(gappy, estimators=NEW).estimates
+    keep = np.setdiff1d(np.arange(800), [100, 101, 102, 400])
+    for name in NEW:
+        np.testing.assert_array_equal(b[name], a[name][keep], err_msg=name)
+
+
+def test_errors_name_the_argument(sim) -> None:
+    _, log = sim
+    with pytest.raises(de.Error, match="unknown estimator 'luenberger'") as e:
+        de.estimate(log, estimators=("luenberger",))
+    assert e.value.field == "estimators" and "akf_model" in str(e.value)
+    with pytest.raises(de.Error, match="'eso'") as e:
+        de.estimate(log, estimators="eso")
+    assert e.value.field == "estimators"
+    with pytest.raises(de.Error, match="friction is used by the estimator 'akf_model' only") as e:
+        de.estimate(log, estimators=("eso",), friction=de.Friction())
+    assert e.value.field == "friction"
+    with pytest.raises(de.Error, match="friction must be a Friction") as e:
+        de.estimate(log, estimators=("akf_model",), friction=0.3)
+    assert e.value.field == "friction" and "0.3" in str(e.value)
+    with pytest.raises(de.Error, match=r"friction\.gamma9") as e:
+        de.estimate(log, estimators=("akf_model",), friction={"gamma9": 1.0})
+    with pytest.raises(de.Error) as e:
+        de.estimate(log, estimators=("akf_model",), config={"akf": {"decoupled": True}})
+    assert e.value.field == "akf.decoupled"
+    # a sample an observer cannot use is named by its row in the log
+    theta = log.theta.copy()
+    theta[40] = [3.0, 0.0, 0.0]  # out of reach
+    bad = make_log(log.t, theta, log.tau, log.dtheta, source="bad.csv")
+    with pytest.raises(LogError, match=r"bad\.csv: MomentumObserver\.run: row 40: "):
+        de.estimate(bad, estimators=("momentum",))
+
+
+def test_the_command_line_runs_them_with_a_friction_section(sim, tmp_path, capsys) -> None:
+    run, _ = sim
+    path = run.save_log(tmp_path / "run.csv")
+    robot = tmp_path / "robot.toml"
+    robot.write_text("[friction]\ngamma2 = 10.0\n")  # Table 3's model (the plant's)
+    out = tmp_path / "o"
+    assert main(["estimate", str(path), "--estimators", "momentum,eso,akf_model", "--robot",
+                 str(robot), "--out", str(out), "--no-figures"]) == 0
+    printed = capsys.readouterr().out
+    for name in NEW:
+        assert f"  {name.upper()} " in printed
+    data = np.genfromtxt(out / "estimates.csv", delimiter=",", names=True)
+    lib = de.estimate(de.load_log(path), estimators=NEW, friction={"gamma2": 10.0})
+    for name in NEW:
+        got = np.column_stack([data[f"zeta_hat_{name}_{j}"] for j in (1, 2, 3)])
+        assert np.array_equal(got, lib.estimates[name]), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["estimators"] == list(NEW)
+    assert summary["mse"]["akf_model"] == list(lib.mse()["akf_model"])
+    # without akf_model among them the [friction] section is not an error (it tunes nothing)
+    assert main(["estimate", str(path), "--estimators", "eso", "--robot", str(robot), "--out",
+                 str(tmp_path / "o2"), "--no-figures"]) == 0
