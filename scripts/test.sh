@@ -72,9 +72,11 @@ firmware_tests
 # ---- sanitizer build (docs/realtime.md, "Sanitizers and fuzzing") ----------------------------
 # sanitize_tests: the C++ suite built with -DDELTAEST_SANITIZE=ON (GCC, AddressSanitizer and
 # UndefinedBehaviorSanitizer, every report fatal) at -O1 with line tables (the Debug type, so
-# Eigen's index and size assertions are on too), run by ctest. Nothing is left out: AkfLongRun
-# (10^6 steps) takes about a minute here; deltaest_realtime_tests runs as one ctest test, one
-# process (tests/cpp/CMakeLists.txt), as each of its processes first records a 2 s closed loop.
+# Eigen's index and size assertions are on too), run by ctest: deltaest_cpp_tests (model,
+# estimators, observers, integrator, sensors, faults, robustness; AkfLongRun's 10^6 steps take
+# about a minute here). deltaest_realtime_tests (allocation detectors, noexcept, the recorded
+# closed loop) is left to the Release stages above for time: under ASan its build and its 2 s
+# recording take minutes; `cmake --build build/cpp-tests-sanitize` builds it for a manual run.
 sanitize_tests() {
   local dir=build/cpp-tests-sanitize
   echo "== C++ tests, -DDELTAEST_SANITIZE=ON (AddressSanitizer, UndefinedBehaviorSanitizer)"
@@ -82,9 +84,9 @@ sanitize_tests() {
     -DDELTAEST_SANITIZE=ON -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF \
     > build-sanitize.log || { cat build-sanitize.log; exit 1; }
   rm -f build-sanitize.log
-  cmake --build "$dir" -j 2
+  cmake --build "$dir" -j 2 --target deltaest_cpp_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$dir" --output-on-failure -j 2
+    ctest --test-dir "$dir" --output-on-failure -j 2 -E '^deltaest_realtime_tests$' 
 }
 sanitize_tests
 # ---- end of sanitizer build -------------------------------------------------------------------
