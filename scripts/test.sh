@@ -35,19 +35,19 @@ fi
 
 # ---- embedded targets (docs/embedded.md) ----------------------------------------------------
 # aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64:
-# deltaest_cpp_tests (model, estimators, integrator, robustness; double and float) without
-# AkfLongRun (10^6 steps). Left to the x86-64 stages, as minutes per test under emulation
+# deltaest_cpp_tests (model, estimators, integrator, robustness; double and float) and
+# deltaest_observer_tests, without AkfLongRun (10^6 steps). Left to the x86-64 stages, as minutes per test under emulation
 # (docs/embedded.md): AkfLongRun and deltaest_realtime_tests (each of its test processes first
 # records a 2 s closed loop with 100 RK4 substeps per sample; FloatAgainstDouble is there too).
 aarch64_tests() {
   local dir=build/cpp-tests-aarch64
-  echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests)"
+  echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests, deltaest_observer_tests)"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     --toolchain cmake/toolchains/aarch64-linux-gnu.cmake -DDELTAEST_BUILD_TESTS=ON \
     -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest > build-aarch64.log \
     || { cat build-aarch64.log; exit 1; }
   rm -f build-aarch64.log
-  cmake --build "$dir" -j 2 --target deltaest_cpp_tests
+  cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
   ctest --test-dir "$dir" --output-on-failure -j 2 \
     -E '^(Realtime|AllocationProbe|deltaest_realtime_tests|AkfLongRun|FloatAgainstDouble)'
 }
@@ -73,8 +73,8 @@ firmware_tests
 # sanitize_tests: the C++ suite built with -DDELTAEST_SANITIZE=ON (GCC, AddressSanitizer and
 # UndefinedBehaviorSanitizer, every report fatal) at -O1 with line tables (the Debug type, so
 # Eigen's index and size assertions are on too), run by ctest: deltaest_cpp_tests (model,
-# estimators, observers, integrator, sensors, faults, robustness; AkfLongRun's 10^6 steps take
-# about a minute here). deltaest_realtime_tests (allocation detectors, noexcept, the recorded
+# estimators, integrator, sensors, faults, robustness; AkfLongRun's 10^6 steps take
+# about a minute here) and deltaest_observer_tests. deltaest_realtime_tests (allocation detectors, noexcept, the recorded
 # closed loop) is left to the Release stages above for time: under ASan its build and its 2 s
 # recording take minutes; `cmake --build build/cpp-tests-sanitize` builds it for a manual run.
 sanitize_tests() {
@@ -84,7 +84,7 @@ sanitize_tests() {
     -DDELTAEST_SANITIZE=ON -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF \
     > build-sanitize.log || { cat build-sanitize.log; exit 1; }
   rm -f build-sanitize.log
-  cmake --build "$dir" -j 2 --target deltaest_cpp_tests
+  cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir "$dir" --output-on-failure -j 2 -E '^deltaest_realtime_tests$' 
 }
