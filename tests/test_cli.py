@@ -93,8 +93,8 @@ def test_reproduce_writes_every_promised_file(reproduced: tuple[Path, str, str])
     for name in FIGURES:
         width, height = png_size(out / name)
         assert width >= 1200 and height >= 600, (name, width, height)
-    # 150 dpi: the 11 in x 4.2 in lambda figure is 1650 x 630 pixels.
-    assert png_size(out / "fig07_lambda_akf_compensation.png") == (1650, 630)
+    # 150 dpi: the 14 in x 5.6 in lambda figure is 2100 x 840 pixels.
+    assert png_size(out / "fig07_lambda_akf_compensation.png") == (2100, 840)
     png_size(out / "evidence_sensitivity.png")
     for name in NPZ.values():
         with np.load(out / name) as z:

@@ -225,7 +225,7 @@ def write_npz(path: Path, result: SimulationResult) -> Path:
 
 def write_figure(path: Path, figure: Any) -> Path:
     """Save a ``matplotlib.figure.Figure`` as PNG at the figures' DPI."""
-    from ..paper.figures import DPI
+    from ..plotting import DPI
 
     return write_atomic(path, lambda p: figure.savefig(p, dpi=DPI))
 

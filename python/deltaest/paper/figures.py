@@ -13,32 +13,59 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
+from ..plotting import (
+    BACKGROUND,
+    DPI,  # noqa: F401  (figures.DPI: the resolution to save at)
+    ESTIMATOR_STYLE,
+    JOINT_COLORS,
+    JOINT_LINES,
+    JOINT_MARKERS,
+    estimator_style,
+    fit_ylim,
+    has_transient,
+    legend_beside,
+    running_rms,
+    scenario_line,
+    window_mask,
+)
+from ..plotting import label as estimator_label
 from ..simulation import SimulationResult
 from .data import PAPER
+from .metrics import Windows
 
-DPI = 150
-ESTIMATOR_STYLE: dict[str, dict[str, Any]] = {
-    "akf": {"color": "tab:blue", "label": "AKF"},
-    "lfdm": {"color": "tab:green", "label": "LFDM"},
-    "amb": {"color": "tab:red", "label": "AMB"},
-}
-JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
-#: Steady-state view of the tracking plots starts here (s), when the run is long enough.
-STEADY_VIEW = 1.0
+#: Estimation error panels: the RMS of ζ − ζ̂ over windows of this length (s).
+ERROR_WINDOW = 0.02
+#: The zoom panels of the estimates figure: the first this many seconds (Figure 5 b, d, f).
+ZOOM = (0.0, 0.5)
 
 
-def _steady_view(t: np.ndarray) -> float:
-    return STEADY_VIEW if t[-1] > 2.0 * STEADY_VIEW else 0.5 * float(t[-1])
+def duration_of(result: SimulationResult) -> float:
+    """The run's length (s): the last sample's time plus one sample."""
+    t = result.t
+    return float(t[-1] + (t[1] - t[0])) if t.size > 1 else float(t[-1]) if t.size else 0.0
 
 
-def _fit_ylim(ax: Axes, t: np.ndarray, curves: Sequence[np.ndarray], start: float) -> None:
-    """y-limits that fit the curves over t ≥ start, with a small margin."""
-    mask = t >= start
-    lo = min(float(np.min(c[mask])) for c in curves)
-    hi = max(float(np.max(c[mask])) for c in curves)
-    pad = 0.08 * (hi - lo) if hi > lo else 1e-6
-    ax.set_ylim(lo - pad, hi + pad)
+def windows_of(result: SimulationResult) -> Windows:
+    """The metric windows (docs/results.md, Definitions) for the run's length."""
+    return Windows.for_duration(duration_of(result))
+
+
+def estimates_of(result: SimulationResult) -> dict[str, np.ndarray]:
+    """Every estimate the result holds (``zeta_hat_<name>``), by name, in the result's order:
+    the figures draw whatever estimators a run has."""
+    prefix = "zeta_hat_"
+    return {k[len(prefix) :]: v for k, v in vars(result).items() if k.startswith(prefix)}
+
+
+def scenario_title(result: SimulationResult) -> str:
+    """The run's scenario in one line: trajectory, duration, seed, compensation."""
+    return scenario_line(result.scenario.resolved().to_dict())
+
+
+def _rms(x: np.ndarray, mask: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x[mask]))))
 
 
 def tracking(
@@ -48,86 +75,167 @@ def tracking(
     reference_label: str = "PD alone",
     label: str = "this run",
 ) -> Figure:
-    """Tracking error θ_d − θ per joint (rows) over the whole run and after the start transient.
+    """Tracking error θ_d − θ per joint (rows, mrad) and the platform position error |p_d − p|
+    (last row, mm), over the whole run and, when the run has a start transient, after it
+    (t ≥ the steady window of the tables).
 
-    The last row shows the platform position error |p_d − p|. ``reference`` (e.g. the PD-alone
-    run) is drawn in grey for comparison.
+    The y-limits fit ``result``; ``reference`` (e.g. the PD-alone run) is drawn in light grey
+    behind it and clipped by those limits. The legends, beside the rows, give the RMS over the
+    whole run and over the steady window (the numbers of the tracking tables).
     """
     t = result.t
-    start = _steady_view(t)
-    fig = Figure(figsize=(11, 9), layout="constrained")
-    axes = fig.subplots(4, 2, sharex="col")
-    err = result.tracking_error()
-    ref_err = None if reference is None else reference.tracking_error()
-    for j in range(3):
-        for col, x0 in enumerate((0.0, start)):
-            ax = axes[j, col]
-            curves = [err[:, j]]
-            if ref_err is not None:
-                ax.plot(t, ref_err[:, j], color="0.6", lw=1.0, label=reference_label)
-                curves.append(ref_err[:, j])
-            ax.plot(t, err[:, j], color=JOINT_COLORS[j], lw=1.0, label=label)
-            ax.axhline(0.0, color="k", lw=0.5)
-            ax.set_xlim(x0, t[-1])
-            _fit_ylim(ax, t, curves, x0)
-            ax.set_ylabel(f"$e_{j + 1}$ [rad]")
-            ax.grid(alpha=0.3)
+    steady = windows_of(result).steady_after
+    err = 1e3 * result.tracking_error()
     pos = 1e3 * np.linalg.norm(result.p_d - result.p, axis=1)
-    for col, x0 in enumerate((0.0, start)):
-        ax = axes[3, col]
-        curves = [pos]
-        if reference is not None:
-            ref_pos = 1e3 * np.linalg.norm(reference.p_d - reference.p, axis=1)
-            ax.plot(t, ref_pos, color="0.6", lw=1.0, label=reference_label)
-            curves.append(ref_pos)
-        ax.plot(t, pos, color="k", lw=1.0, label=label)
-        ax.set_xlim(x0, t[-1])
-        _fit_ylim(ax, t, curves, x0)
-        ax.set_ylabel(r"$|p_d - p|$ [mm]")
+    rows = [err[:, j] for j in range(3)] + [pos]
+    ref_rows: list[np.ndarray | None] = [None] * 4
+    if reference is not None:
+        ref_err = 1e3 * reference.tracking_error()
+        ref_pos = 1e3 * np.linalg.norm(reference.p_d - reference.p, axis=1)
+        ref_rows = [ref_err[:, j] for j in range(3)] + [ref_pos]
+    split = has_transient(t, rows, steady)
+    starts = (0.0, steady) if split else (0.0,)
+    fig = Figure(figsize=(15 if split else 11, 9), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(4, len(starts), sharex="col", squeeze=False))
+    whole, late = window_mask(t), window_mask(t, steady)
+    rms_head = f"RMS: whole run / t ≥ {steady:g} s"
+    for r, (curve, ref) in enumerate(zip(rows, ref_rows, strict=True)):
+        color = JOINT_COLORS[r] if r < 3 else "k"
+        what = f"joint {r + 1}" if r < 3 else "platform"
+        unit = "mrad" if r < 3 else "mm"
+        handles = []
+        for col, x0 in enumerate(starts):
+            ax = axes[r, col]
+            mask = window_mask(t, x0)
+            if ref is not None:
+                (ref_line,) = ax.plot(t, ref, color=BACKGROUND, lw=1.0, zorder=1)
+            (line,) = ax.plot(t, curve, color=color, lw=1.0, zorder=3)
+            if r < 3:
+                ax.axhline(0.0, color="k", lw=0.5, zorder=2)
+            ax.set_xlim(x0, t[-1])
+            lo, hi = fit_ylim(ax, [curve], mask)
+            ax.set_ylabel(rf"$e_{r + 1}$ [mrad]" if r < 3 else r"$|p_d - p|$ [mm]")
+            ax.grid(alpha=0.3)
+            clipped = ref is not None and bool(np.any((ref[mask] < lo) | (ref[mask] > hi)))
+            if col == len(starts) - 1:
+                line.set_label(
+                    f"{label}, {what}\n{_rms(curve, whole):.2f} / {_rms(curve, late):.2f} {unit}"
+                )
+                handles.append(line)
+                if ref is not None:
+                    ref_line.set_label(
+                        f"{reference_label}{' (clipped)' if clipped else ''}\n"
+                        f"{_rms(ref, whole):.2f} / {_rms(ref, late):.2f} {unit}"
+                    )
+                    handles.append(ref_line)
+        legend_beside(axes[r, -1], handles, title=rms_head, title_fontsize=8)
+    for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-        ax.grid(alpha=0.3)
     axes[0, 0].set_title("whole run")
-    axes[0, 1].set_title(f"after the start transient (t ≥ {start:g} s)")
-    axes[0, 1].legend(loc="upper right", fontsize=8)
-    fig.suptitle(title + r"   ($e = \theta_d - \theta$)")
+    if split:
+        axes[0, 1].set_title(f"after the start transient (t ≥ {steady:g} s)")
+    fig.suptitle(f"{title}   ($e = \\theta_d - \\theta$)\n{scenario_title(result)}")
     return fig
+
+
+def _clipped(curves: Sequence[np.ndarray], lo: float, hi: float) -> str:
+    """How far the curves go beyond (lo, hi), e.g. "start peak to 6.04 N·m clipped", or ""."""
+    top = max(float(np.nanmax(c)) for c in curves)
+    bottom = min(float(np.nanmin(c)) for c in curves)
+    parts = ([f"{top:.3g}"] if top > hi else []) + ([f"{bottom:.3g}"] if bottom < lo else [])
+    return f"start peak to {' and '.join(parts)} N·m clipped" if parts else ""
 
 
 def estimates(
-    result: SimulationResult, title: str, zoom: tuple[float, float] = (0.0, 0.5)
+    result: SimulationResult, title: str, zoom: tuple[float, float] = ZOOM
 ) -> Figure:
-    """ζ and the three estimates per joint: panels a–f, whole run left and zoom right."""
+    """ζ and every estimate per joint (rows): the whole run (a, c, e), a zoom on its start
+    (b, d, f) and the estimation error (g, h, i), as the RMS of ζ − ζ̂ over
+    :data:`ERROR_WINDOW` on a log axis, so that estimators far apart in MSE stay apart.
+
+    When the run has a start transient, the whole-run panels are scaled to the samples after it
+    (t ≥ the tables' transient end) and say how far the start peak goes; the zoom panels' limits
+    fit every curve in the zoom window. The legends beside the rows give each estimator's MSE
+    over the whole run (eq. 38, the number of Table 5).
+    """
     t = result.t
+    est = estimates_of(result)
+    names = list(est)
     zoom = (zoom[0], min(zoom[1], float(t[-1])))
-    fig = Figure(figsize=(12, 9), layout="constrained")
-    axes = fig.subplots(3, 2)
+    transient_end = windows_of(result).transient_end
+    split = has_transient(t, [result.zeta[:, j] for j in range(3)], transient_end)
+    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
+    samples = max(1, round(ERROR_WINDOW / dt))
+    fig = Figure(figsize=(17, 9.5), layout="constrained")
+    axes = fig.subplots(3, 3)
     letters = "abcdef"
     for j in range(3):
+        curves = [result.zeta[:, j], *(z[:, j] for z in est.values())]
+        handles = []
         for col in range(2):
             ax = axes[j, col]
-            ax.plot(t, result.zeta[:, j], color="k", lw=2.0, label=r"true $\zeta$")
-            for name, style in ESTIMATOR_STYLE.items():
-                ax.plot(t, getattr(result, f"zeta_hat_{name}")[:, j], lw=0.9, **style)
+            (truth,) = ax.plot(t, result.zeta[:, j], color="k", lw=2.0, label=r"true $\zeta$")
+            for name, z in est.items():
+                ax.plot(t, z[:, j], lw=0.9, **estimator_style(name, names))
             ax.set_ylabel(rf"$\zeta_{j + 1}$ [N·m]")
             ax.set_xlabel("t [s]")
             ax.grid(alpha=0.3)
-            kind = "zoomed" if col else "whole run"
+            if col:
+                ax.set_xlim(*zoom)
+                fit_ylim(ax, curves, window_mask(t, *zoom))
+                kind = f"first {zoom[1] - zoom[0]:g} s"
+            else:
+                ax.set_xlim(0.0, t[-1])
+                if split:
+                    lo, hi = fit_ylim(ax, curves, window_mask(t, transient_end))
+                    kind = f"whole run, scaled to t ≥ {transient_end:g} s"
+                    note = _clipped(curves, lo, hi)
+                    if note:
+                        kind += f"\n({note}: see {letters[2 * j + 1]})"
+                else:
+                    fit_ylim(ax, curves)
+                    kind = "whole run"
             ax.set_title(
-                f"{letters[2 * j + col]}) " + rf"$\hat\zeta_{j + 1}$, {kind}",
+                f"{letters[2 * j + col]}) " + rf"$\zeta_{j + 1}$ and $\hat\zeta_{j + 1}$, {kind}",
                 loc="left",
                 fontsize=10,
             )
-            if col:
-                ax.set_xlim(*zoom)
-                mask = (t >= zoom[0]) & (t <= zoom[1])
-                lo, hi = result.zeta[mask, j].min(), result.zeta[mask, j].max()
-                pad = 0.6 * (hi - lo) + 0.05
-                ax.set_ylim(lo - pad, hi + pad)
-            else:
-                ax.set_xlim(0.0, t[-1])
-    axes[0, 1].legend(loc="upper right", fontsize=8, ncol=2)
-    fig.suptitle(title)
+        handles.append(truth)
+        ax = axes[j, 2]
+        for name, z in est.items():
+            style = estimator_style(name, names)
+            mse = float(np.mean((result.zeta[:, j] - z[:, j]) ** 2))
+            (line,) = ax.semilogy(
+                t,
+                running_rms(result.zeta[:, j] - z[:, j], samples),
+                lw=0.9,
+                color=style["color"],
+                label=f"{style['label']}: MSE {mse:.2e}",
+            )
+            handles.append(line)
+        ax.set_xlim(0.0, t[-1])
+        ax.set_ylabel(rf"RMS of $\zeta_{j + 1} - \hat\zeta_{j + 1}$ [N·m]")
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3, which="major")
+        ax.set_title(
+            f"{'ghi'[j]}) error " + rf"$\zeta_{j + 1} - \hat\zeta_{j + 1}$, "
+            f"RMS over {1e3 * samples * dt:g} ms windows (log)",
+            loc="left",
+            fontsize=10,
+        )
+        legend_beside(ax, handles, title="MSE, whole run [(N·m)²]", title_fontsize=8)
+    fig.suptitle(f"{title}\n{scenario_title(result)}")
     return fig
+
+
+def _start_values(lam: np.ndarray, first: np.ndarray) -> list[str]:
+    """Per joint, the start value (min over the first window) and which joints share it."""
+    start = lam[first].min(axis=0)
+    text = []
+    for j in range(3):
+        same = [k + 1 for k in range(j) if f"{start[k]:.3f}" == f"{start[j]:.3f}"]
+        text.append(f"{start[j]:.3f}" + (f", as joint {same[0]}" if same else ""))
+    return text
 
 
 def lambda_trace(
@@ -137,48 +245,78 @@ def lambda_trace(
     paper_values: Sequence[float | None] = (None, None, None),
     paper_any_joint: float | None = None,
 ) -> Figure:
-    """λ of eq. (35) per joint: the whole run and the first second, start values marked.
+    """λ of eq. (35) per joint: the start window (t < ``window``, all joints on one axes, told
+    apart by line style and marker, start values marked and named in the legend, with the joints
+    that share one) and the rest of the run, one row per joint with y-limits that fit it.
 
     ``paper_values`` (per joint) and ``paper_any_joint`` (quoted without a joint) are drawn as
-    dashed lines.
+    dashed lines in the start panel. A run with no start transient gets the joint rows over the
+    whole run only.
     """
     t = result.t
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
-    axes = fig.subplots(1, 2)
-    end = min(1.0, float(t[-1]))
+    lam = result.lam
     first = t < window
-    for ax, x1 in zip(axes, (float(t[-1]), end), strict=True):
+    split = has_transient(t, [1.0 - lam[:, j] for j in range(3)], window)
+    rows = [[f"j{j}"] for j in range(3)]
+    fig = Figure(figsize=(14 if split else 10, 5.6), layout="constrained")
+    axes = fig.subplot_mosaic([["start", *r] for r in rows] if split else rows)
+    starts = _start_values(lam, first)
+    handles = []
+    x0 = window if split else 0.0
+    late = window_mask(t, x0)
+    for j in range(3):
+        ax = axes[f"j{j}"]
+        ax.plot(t, lam[:, j], color=JOINT_COLORS[j], lw=1.0)
+        ax.set_xlim(x0, t[-1])
+        fit_ylim(ax, [lam[:, k] for k in range(3)], late)  # the same limits on every row
+        ax.set_ylabel(rf"$\lambda_{j + 1}$ [–]")
+        ax.grid(alpha=0.3)
+        if j < 2:
+            ax.tick_params(labelbottom=False)
+    axes["j2"].set_xlabel("t [s]")
+    axes["j0"].set_title(
+        f"the rest of the run, t ≥ {window:g} s" if split
+        else f"whole run (start value: the min over t < {window:g} s)"
+    )
+    for j in range(3):
+        handles.append(
+            Line2D([], [], color=JOINT_COLORS[j], marker=JOINT_MARKERS[j],
+                   label=f"joint {j + 1}, start {starts[j]}", **JOINT_LINES[j])
+        )
+    if split:
+        ax = axes["start"]
+        marks: list[np.ndarray] = [lam[first, j] for j in range(3)]
         for j in range(3):
-            ax.plot(t, result.lam[:, j], color=JOINT_COLORS[j], lw=1.0, label=f"joint {j + 1}")
-            start = result.lam[first, j].min()
+            ax.plot(t, lam[:, j], color=JOINT_COLORS[j], **JOINT_LINES[j])
+            k = int(np.argmin(np.where(first, lam[:, j], np.inf)))
             ax.plot(
-                [t[first][result.lam[first, j].argmin()]], [start], "o", color=JOINT_COLORS[j], ms=5
+                [t[k]], [lam[k, j]], JOINT_MARKERS[j], color=JOINT_COLORS[j],
+                ms=11 - 3 * j, mfc="none", mew=1.6, clip_on=False, zorder=5,
             )
             if paper_values[j] is not None:
-                ax.axhline(
-                    paper_values[j],
-                    color=JOINT_COLORS[j],
-                    ls="--",
-                    lw=0.8,
-                    label=f"paper, joint {j + 1}: {paper_values[j]:g}",
+                handles.append(
+                    ax.axhline(
+                        paper_values[j], color=JOINT_COLORS[j], ls="--", lw=0.8,
+                        label=f"paper, joint {j + 1}: {paper_values[j]:g}",
+                    )
                 )
+                marks.append(np.array([paper_values[j]]))
         if paper_any_joint is not None:
-            ax.axhline(
-                paper_any_joint,
-                color="0.4",
-                ls="--",
-                lw=0.8,
-                label=f"paper, joint not stated: {paper_any_joint:g}",
+            handles.append(
+                ax.axhline(
+                    paper_any_joint, color="0.4", ls="--", lw=0.8,
+                    label=f"paper, joint not stated: {paper_any_joint:g}",
+                )
             )
-        ax.set_xlim(0.0, x1)
-        ax.set_ylim(0.0, 1.05)
+            marks.append(np.array([paper_any_joint]))
+        ax.set_xlim(0.0, window)
+        fit_ylim(ax, marks)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(r"$\lambda$ [–]")
         ax.grid(alpha=0.3)
-    axes[0].set_title("whole run")
-    axes[1].set_title(f"first {end:g} s (dots: start value, min over t < {window:g} s)")
-    axes[1].legend(loc="lower right", fontsize=8)
-    fig.suptitle(title)
+        ax.set_title(f"start, t < {window:g} s (marks: the start value, the min there)")
+    legend_beside(axes["j0"], handles)
+    fig.suptitle(f"{title}\n{scenario_title(result)}")
     return fig
 
 
@@ -377,14 +515,14 @@ def _paper_figure(
     if plot == "estimates":
         return estimates(
             run,
-            f"Figure {number}: estimated disturbance, three joints, three methods (estimation "
-            "run, no compensation)",
+            f"Figure {number}: estimated disturbance, three joints, {len(estimates_of(run))} "
+            "estimators (estimation run, no compensation)",
         )
     if plot == "lambda":
         return lambda_trace(
             run,
             f"Figure {number}: the tuning gain lambda (eq. 35) with compensation using "
-            f"{name.upper()}",
+            f"{estimator_label(name)}",
             window,
             PAPER.lambda_start[name],
             PAPER.lambda_start_any_joint.get(name),
@@ -392,8 +530,11 @@ def _paper_figure(
     if name == "pd":
         title = f"Figure {number}: tracking error without disturbance compensation (PD alone)"
         return tracking(run, title, label="PD alone")
-    title = f"Figure {number}: tracking error with disturbance compensation using {name.upper()}"
-    return tracking(run, title, reference=pd, label=f"PD + {name.upper()} compensation")
+    title = (
+        f"Figure {number}: tracking error with disturbance compensation using "
+        f"{estimator_label(name)}"
+    )
+    return tracking(run, title, reference=pd, label=f"PD + {estimator_label(name)}")
 
 
 def paper_figures(
