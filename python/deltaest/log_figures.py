@@ -6,64 +6,98 @@ ground truth, and the AKF's innovations with their consistency. Built on
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from .consistency import LAGS, autocorrelation, chi2_bounds
+from .plotting import (
+    DPI,  # noqa: F401  (log_figures.DPI: the resolution to save at)
+    error_panel,
+    estimator_style,
+    fit_ylim,
+    has_transient,
+    legend_beside,
+    window_mask,
+)
 
 if TYPE_CHECKING:
     from .estimation import EstimationResult
 
-DPI = 150
-STYLE: dict[str, dict[str, Any]] = {
-    "akf": {"color": "tab:blue", "label": "AKF"},
-    "lfdm": {"color": "tab:green", "label": "LFDM"},
-    "amb": {"color": "tab:red", "label": "AMB"},
-}
 #: At most this many points per curve (a long log is decimated for drawing only).
 MAX_POINTS = 20_000
+#: The error figure: the RMS of ζ − ζ̂ over windows of this length (s).
+ERROR_WINDOW = 0.02
+#: A start transient, if any, is looked for over the first this many seconds (at most a
+#: quarter of the log).
+TRANSIENT_END = 0.5
 
 
 def _every(n: int) -> int:
     return max(1, n // MAX_POINTS)
 
 
+def _transient_end(t: np.ndarray) -> float:
+    return min(TRANSIENT_END, 0.25 * float(t[-1] - t[0])) if t.size else 0.0
+
+
 def estimates(res: EstimationResult) -> Figure:
-    """ζ̂ per joint (rows) for every estimator, with the true ζ where the log has it."""
-    fig = Figure(figsize=(10, 7), layout="constrained")
+    """ζ̂ per joint (rows) for every estimator, with the true ζ where the log has it; when the
+    log starts with a transient the y-limits fit the samples after it (the peak is clipped and
+    its size given in the panel's title)."""
+    fig = Figure(figsize=(11, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     s = slice(None, None, _every(res.t.size))
     t = res.t - res.t[0]
+    names = list(res.estimates)
+    end = _transient_end(t)
     for j, ax in enumerate(axes):
+        curves = [z[:, j] for z in res.estimates.values()]
         if res.zeta is not None:
+            curves.insert(0, res.zeta[:, j])
             ax.plot(t[s], res.zeta[s, j], color="k", lw=1.2, label="true ζ")
         for name, z in res.estimates.items():
-            ax.plot(t[s], z[s, j], lw=0.8, **STYLE[name])
+            ax.plot(t[s], z[s, j], lw=0.8, **estimator_style(name, names))
         ax.set_ylabel(f"ζ̂{j + 1} [N m]")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=4)
+        if has_transient(t, curves, end):
+            fit_ylim(ax, curves, window_mask(t, end))
+            top = max(float(np.nanmax(c)) for c in curves)
+            bottom = min(float(np.nanmin(c)) for c in curves)
+            ax.set_title(
+                f"joint {j + 1}: scaled to t ≥ {end:g} s; the start goes from "
+                f"{bottom:.3g} to {top:.3g} N m", loc="left", fontsize=9,
+            )
+        else:
+            fit_ylim(ax, curves)
+    axes[-1].set_xlim(0.0, float(t[-1]))
+    legend_beside(axes[0])
     axes[-1].set_xlabel("time since the first sample [s]")
-    fig.suptitle(f"Disturbance estimates: {Path(res.log.source).name}")
+    fig.suptitle(
+        f"Disturbance estimates: {Path(res.log.source).name}"
+        + ("   (their error ζ − ζ̂ on a log scale: error.png)" if res.zeta is not None else "")
+    )
     return fig
 
 
 def errors(res: EstimationResult) -> Figure:
-    """ζ − ζ̂ per joint for every estimator (needs a ground truth)."""
+    """ζ − ζ̂ per joint for every estimator (needs a ground truth), as its RMS over
+    :data:`ERROR_WINDOW` on a log axis, with each estimator's MSE in the legend."""
     assert res.zeta is not None
-    fig = Figure(figsize=(10, 7), layout="constrained")
+    fig = Figure(figsize=(11, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
-    s = slice(None, None, _every(res.t.size))
     t = res.t - res.t[0]
     for j, ax in enumerate(axes):
-        for name, z in res.estimates.items():
-            ax.plot(t[s], (res.zeta - z)[s, j], lw=0.8, **STYLE[name])
-        ax.set_ylabel(f"ζ{j + 1} − ζ̂{j + 1} [N m]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=3)
+        error_panel(ax, t, res.zeta[:, j], {n: z[:, j] for n, z in res.estimates.items()},
+                    ERROR_WINDOW)
+        ax.set_ylabel(f"RMS of ζ{j + 1} − ζ̂{j + 1} [N m]")
+        legend_beside(ax, title="MSE, whole log [(N m)²]", title_fontsize=8)
     axes[-1].set_xlabel("time since the first sample [s]")
-    fig.suptitle("Estimation error against the ground truth")
+    fig.suptitle(
+        f"Estimation error against the ground truth: RMS over {1e3 * ERROR_WINDOW:g} ms windows "
+        f"(log scale), {Path(res.log.source).name}"
+    )
     return fig
 
 
@@ -81,11 +115,11 @@ def consistency(res: EstimationResult, after: float = 0.0) -> Figure:
     for j in range(3):
         axes[0].plot(t[s], e[s, j], lw=0.6, label=f"θ{j + 1} [rad]")
     axes[0].set_ylabel("innovation e (θ)")
-    axes[0].legend(fontsize=8, ncol=3, loc="upper right")
+    legend_beside(axes[0])
     for j in range(3, 6):
         axes[1].plot(t[s], e[s, j], lw=0.6, label=f"θ̇{j - 2} [rad/s]")
     axes[1].set_ylabel("innovation e (θ̇)")
-    axes[1].legend(fontsize=8, ncol=3, loc="upper right")
+    legend_beside(axes[1])
     ok = np.isfinite(nis)
     window = max(1, min(500, int(ok.sum()) // 20))
     smooth = np.convolve(np.where(ok, nis, 0), np.ones(window) / window, mode="same")
@@ -100,7 +134,7 @@ def consistency(res: EstimationResult, after: float = 0.0) -> Figure:
                          label="NEES (ζ, χ²(3))")
     axes[2].set_ylabel("NIS / NEES")
     axes[2].set_xlabel("time since the first sample [s]")
-    axes[2].legend(fontsize=8, ncol=4, loc="upper right")
+    legend_beside(axes[2])
     rho = autocorrelation(e[np.all(np.isfinite(e), axis=1)], LAGS)
     lags = np.arange(1, rho.shape[0] + 1)
     bound = 1.96 / np.sqrt(int(ok.sum()))
@@ -110,7 +144,7 @@ def consistency(res: EstimationResult, after: float = 0.0) -> Figure:
     axes[3].axhspan(-bound, bound, color="tab:green", alpha=0.15, label="±1.96/√K")
     axes[3].set_xlabel("lag [samples]")
     axes[3].set_ylabel("autocorrelation")
-    axes[3].legend(fontsize=8, ncol=7, loc="upper right")
+    legend_beside(axes[3])
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle("AKF consistency: innovations, NIS, whiteness")

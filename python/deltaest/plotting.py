@@ -134,3 +134,35 @@ def scenario_line(scenario: Mapping[str, Any]) -> str:
         f"{kind} trajectory, {float(scenario.get('duration', 0.0)):g} s, "
         f"seed {scenario.get('seed')}, compensate = {scenario.get('compensate', 'none')}"
     )
+
+
+def error_panel(
+    ax: Axes,
+    t: np.ndarray,
+    truth: np.ndarray,
+    estimates: Mapping[str, np.ndarray],
+    window: float,
+) -> list[Any]:
+    """The error ζ − ζ̂ of each estimate (one joint) as its RMS over ``window`` seconds on a log
+    axis, labelled with the MSE over all samples (eq. 38): estimators orders of magnitude apart
+    stay apart. Returns the lines, for a legend."""
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    samples = max(1, round(window / dt))
+    names = list(estimates)
+    lines = []
+    for name, z in estimates.items():
+        style = estimator_style(name, names)
+        err = truth - z
+        ok = np.isfinite(err)
+        mse = float(np.mean(err**2))  # over every sample, as eq. (38) (NaN if one is NaN)
+        (line,) = ax.semilogy(
+            t,
+            running_rms(np.where(ok, err, 0.0), samples),
+            lw=0.9,
+            color=style["color"],
+            label=f"{style['label']}: MSE {mse:.2e}",
+        )
+        lines.append(line)
+    ax.set_xlim(float(t[0]), float(t[-1]))
+    ax.grid(alpha=0.3)
+    return lines

@@ -25,6 +25,9 @@ DESCRIPTION = (
     "apply on top of --scenario (a scenario file or a run's results.json), and --set on top "
     "of both."
 )
+#: tracking.png draws the PD-alone run of the same scenario behind a compensated run when that
+#: costs at most this many plant substeps (samples × substeps: 20 s of the paper's run).
+BASELINE_BUDGET = 2_000_000
 #: The numbers of one run that results.json reports.
 REPORTED = (
     "mse",
@@ -231,34 +234,71 @@ def summary(results: dict[str, Any]) -> str:
     )
 
 
-def write_figures(out: Path, result: SimulationResult, window: float) -> list[Path]:
-    """tracking.png, estimates.png and lambda.png of the run."""
+def baseline_scenario(scenario: Scenario) -> Scenario | None:
+    """The same scenario with PD alone (``compensate = "none"``), drawn behind the run in
+    tracking.png; None when the run compensates nothing or the baseline is not cheap (more than
+    :data:`BASELINE_BUDGET` plant substeps)."""
+    config = scenario.config
+    if config.compensate == "none" or plant_substeps(scenario) > BASELINE_BUDGET:
+        return None
+    return Scenario({**scenario.to_dict(), "compensate": "none"})
+
+
+def plant_substeps(scenario: Scenario) -> float:
+    """The plant integrator's steps of a run: samples × substeps (what a run costs)."""
+    config = scenario.config
+    return config.duration / config.dt * config.substeps
+
+
+def write_figures(
+    out: Path, result: SimulationResult, window: float, baseline: SimulationResult | None = None
+) -> list[Path]:
+    """tracking.png (with the PD-alone ``baseline`` behind the run when given), estimates.png
+    and, when an estimate is fed back, lambda.png; every title names the scenario."""
     from ..paper import figures
+    from ..plotting import label
 
     comp = result.scenario.get("compensate", "none")
-    drawn = (
-        figures.tracking(result, f"Tracking error (compensate = {comp})"),
-        figures.estimates(result, f"Estimated disturbance (compensate = {comp})"),
-        figures.lambda_trace(result, f"Tuning gain lambda, eq. (35) (compensate = {comp})", window),
-    )
-    return [
-        utils.write_figure(out / name, fig)
-        for name, fig in zip(utils.SIMULATE_FIGURES, drawn, strict=True)
-    ]
+    run_label = "PD alone" if comp == "none" else f"PD + {label(comp)}"
+    title = "Tracking error"
+    if comp != "none" and baseline is None:
+        title += (
+            f" (PD alone not drawn: the run takes {plant_substeps(result.scenario):.3g} plant "
+            f"substeps, over {BASELINE_BUDGET:.3g})"
+        )
+    drawn = {
+        "tracking.png": figures.tracking(result, title, reference=baseline, label=run_label),
+        "estimates.png": figures.estimates(result, "Estimated disturbance"),
+    }
+    if comp != "none":
+        drawn["lambda.png"] = figures.lambda_trace(
+            result, "Tuning gain lambda, eq. (35), scaling the fed-back estimate", window
+        )
+    return [utils.write_figure(out / name, fig) for name, fig in drawn.items()]
 
 
 def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     check_memory(scenario)  # every value checked, and the run's size, before anything is written
     out = utils.prepare_out(args.out, args.force)
+    base = None if args.no_figures else baseline_scenario(scenario)
+    total = 1 if base is None else 2
     started = time.perf_counter()
     result = simulate(scenario)
     seconds = time.perf_counter() - started
-    utils.progress(1, 1, f"simulate: compensate={scenario.get('compensate', 'none')}", seconds)
+    utils.progress(1, total, f"simulate: compensate={scenario.get('compensate', 'none')}", seconds)
+    baseline = None
+    if base is not None:
+        started = time.perf_counter()
+        baseline = simulate(base)
+        utils.progress(
+            2, 2, "simulate: compensate=none, PD alone for tracking.png", time.perf_counter() - started
+        )
     results = simulate_results(result, seconds)
     files = [utils.write_npz(out / utils.SIMULATE_NPZ, result)]
     if not args.no_figures:
-        files += write_figures(out, result, results["definitions"]["lambda_start_window"])
+        window = results["definitions"]["lambda_start_window"]
+        files += write_figures(out, result, window, baseline)
     results["files"] = [p.name for p in files]
     utils.write_json(out / utils.RESULTS, results)
     print(summary(results))

@@ -22,11 +22,11 @@ from ..plotting import (
     JOINT_COLORS,
     JOINT_LINES,
     JOINT_MARKERS,
+    error_panel,
     estimator_style,
     fit_ylim,
     has_transient,
     legend_beside,
-    running_rms,
     scenario_line,
     window_mask,
 )
@@ -164,8 +164,6 @@ def estimates(
     zoom = (zoom[0], min(zoom[1], float(t[-1])))
     transient_end = windows_of(result).transient_end
     split = has_transient(t, [result.zeta[:, j] for j in range(3)], transient_end)
-    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
-    samples = max(1, round(ERROR_WINDOW / dt))
     fig = Figure(figsize=(17, 9.5), layout="constrained")
     axes = fig.subplots(3, 3)
     letters = "abcdef"
@@ -202,24 +200,14 @@ def estimates(
             )
         handles.append(truth)
         ax = axes[j, 2]
-        for name, z in est.items():
-            style = estimator_style(name, names)
-            mse = float(np.mean((result.zeta[:, j] - z[:, j]) ** 2))
-            (line,) = ax.semilogy(
-                t,
-                running_rms(result.zeta[:, j] - z[:, j], samples),
-                lw=0.9,
-                color=style["color"],
-                label=f"{style['label']}: MSE {mse:.2e}",
-            )
-            handles.append(line)
-        ax.set_xlim(0.0, t[-1])
+        handles += error_panel(
+            ax, t, result.zeta[:, j], {n: z[:, j] for n, z in est.items()}, ERROR_WINDOW
+        )
         ax.set_ylabel(rf"RMS of $\zeta_{j + 1} - \hat\zeta_{j + 1}$ [N·m]")
         ax.set_xlabel("t [s]")
-        ax.grid(alpha=0.3, which="major")
         ax.set_title(
             f"{'ghi'[j]}) error " + rf"$\zeta_{j + 1} - \hat\zeta_{j + 1}$, "
-            f"RMS over {1e3 * samples * dt:g} ms windows (log)",
+            f"RMS over {1e3 * ERROR_WINDOW:g} ms windows (log)",
             loc="left",
             fontsize=10,
         )
@@ -234,7 +222,7 @@ def _start_values(lam: np.ndarray, first: np.ndarray) -> list[str]:
     text = []
     for j in range(3):
         same = [k + 1 for k in range(j) if f"{start[k]:.3f}" == f"{start[j]:.3f}"]
-        text.append(f"{start[j]:.3f}" + (f", as joint {same[0]}" if same else ""))
+        text.append(f"{start[j]:.3f}" + (f", same as joint {same[0]}" if same else ""))
     return text
 
 
