@@ -320,7 +320,7 @@ def test_simulate_with_a_scenario_file(tmp_path: Path, capsys: pytest.CaptureFix
             np.testing.assert_allclose(results["mse"][name], mse, rtol=1e-12)
         rms = np.sqrt(np.mean((z["theta_d"] - z["theta"]) ** 2, axis=0))
         np.testing.assert_allclose(results["tracking_rms"], rms, rtol=1e-12)
-    assert "MSE" in out and "[1/1] simulate" in err
+    assert "MSE" in out and "[1/2] simulate" in err and "[2/2] simulate: compensate=none" in err
 
 
 def test_simulate_set_overrides_reach_the_simulator(

@@ -38,8 +38,9 @@ JOINT_MARKERS = ("o", "s", "^")
 #: Colour of a comparison run drawn behind the one a figure is about (PD alone).
 BACKGROUND = "0.72"
 #: A run has a start transient when some curve's largest magnitude before the split exceeds
-#: this multiple of its largest magnitude after it.
-TRANSIENT_RATIO = 1.5
+#: this multiple of its largest magnitude after it (a periodic error seen over two unequal
+#: parts of a run shorter than its period can differ by about 2).
+TRANSIENT_RATIO = 2.5
 
 
 def estimator_style(name: str, names: Sequence[str] = ()) -> dict[str, Any]:

@@ -250,11 +250,12 @@ def plant_substeps(scenario: Scenario) -> float:
     return config.duration / config.dt * config.substeps
 
 
-def write_figures(
-    out: Path, result: SimulationResult, window: float, baseline: SimulationResult | None = None
-) -> list[Path]:
-    """tracking.png (with the PD-alone ``baseline`` behind the run when given), estimates.png
-    and, when an estimate is fed back, lambda.png; every title names the scenario."""
+def simulate_figures(
+    result: SimulationResult, window: float, baseline: SimulationResult | None = None
+) -> dict[str, Any]:
+    """The figures of ``deltaest simulate`` by file name: tracking.png (with the PD-alone
+    ``baseline`` behind the run when given), estimates.png and, when an estimate is fed back,
+    lambda.png; every title names the scenario."""
     from ..paper import figures
     from ..plotting import label
 
@@ -274,6 +275,14 @@ def write_figures(
         drawn["lambda.png"] = figures.lambda_trace(
             result, "Tuning gain lambda, eq. (35), scaling the fed-back estimate", window
         )
+    return drawn
+
+
+def write_figures(
+    out: Path, result: SimulationResult, window: float, baseline: SimulationResult | None = None
+) -> list[Path]:
+    """Write :func:`simulate_figures` into ``out``."""
+    drawn = simulate_figures(result, window, baseline)
     return [utils.write_figure(out / name, fig) for name, fig in drawn.items()]
 
 
