@@ -18,7 +18,6 @@ from matplotlib.lines import Line2D
 from ..plotting import (
     BACKGROUND,
     DPI,  # noqa: F401  (figures.DPI: the resolution to save at)
-    ESTIMATOR_STYLE,
     JOINT_COLORS,
     JOINT_LINES,
     JOINT_MARKERS,
@@ -309,7 +308,9 @@ def lambda_trace(
 
 
 def _mean_mse(points: Sequence[Mapping[str, Any]], name: str, key: str = "mse") -> list[float]:
-    return [float(np.mean(p[key][name])) if key in p else np.nan for p in points]
+    return [
+        float(np.mean(p[key][name])) if name in p.get(key, {}) else np.nan for p in points
+    ]
 
 
 def _shade_paper(ax: Axes, names: Sequence[str], paper_mse: Mapping[str, Sequence[float]]) -> None:
@@ -317,7 +318,7 @@ def _shade_paper(ax: Axes, names: Sequence[str], paper_mse: Mapping[str, Sequenc
         ax.axhspan(
             min(paper_mse[name]),
             max(paper_mse[name]),
-            color=ESTIMATOR_STYLE[name]["color"],
+            color=estimator_style(name)["color"],
             alpha=0.12,
             lw=0,
         )
@@ -336,7 +337,7 @@ def _sweep_panel(
     points = table["points"]
     x = [float(p["value"]) for p in points]
     for name in names:
-        style = ESTIMATOR_STYLE[name]
+        style = estimator_style(name)
         ax.plot(
             x,
             _mean_mse(points, name),
@@ -400,12 +401,14 @@ def _category_panel(
                 labels.append(names.get(str(p["value"]), str(p["value"])))
             rows.append(p)
     x = np.arange(len(rows))
-    width = 0.27
-    for k, (name, style) in enumerate(ESTIMATOR_STYLE.items()):
-        xs = x + (k - 1) * width
+    estimators = list(dict.fromkeys(n for p in rows for n in p.get("mse", {})))
+    width = 0.8 / max(1, len(estimators))
+    for k, name in enumerate(estimators):
+        style = estimator_style(name, estimators)
+        xs = x + (k - 0.5 * (len(estimators) - 1)) * width
         ax.bar(xs, _mean_mse(rows, name), width, color=style["color"], label=style["label"])
         ax.plot(xs, _mean_mse(rows, name, "mse_after_transient"), "_", color="k", ms=9, mew=2)
-    _shade_paper(ax, list(ESTIMATOR_STYLE), paper_mse)
+    _shade_paper(ax, [n for n in estimators if n in paper_mse], paper_mse)
     ax.plot([], [], "_", color="k", ms=9, mew=2, label="after transient")
     ax.set_yscale("log")
     ax.minorticks_off()
