@@ -66,18 +66,7 @@ py::array_t<double> channel(const SimulationResult::Channel& c) {
   return out;
 }
 
-py::dict run(const Sim& c) {
-  SimulationResult r;
-  try {
-    py::gil_scoped_release release;
-    r = simulate(c);
-  } catch (const ConfigException& e) {
-    raise_if_invalid(e.error());
-  } catch (const std::invalid_argument& e) {
-    raise_error(e.what(), "");
-  } catch (const std::runtime_error& e) {
-    raise_error(e.what(), "", Status::kNumericalFailure);
-  }
+py::dict record(const SimulationResult& r) {
   py::dict out;
   py::array_t<double> t(static_cast<py::ssize_t>(r.t.size()));
   std::copy(r.t.data(), r.t.data() + r.t.size(), t.mutable_data());
@@ -123,6 +112,83 @@ py::dict run(const Sim& c) {
   faults["saturated"] = r.faults.saturated;
   out["fault_counts"] = faults;
   return out;
+}
+
+
+/// An ExternalPlant implemented in Python (deltaest.mujoco_plant.MujocoPlant): each call takes
+/// the GIL, which run_external() released.
+class PyExternalPlant : public ExternalPlant {
+ public:
+  using ExternalPlant::ExternalPlant;
+  void set_state(const Vec3<double>& theta, const Vec3<double>& dtheta) override {
+    py::gil_scoped_acquire gil;
+    call("set_state")(to_numpy(theta), to_numpy(dtheta));
+  }
+  void step(const Vec3<double>& tau) override {
+    py::gil_scoped_acquire gil;
+    call("step")(to_numpy(tau));
+  }
+  void set_robot(const DeltaParams<double>& params) override {
+    py::gil_scoped_acquire gil;
+    call("set_robot")(params);
+  }
+  PlantSample sample(const Vec3<double>& tau) override {
+    py::gil_scoped_acquire gil;
+    const py::object out = call("sample")(to_numpy(tau));
+    if (!py::isinstance<py::tuple>(out) || py::len(out) != 5) {
+      raise_error("ExternalPlant.sample must return (theta, dtheta, ddtheta, p, accel), got " +
+                      repr_of(out),
+                  "plant");
+    }
+    const py::tuple t = out.cast<py::tuple>();
+    PlantSample s;
+    s.theta = to_vec3(t[0], "theta");
+    s.dtheta = to_vec3(t[1], "dtheta");
+    s.ddtheta = to_vec3(t[2], "ddtheta");
+    s.p = to_vec3(t[3], "p");
+    s.accel = to_vec3(t[4], "accel");
+    return s;
+  }
+  IntegratorStats stats() const override {
+    py::gil_scoped_acquire gil;
+    const py::tuple t = call("stats")().cast<py::tuple>();
+    IntegratorStats s;
+    s.evaluations = t[0].cast<std::int64_t>();
+    s.accepted = t[1].cast<std::int64_t>();
+    s.rejected = t[2].cast<std::int64_t>();
+    return s;
+  }
+
+ private:
+  py::function call(const char* name) const {
+    py::function f = py::get_override(static_cast<const ExternalPlant*>(this), name);
+    if (!f) raise_error(std::string("ExternalPlant subclass must define ") + name + "()", "plant");
+    return f;
+  }
+};
+
+template <typename Run>
+py::dict run_with(const Run& simulate_it) {
+  SimulationResult r;
+  try {
+    py::gil_scoped_release release;
+    r = simulate_it();
+  } catch (const ConfigException& e) {
+    raise_if_invalid(e.error());
+  } catch (const std::invalid_argument& e) {
+    raise_error(e.what(), "");
+  } catch (const std::runtime_error& e) {
+    raise_error(e.what(), "", Status::kNumericalFailure);
+  }
+  return record(r);
+}
+
+py::dict run(const Sim& c) {
+  return run_with([&] { return simulate(c); });
+}
+
+py::dict run_external(const Sim& c, ExternalPlant& plant) {
+  return run_with([&] { return simulate(c, plant); });
 }
 
 void bind_configs(py::module_& m) {
@@ -264,7 +330,14 @@ void bind_configs(py::module_& m) {
                        "finite, 0 = none.")
       .finish();
 
-  ConfigClass<PlantCfg>(m, "PlantConfig", "How the plant integrates one sample (docs/simulation.md).")
+  ConfigClass<PlantCfg>(m, "PlantConfig",
+                        "Which plant, and how it integrates one sample (docs/simulation.md).")
+      .choice(
+          "kind",
+          Choices<PlantKind>{{"analytic", PlantKind::kAnalytic}, {"mujoco", PlantKind::kMujoco}},
+          [](const PlantCfg& c) { return c.kind; }, [](PlantCfg& c, PlantKind v) { c.kind = v; },
+          "analytic: the model of eq. (1); mujoco: the MuJoCo multibody plant "
+          "(pip install 'deltaest[mujoco]').")
       .choice(
           "integrator",
           Choices<Integrator>{{"rk4", Integrator::kRk4},
@@ -277,6 +350,18 @@ void bind_configs(py::module_& m) {
               "Local error bound per step (Dormand-Prince only).")
       .integer("max_steps", &PlantCfg::max_steps,
                "Step attempts allowed per sample (Dormand-Prince only).")
+      .choice(
+          "forearm",
+          Choices<Forearm>{{"lumped", Forearm::kLumped}, {"uniform", Forearm::kUniform}},
+          [](const PlantCfg& c) { return c.forearm; }, [](PlantCfg& c, Forearm v) { c.forearm = v; },
+          "mujoco only: lumped (2/3 of m_b at the elbow, 1/3 at the platform, as eq. (1)) or "
+          "uniform rods.")
+      .integer("mujoco_substeps", &PlantCfg::mujoco_substeps, "mujoco only: RK4 steps per sample.")
+      .flag("jdot", &PlantCfg::jdot,
+            "mujoco only: keep the Jdot qdot term of the constraint acceleration (false: take "
+            "it out, to measure its cost).")
+      .number("constraint_timeconst", &PlantCfg::constraint_timeconst,
+              "mujoco only: time constant of the constraint stabilisation [s]; 0 = two RK4 steps.")
       .finish();
 
   const Choices<int> compensate = {{"none", 0}, {"akf", 1}, {"lfdm", 2}, {"amb", 3}, {"true", 4}};
@@ -322,6 +407,16 @@ void bind_simulation(py::module_& m) {
 
   m.def("_simulate", &run, py::arg("config"),
         "Run one closed-loop experiment in C++; returns a dict of arrays. Use deltaest.simulate.");
+
+  py::class_<ExternalPlant, PyExternalPlant>(
+      m, "ExternalPlant",
+      "A plant that simulate() drives instead of the analytic one (docs/simulation.md, \"The "
+      "multibody plant\"). Subclasses define set_state(theta, dtheta), step(tau), "
+      "set_robot(params), sample(tau) -> (theta, dtheta, ddtheta, p, accel) and stats() -> "
+      "(evaluations, steps, rejected).")
+      .def(py::init<>());
+  m.def("_simulate_external", &run_external, py::arg("config"), py::arg("plant"),
+        "Run one closed-loop experiment in C++ on an ExternalPlant. Use deltaest.simulate.");
 
   using PdD = PdController<double>;
   py::class_<PdD> pd(m, "PdController",

@@ -2,6 +2,7 @@
 #include "deltaest/simulation/simulator.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -19,22 +20,73 @@ std::string format(const Eigen::MatrixBase<Derived>& v) {
   return os.str();
 }
 
-}  // namespace
+/// An ExternalPlant behind the member functions the loop calls on the analytic Plant.
+class ExternalAdapter {
+ public:
+  using V3 = Vec3<double>;
+  explicit ExternalAdapter(ExternalPlant& plant) : plant_(plant) {}
 
+  Status set_state(const V3& theta, const V3& dtheta) {
+    plant_.set_state(theta, dtheta);
+    sample_.theta = theta;
+    sample_.dtheta = dtheta;
+    return Status::kOk;
+  }
+  Status step(const V3& tau) {
+    plant_.step(tau);
+    return Status::kOk;
+  }
+  Status set_robot(const DeltaParams<double>& params) {
+    plant_.set_robot(params);
+    return Status::kOk;
+  }
+  /// θ̈ and the platform position from the plant; J and J̇ are not the plant's to give, so
+  /// `kin` holds NaN there and the accelerometer reads platform_acceleration() instead.
+  Status acceleration(const V3& tau, V3& ddtheta, KinematicsData<double>& kin) {
+    sample_ = plant_.sample(tau);
+    if (!sample_.theta.allFinite() || !sample_.dtheta.allFinite() ||
+        !sample_.ddtheta.allFinite() || !sample_.p.allFinite() || !sample_.accel.allFinite()) {
+      return Status::kNumericalFailure;
+    }
+    ddtheta = sample_.ddtheta;
+    kin.p = sample_.p;
+    kin.J.setConstant(std::numeric_limits<double>::quiet_NaN());
+    kin.Jdot.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return Status::kOk;
+  }
+  const V3& platform_acceleration() const noexcept { return sample_.accel; }
+  const V3& theta() const noexcept { return sample_.theta; }
+  const V3& dtheta() const noexcept { return sample_.dtheta; }
+  IntegratorStats stats() const { return plant_.stats(); }
+
+ private:
+  ExternalPlant& plant_;
+  PlantSample sample_;
+};
+
+/// What the accelerometer reads: eq. (32) for the analytic plant, the plant's own otherwise.
 template <typename Scalar>
-SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
-  using V3 = Vec3<Scalar>;
-  detail::require(cfg.validate());
+Vec3<Scalar> accelerometer_input(const Plant<Scalar>& plant, const Vec3<Scalar>& ddtheta,
+                                   const KinematicsData<Scalar>& kin) noexcept {
+  return platform_acceleration(kin, ddtheta, plant.dtheta());
+}
+Vec3<double> accelerometer_input(const ExternalAdapter& plant, const Vec3<double>&,
+                                   const KinematicsData<double>&) noexcept {
+  return plant.platform_acceleration();
+}
 
-  const DeltaRobot<Scalar> robot(cfg.robot);  // the plant
+/// The closed loop of docs/simulation.md on `plant` (the analytic Plant or an ExternalAdapter),
+/// `robot` the plant's parameters as a model; `cfg` is valid.
+template <typename Scalar, typename PlantT>
+SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scalar>& robot,
+                     PlantT& plant) {
+  using V3 = Vec3<Scalar>;
   // The controller's model: trajectory planning, the AMB's kinematics, Ī of every estimator.
   const DeltaRobot<Scalar> model = cfg.model ? DeltaRobot<Scalar>(*cfg.model) : robot;
-  const Friction<Scalar> friction(cfg.friction);
   const Trajectory<Scalar> trajectory(model, cfg.trajectory);
   ControlLoopConfig<Scalar> control = cfg.control;
   if (cfg.compensate_true) control.compensation = Compensation::kExternal;
   ControlLoop<Scalar> loop(model, cfg.dt, control);
-  Plant<Scalar> plant(robot, friction, cfg.dt, cfg.plant);
 
   const auto n = static_cast<Eigen::Index>(cfg.samples());  // ≥ 1: validate() checked it
 
@@ -105,7 +157,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
     const V3 zeta = tau_prev - inertia * ddtheta;
 
     ControlInput<Scalar> in;
-    sensors.read(plant.theta(), plant.dtheta(), ddtheta, kin, in);
+    sensors.read(plant.theta(), plant.dtheta(), accelerometer_input(plant, ddtheta, kin), in);
     const TrajectoryPoint<Scalar>& ref = reference[std::size_t(k)];
     in.theta_d = ref.theta;
     in.zeta_external = zeta;
@@ -146,6 +198,31 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
   r.plant_stats = plant.stats();
   r.faults = faults.counts();
   return r;
+}
+
+}  // namespace
+
+template <typename Scalar>
+SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
+  detail::require(cfg.validate());
+  if (cfg.plant.kind != PlantKind::kAnalytic) {
+    throw std::invalid_argument(
+        "plant.kind = mujoco is a plant of the Python package: run it with deltaest.simulate "
+        "(pip install 'deltaest[mujoco]'), or give simulate() an ExternalPlant");
+  }
+  const DeltaRobot<Scalar> robot(cfg.robot);  // the plant
+  Plant<Scalar> plant(robot, Friction<Scalar>(cfg.friction), cfg.dt, cfg.plant);
+  return run(cfg, robot, plant);
+}
+
+SimulationResult simulate(const SimulationConfig<double>& cfg, ExternalPlant& external) {
+  detail::require(cfg.validate());
+  if (const std::string why = cfg.plant.validate(); !why.empty()) {
+    throw std::invalid_argument(why);
+  }
+  const DeltaRobot<double> robot(cfg.robot);
+  ExternalAdapter plant(external);
+  return run(cfg, robot, plant);
 }
 
 template SimulationResult simulate<double>(const SimulationConfig<double>&);

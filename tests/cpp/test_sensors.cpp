@@ -194,3 +194,66 @@ TEST(SimulationConfigTest, DurationOfLessThanOneSampleIsRefused) {
 
 }  // namespace
 }  // namespace deltaest
+
+namespace deltaest {
+namespace {
+
+/// The analytic plant behind the ExternalPlant interface, as a multibody plant would be.
+class AnalyticBehindTheInterface : public ExternalPlant {
+ public:
+  explicit AnalyticBehindTheInterface(const SimulationConfig<double>& c)
+      : plant_(DeltaRobot<double>(c.robot), Friction<double>(c.friction), c.dt, c.plant) {}
+  void set_state(const Vec3<double>& theta, const Vec3<double>& dtheta) override {
+    ASSERT_EQ(plant_.set_state(theta, dtheta), Status::kOk);
+  }
+  void step(const Vec3<double>& tau) override { ASSERT_EQ(plant_.step(tau), Status::kOk); }
+  void set_robot(const DeltaParams<double>& params) override {
+    ASSERT_EQ(plant_.set_robot(params), Status::kOk);
+    ++robot_changes;
+  }
+  PlantSample sample(const Vec3<double>& tau) override {
+    PlantSample s;
+    KinematicsData<double> kin;
+    EXPECT_EQ(plant_.acceleration(tau, s.ddtheta, kin), Status::kOk);
+    s.theta = plant_.theta();
+    s.dtheta = plant_.dtheta();
+    s.p = kin.p;
+    s.accel = platform_acceleration(kin, s.ddtheta, s.dtheta);
+    return s;
+  }
+  IntegratorStats stats() const override { return plant_.stats(); }
+  int robot_changes = 0;
+
+ private:
+  Plant<double> plant_;
+};
+
+// simulate() on an ExternalPlant reads what the plant reports and nothing else: with the analytic
+// plant behind the interface, every channel of the record is bit for bit that of simulate(c),
+// a payload change and the band-limited accelerometer included.
+TEST(ExternalPlantSimulation, AnalyticPlantBehindTheInterfaceGivesTheSameRecord) {
+  SimulationConfig<double> c;
+  c.duration = 0.5;
+  c.plant.substeps = 10;
+  c.control.compensation = Compensation::kAmb;
+  c.drive.payload_change = 0.1;
+  c.drive.payload_time = 0.2;
+  c.sensors.accel_cutoff_hz = 80;
+  const SimulationResult a = simulate(c);
+  AnalyticBehindTheInterface plant(c);
+  const SimulationResult b = simulate(c, plant);
+  EXPECT_EQ(plant.robot_changes, 1);
+  for (const auto& [x, y] : {std::pair(&a.theta, &b.theta), std::pair(&a.tau, &b.tau),
+                             std::pair(&a.zeta, &b.zeta), std::pair(&a.accel_m, &b.accel_m),
+                             std::pair(&a.p, &b.p), std::pair(&a.zeta_hat_amb, &b.zeta_hat_amb),
+                             std::pair(&a.zeta_hat_akf, &b.zeta_hat_akf)}) {
+    EXPECT_TRUE(*x == *y);
+  }
+  EXPECT_EQ(a.plant_stats.evaluations, b.plant_stats.evaluations);
+  // And the analytic simulate() refuses the plant it cannot build.
+  c.plant.kind = PlantKind::kMujoco;
+  EXPECT_THROW(simulate(c), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace deltaest

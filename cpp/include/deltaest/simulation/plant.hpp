@@ -3,10 +3,12 @@
 // with equal substeps or by the adaptive Dormand–Prince 5(4) pair (integrator.hpp).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 
+#include "deltaest/format.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "deltaest/simulation/integrator.hpp"
 
@@ -18,18 +20,54 @@ enum class Integrator : int {
   kDormandPrince,  ///< adaptive Dormand–Prince 5(4) with error control
 };
 
-/// The plant's integration settings.
+/// Which robot simulate() integrates (docs/simulation.md, "The multibody plant").
+enum class PlantKind : int {
+  kAnalytic,  ///< the model of eq. (1) with the friction of eq. (36): Plant, below
+  kMujoco,    ///< a MuJoCo multibody model with closed chains: deltaest.mujoco_plant (Python)
+};
+
+/// How the multibody plant distributes each forearm's mass m_b.
+enum class Forearm : int {
+  kLumped,   ///< 2/3 at the elbow, 1/3 at the platform, as eq. (1) assumes (exact agreement)
+  kUniform,  ///< a uniform rod: a mass distribution eq. (1) does not know
+};
+
+/// The plant's settings: which plant, and how it integrates a sample.
 template <typename Scalar>
 struct PlantConfig {
+  PlantKind kind = PlantKind::kAnalytic;
   Integrator integrator = Integrator::kRk4;
   int substeps = 100;  ///< RK4 steps per sample (h = 10 µs at T = 1 ms); RK4 only
   /// Dormand–Prince only: local error bound per step (DormandPrinceConfig::tolerance).
   Scalar tolerance = DormandPrinceConfig<Scalar>().tolerance;
   /// Dormand–Prince only: step attempts allowed per sample (bounds the time of a sample).
   int max_steps = DormandPrinceConfig<Scalar>().max_steps;
+  /// Multibody plant only: the mass distribution of the forearms.
+  Forearm forearm = Forearm::kLumped;
+  /// Multibody plant only: RK4 steps per sample (h = 100 µs at T = 1 ms).
+  int mujoco_substeps = 10;
+  /// Multibody plant only: the constraint acceleration keeps the J̇ q̇ term (the plant adds it
+  /// where MuJoCo leaves it out); false takes it out, to measure what it is worth.
+  bool jdot = true;
+  /// Multibody plant only: time constant of the constraints' stabilisation (MuJoCo's
+  /// solref[0]) [s]; 0 = two RK4 steps, the smallest MuJoCo accepts.
+  Scalar constraint_timeconst = Scalar(0);
 
   /// Empty when valid, otherwise "plant.<key> must be …, got …".
   std::string validate() const {
+    if (kind != PlantKind::kAnalytic && kind != PlantKind::kMujoco) {
+      return "plant.kind must be analytic or mujoco";
+    }
+    if (forearm != Forearm::kLumped && forearm != Forearm::kUniform) {
+      return "plant.forearm must be lumped or uniform";
+    }
+    if (mujoco_substeps < 1) {
+      return "plant.mujoco_substeps must be at least 1, got " + std::to_string(mujoco_substeps);
+    }
+    if (!(constraint_timeconst >= 0) || !std::isfinite(double(constraint_timeconst))) {
+      return "plant.constraint_timeconst must be finite and non-negative, got " +
+             format_number(double(constraint_timeconst));
+    }
     if (integrator != Integrator::kRk4 && integrator != Integrator::kDormandPrince) {
       return "plant.integrator must be rk4 or dormand_prince";
     }

@@ -19,6 +19,14 @@
 
 namespace deltaest {
 
+/// The platform acceleration a = J θ̈ + J̇ θ̇ of eq. (32) [m/s²] from the kinematics `kin` at
+/// (θ, θ̇).
+template <typename Scalar>
+Vec3<Scalar> platform_acceleration(const KinematicsData<Scalar>& kin, const Vec3<Scalar>& ddtheta,
+                                   const Vec3<Scalar>& dtheta) noexcept {
+  return kin.J * ddtheta + kin.Jdot * dtheta;
+}
+
 /// The longest accelerometer latency SensorConfig accepts [samples].
 inline constexpr int kMaxSensorLatency = 64;
 
@@ -90,6 +98,13 @@ class Sensors {
   /// Real-time safe: no allocation, no exceptions, bounded time.
   void read(const V3& theta, const V3& dtheta, const V3& ddtheta,
             const KinematicsData<Scalar>& kin, ControlInput<Scalar>& in) noexcept {
+    read(theta, dtheta, platform_acceleration(kin, ddtheta, dtheta), in);
+  }
+
+  /// The same reading from the platform acceleration `accel` [m/s²] itself (a plant that is not
+  /// the analytic model, simulation/external_plant.hpp, knows it without J and J̇).
+  /// Real-time safe: no allocation, no exceptions, bounded time.
+  void read(const V3& theta, const V3& dtheta, const V3& accel, ControlInput<Scalar>& in) noexcept {
     V3 nv, na;
     for (int i = 0; i < kJoints; ++i) nv(i) = Scalar(rng_.normal());
     for (int i = 0; i < kJoints; ++i) na(i) = Scalar(rng_.normal());
@@ -97,10 +112,10 @@ class Sensors {
     in.dtheta = (in.theta - theta_m_prev_) / dt_ + sigma_v_ * nv;
     theta_m_prev_ = in.theta;
     if (config_.accel_cutoff_hz == 0 && config_.accel_latency == 0) {  // the ideal sensor
-      in.accel = kin.J * ddtheta + kin.Jdot * dtheta + config_.accel_bias + sigma_a_ * na;
+      in.accel = accel + config_.accel_bias + sigma_a_ * na;
       return;
     }
-    const V3 a = kin.J * ddtheta + kin.Jdot * dtheta;
+    const V3& a = accel;
     if (started_ && config_.accel_cutoff_hz > 0) {
       filtered_ += alpha_ * (a - filtered_);
     } else {

@@ -11,6 +11,7 @@
 
 #include "deltaest/control/control_loop.hpp"
 #include "deltaest/simulation/drive.hpp"
+#include "deltaest/simulation/external_plant.hpp"
 #include "deltaest/simulation/faults.hpp"
 #include "deltaest/simulation/noise.hpp"
 #include "deltaest/simulation/plant.hpp"
@@ -110,6 +111,12 @@ struct SimulationResult {
 /// it and `failures` records when and why.
 template <typename Scalar>
 SimulationResult simulate(const SimulationConfig<Scalar>& config);
+
+/// The same experiment on `plant` instead of the analytic plant of `config.plant` (whose
+/// settings are then the external plant's to read): the sensors read the state, θ̈ and the
+/// platform acceleration that `plant` reports. Throws as simulate(config) does, and lets
+/// through what `plant` throws.
+SimulationResult simulate(const SimulationConfig<double>& config, ExternalPlant& plant);
 
 extern template SimulationResult simulate<double>(const SimulationConfig<double>&);
 extern template SimulationResult simulate<float>(const SimulationConfig<float>&);
