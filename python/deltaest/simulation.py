@@ -231,7 +231,8 @@ def check_memory(scenario: Scenario) -> None:
 
 
 def simulate(scenario: Scenario | Mapping[str, Any] | str | Path | None = None) -> SimulationResult:
-    """Run one closed-loop experiment entirely in C++ (the loop never crosses into Python).
+    """Run one closed-loop experiment in C++ (the loop never crosses into Python, except to
+    step the MuJoCo plant of ``[plant] kind = "mujoco"``).
 
     ``scenario`` is a :class:`Scenario`, a dict of the same form, or the path of a TOML/JSON
     scenario file (or of a run's results.json); ``None`` runs the paper's default experiment
@@ -251,4 +252,10 @@ def simulate(scenario: Scenario | Mapping[str, Any] | str | Path | None = None) 
             "scenario",
         )
     check_memory(scenario)
-    return SimulationResult(_core._simulate(scenario.config), scenario)
+    config = scenario.config
+    if config.plant.kind == "mujoco":  # the multibody plant (docs/simulation.md)
+        from .mujoco_plant import MujocoPlant
+
+        plant = MujocoPlant(config.robot, config.friction, config.dt, config.plant)
+        return SimulationResult(_core._simulate_external(config, plant), scenario)
+    return SimulationResult(_core._simulate(config), scenario)
