@@ -240,8 +240,11 @@ def test_lumped_plant_is_the_analytic_plant_closed_loop() -> None:
     mujoco = de.simulate({**scenario, "plant": {"kind": "mujoco", "mujoco_substeps": 40}})
     assert np.abs(mujoco.theta - analytic.theta).max() < 1e-6
     assert np.abs(mujoco.p - analytic.p).max() < 1e-6
-    # The accelerometer reads MuJoCo's platform acceleration: eq. (32) on the analytic side.
-    assert np.abs(mujoco.accel_m - analytic.accel_m).max() < 1e-3
+    # The accelerometer reads MuJoCo's platform acceleration (eq. 32 on the analytic side): the
+    # same to the floor of MuJoCo's soft constraints, 1e-4 of the largest acceleration (about
+    # 150 m/s² at the start; 4e-5 of it measured).
+    peak = np.abs(analytic.accel_m).max()
+    assert np.abs(mujoco.accel_m - analytic.accel_m).max() < 1e-4 * peak
 
 
 @needs_mujoco

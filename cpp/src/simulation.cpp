@@ -157,7 +157,7 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
     const V3 zeta = tau_prev - inertia * ddtheta;
 
     ControlInput<Scalar> in;
-    sensors.read(plant.theta(), plant.dtheta(), accelerometer_input(plant, ddtheta, kin), in);
+    sensors.read(plant.theta(), accelerometer_input(plant, ddtheta, kin), in);
     const TrajectoryPoint<Scalar>& ref = reference[std::size_t(k)];
     in.theta_d = ref.theta;
     in.zeta_external = zeta;

@@ -236,17 +236,27 @@ class FaultConfig:
     def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
 
 class PlantConfig:
+    kind: str
     integrator: str
     substeps: int
     tolerance: float
     max_steps: int
+    forearm: str
+    mujoco_substeps: int
+    jdot: bool
+    constraint_timeconst: float
     def __init__(
         self,
         *,
+        kind: str = ...,
         integrator: str = ...,
         substeps: int = ...,
         tolerance: float = ...,
         max_steps: int = ...,
+        forearm: str = ...,
+        mujoco_substeps: int = ...,
+        jdot: bool = ...,
+        constraint_timeconst: float = ...,
     ) -> None: ...
     def __copy__(self) -> Self: ...
     def __deepcopy__(self, memo: dict[int, Any]) -> Self: ...
@@ -555,3 +565,8 @@ class PdController:
 
 def adaptive_gain(e: ArrayLike, config: AdaptiveGainConfig = ...) -> Array: ...
 def _simulate(config: SimulationConfig) -> dict[str, Any]: ...
+
+class ExternalPlant:
+    def __init__(self) -> None: ...
+
+def _simulate_external(config: SimulationConfig, plant: ExternalPlant) -> dict[str, Any]: ...

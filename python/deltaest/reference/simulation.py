@@ -124,7 +124,18 @@ _DRIVE_DEFAULTS: dict[str, Any] = {
 }
 #: XOR-ed into the seed for the drive's torque noise (a stream of its own).
 DRIVE_NOISE_STREAM = 0xD1B54A32D192ED03
-_PLANT_DEFAULTS: dict[str, Any] = {"integrator": "rk4", "tolerance": 1e-8, "max_steps": 1000}
+_PLANT_DEFAULTS: dict[str, Any] = {
+    "kind": "analytic",
+    "integrator": "rk4",
+    "tolerance": 1e-8,
+    "max_steps": 1000,
+    # The multibody plant's settings: read, and only the analytic plant accepted (the reference
+    # has no multibody model).
+    "forearm": "lumped",
+    "mujoco_substeps": 20,
+    "jdot": True,
+    "constraint_timeconst": 0.0,
+}
 INTEGRATORS = ("rk4", "dormand_prince")
 _AKF_KEYS = {"r0", "q0", "p0", "x0", "e_bar0", "omega_bar0", "n_r", "n_q", "adaptive", "decoupled"}
 
@@ -467,6 +478,10 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     sigma_tau = math.sqrt(float(drive["torque_noise_var"]))
     payload_change, payload_time = float(drive["payload_change"]), float(drive["payload_time"])
     params_after = replace(params, mp=params.mp + payload_change)
+    if plant_cfg["kind"] != "analytic":
+        raise ValueError(
+            f"plant.kind = {plant_cfg['kind']!r}: the reference simulates the analytic plant only"
+        )
     if plant_cfg["integrator"] not in INTEGRATORS:
         raise ValueError(
             f"plant.integrator must be one of {INTEGRATORS}, got {plant_cfg['integrator']!r}"

@@ -44,8 +44,9 @@ struct PlantConfig {
   int max_steps = DormandPrinceConfig<Scalar>().max_steps;
   /// Multibody plant only: the mass distribution of the forearms.
   Forearm forearm = Forearm::kLumped;
-  /// Multibody plant only: RK4 steps per sample (h = 100 µs at T = 1 ms).
-  int mujoco_substeps = 10;
+  /// Multibody plant only: RK4 steps per sample (h = 50 µs at T = 1 ms; docs/simulation.md,
+  /// "The multibody plant", for the accuracy).
+  int mujoco_substeps = 20;
   /// Multibody plant only: the constraint acceleration keeps the J̇ q̇ term (the plant adds it
   /// where MuJoCo leaves it out); false takes it out, to measure what it is worth.
   bool jdot = true;

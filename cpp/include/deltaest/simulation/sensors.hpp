@@ -98,13 +98,14 @@ class Sensors {
   /// Real-time safe: no allocation, no exceptions, bounded time.
   void read(const V3& theta, const V3& dtheta, const V3& ddtheta,
             const KinematicsData<Scalar>& kin, ControlInput<Scalar>& in) noexcept {
-    read(theta, dtheta, platform_acceleration(kin, ddtheta, dtheta), in);
+    read(theta, platform_acceleration(kin, ddtheta, dtheta), in);
   }
 
-  /// The same reading from the platform acceleration `accel` [m/s²] itself (a plant that is not
-  /// the analytic model, simulation/external_plant.hpp, knows it without J and J̇).
-  /// Real-time safe: no allocation, no exceptions, bounded time.
-  void read(const V3& theta, const V3& dtheta, const V3& accel, ControlInput<Scalar>& in) noexcept {
+  /// The same reading from the angles and the platform acceleration `accel` [m/s²] itself (a
+  /// plant that is not the analytic model, simulation/external_plant.hpp, knows it without J
+  /// and J̇; the velocity is measured from the angles alone). Real-time safe: no allocation, no
+  /// exceptions, bounded time.
+  void read(const V3& theta, const V3& accel, ControlInput<Scalar>& in) noexcept {
     V3 nv, na;
     for (int i = 0; i < kJoints; ++i) nv(i) = Scalar(rng_.normal());
     for (int i = 0; i < kJoints; ++i) na(i) = Scalar(rng_.normal());
