@@ -218,7 +218,7 @@ def test_energy_balance_without_friction(forearm) -> None:
         plant.step(tau)
         drift = max(drift, abs(plant.energy() - tau @ plant.theta - e0))
     assert np.abs(plant.theta - THETA0).max() > 0.02  # it moved
-    assert drift < 1e-7, drift
+    assert drift < 1e-9, drift  # measured 3e-11 J (lumped) and 5e-11 J (uniform)
 
 
 @needs_mujoco

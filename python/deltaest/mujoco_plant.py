@@ -71,7 +71,8 @@ def _num(x: float) -> str:
 
 def _chain_axes(i: int) -> tuple[np.ndarray, np.ndarray]:
     phi = 2 * math.pi / 3 * i
-    return np.array([math.cos(phi), math.sin(phi), 0.0]), np.array([-math.sin(phi), math.cos(phi), 0.0])
+    u = np.array([math.cos(phi), math.sin(phi), 0.0])
+    return u, np.array([-u[1], u[0], 0.0])
 
 
 def forearm_inertia(params: _core.DeltaParams, forearm: str) -> tuple[float, float]:
@@ -118,9 +119,8 @@ def model_xml(
         <site name="tip{i}" pos="0 0 {_num(-lb)}"/>
       </body>
     </body>""")
-        attach.append(
-            f'\n      <site name="attach{i}" pos="{_num(params.r * u[0])} {_num(params.r * u[1])} 0"/>'
-        )
+        x, y = _num(params.r * u[0]), _num(params.r * u[1])
+        attach.append(f'\n      <site name="attach{i}" pos="{x} {y} 0"/>')
         equality.append(
             f'\n    <connect site1="tip{i}" site2="attach{i}" solref="{_num(timeconst)} 1" '
             f'solimp="{IMPEDANCE} {IMPEDANCE} 0.001"/>'
@@ -379,7 +379,8 @@ class MujocoPlant(_core.ExternalPlant):
     def _gap(self) -> float:
         """Largest forearm-end to attachment distance at the kinematics in `data` [m]."""
         x = self.data.site_xpos
-        return max(float(np.linalg.norm(x[t] - x[a])) for (t, _), a in zip(self._tips, self._attach))
+        pairs = zip(self._tips, self._attach)
+        return max(float(np.linalg.norm(x[t] - x[a])) for (t, _), a in pairs)
 
     def _velocities(self, q: np.ndarray, dtheta: np.ndarray) -> np.ndarray:
         """qvel with hinge velocities `dtheta` that keeps the chains closed: J v = 0."""
