@@ -50,40 +50,18 @@ def unmodelled(run: de.SimulationResult) -> np.ndarray:
     return out
 
 
-def analytic_rk4(theta0: np.ndarray, taus: np.ndarray, dt: float, substeps: int) -> np.ndarray:
-    """Eq. (1) with the friction of eq. (36) under the held torques `taus`, by the RK4 of the
-    MuJoCo plant (the same steps), the angles at every sample."""
-    robot, friction = de.DeltaRobot(), de.Friction()
-    th, w, h = np.array(theta0, float), np.zeros(3), dt / substeps
-    out = [th.copy()]
-    f = lambda t, v, u: robot.forward_dynamics(t, v, u, friction)  # noqa: E731
-    for u in taus:
-        for _ in range(substeps):
-            a1 = f(th, w, u)
-            w2 = w + h / 2 * a1
-            a2 = f(th + h / 2 * w, w2, u)
-            w3 = w + h / 2 * a2
-            a3 = f(th + h / 2 * w2, w3, u)
-            w4 = w + h * a3
-            a4 = f(th + h * w3, w4, u)
-            th = th + h / 6 * (w + 2 * w2 + 2 * w3 + w4)
-            w = w + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        out.append(th.copy())
-    return np.array(out)
-
-
 def jdot_cost(seconds: float, substeps: int) -> list[dict]:
     """Open loop, one torque sequence (G(θ0) plus 1 N·m sines): the lumped MuJoCo plant against
     eq. (1) by the same RK4 steps, with and without the J̇ q̇ term, at three constraint time
     constants."""
-    from deltaest.mujoco_plant import MujocoPlant
+    from deltaest.mujoco_plant import MujocoPlant, analytic_angles
 
     dt, theta0 = 1e-3, np.array([0.1, -0.2, 0.3])
     t = np.arange(int(round(seconds / dt))) * dt
     taus = de.DeltaRobot().gravity(theta0) + np.sin(
         2 * np.pi * np.outer(t, [1.0, 1.3, 0.7]) + [0.0, 1.0, 2.0]
     )
-    reference = analytic_rk4(theta0, taus, dt, substeps)
+    reference = analytic_angles(theta0, taus, dt, substeps)
     rows = []
     for timeconst in (0.0, 2e-3, 2e-2):
         for jdot in (True, False):

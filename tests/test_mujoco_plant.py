@@ -38,26 +38,9 @@ def _no_friction() -> de.FrictionParams:
 
 def _analytic_rk4(robot, friction, theta0, taus, substeps):
     """The analytic model of eq. (1) integrated by the same RK4 as the MuJoCo plant."""
-    th, w = np.array(theta0, float), np.zeros(3)
-    h = DT / substeps
-    out = [th.copy()]
+    from deltaest.mujoco_plant import analytic_angles
 
-    def f(t, v, u):
-        return robot.forward_dynamics(t, v, u, friction)
-
-    for u in taus:
-        for _ in range(substeps):
-            a1 = f(th, w, u)
-            w2 = w + h / 2 * a1
-            a2 = f(th + h / 2 * w, w2, u)
-            w3 = w + h / 2 * a2
-            a3 = f(th + h / 2 * w2, w3, u)
-            w4 = w + h * a3
-            a4 = f(th + h * w3, w4, u)
-            th = th + h / 6 * (w + 2 * w2 + 2 * w3 + w4)
-            w = w + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        out.append(th.copy())
-    return np.array(out)
+    return analytic_angles(theta0, taus, DT, substeps, robot, friction)
 
 
 def _torque_profile(seconds: float) -> np.ndarray:

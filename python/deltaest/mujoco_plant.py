@@ -144,6 +144,42 @@ def model_xml(
 """
 
 
+def rk4(
+    accel: Any, q: np.ndarray, v: np.ndarray, h: float, steps: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """`steps` classical RK4 steps of length `h` of q̈ = accel(q, q̇): the rule of the analytic
+    plant (rk4_interval, simulation/integrator.hpp)."""
+    for _ in range(steps):
+        a1 = accel(q, v)
+        v2 = v + (h / 2) * a1
+        a2 = accel(q + (h / 2) * v, v2)
+        v3 = v + (h / 2) * a2
+        a3 = accel(q + (h / 2) * v2, v3)
+        v4 = v + h * a3
+        a4 = accel(q + h * v3, v4)
+        q = q + (h / 6) * (v + 2 * v2 + 2 * v3 + v4)
+        v = v + (h / 6) * (a1 + 2 * a2 + 2 * a3 + a4)
+    return q, v
+
+
+def analytic_angles(
+    theta0: Any, taus: np.ndarray, dt: float, substeps: int,
+    robot: _core.DeltaRobot | None = None, friction: _core.Friction | None = None,
+) -> np.ndarray:
+    """θ at t = 0, T, …, nT of eq. (1) with the friction of eq. (36), at rest at `theta0`, under
+    the torques `taus` (n, 3) held one sample each, by the RK4 steps of :class:`MujocoPlant`
+    (`substeps` per sample): what the lumped plant is compared with, step for step."""
+    robot = robot if robot is not None else _core.DeltaRobot()
+    friction = friction if friction is not None else _core.Friction()
+    th, w = np.array(theta0, dtype=np.float64).reshape(3), np.zeros(3)
+    out = [th.copy()]
+    for u in np.asarray(taus, dtype=np.float64):
+        th, w = rk4(lambda t, v, u=u: robot.forward_dynamics(t, v, u, friction), th, w,
+                    dt / substeps, substeps)
+        out.append(th.copy())
+    return np.array(out)
+
+
 class MujocoPlant(_core.ExternalPlant):
     """The Delta robot `robot` with the joint friction `friction` as a MuJoCo multibody plant,
     stepped one sample `dt` [s] at a time with the torque held, as set by `config` (the
@@ -207,19 +243,8 @@ class MujocoPlant(_core.ExternalPlant):
         """Advances one sample under the joint torque `tau` [N·m], held: `mujoco_substeps`
         classical RK4 steps."""
         tau = np.asarray(tau, dtype=np.float64).reshape(3)
-        h = self.h
-        q, v = self._q, self._v
-        f = self._acceleration
-        for _ in range(self.substeps):
-            a1 = f(q, v, tau)
-            v2 = v + (h / 2) * a1
-            a2 = f(q + (h / 2) * v, v2, tau)
-            v3 = v + (h / 2) * a2
-            a3 = f(q + (h / 2) * v2, v3, tau)
-            v4 = v + h * a3
-            a4 = f(q + h * v3, v4, tau)
-            q = q + (h / 6) * (v + 2 * v2 + 2 * v3 + v4)
-            v = v + (h / 6) * (a1 + 2 * a2 + 2 * a3 + a4)
+        q, v = rk4(lambda q, v: self._acceleration(q, v, tau), self._q, self._v, self.h,
+                   self.substeps)
         self._evaluations += 4 * self.substeps
         self._steps += self.substeps
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
