@@ -8,7 +8,8 @@
 # Default: every harness for 300 s, on a corpus kept in fuzz-corpus/<harness>/ (git-ignored,
 # seeded on first use) that grows from run to run; inputs that fail are written to
 # fuzz-corpus/crashes/. Rerun one with  build/fuzz/tests/fuzz/<harness> <file>.
-# --smoke: a short run of each (default 5 s) on a fresh copy of the seeds, for the test command.
+# --smoke: a short run of each (default 5 s) on a fresh copy of the seeds, with a fixed random
+# seed, for the test command.
 # --no-build: run the harnesses already in $FUZZ_BUILD_DIR (default build/fuzz).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -60,7 +61,9 @@ write_seeds() {
   printf '\x00'"$paper$specials$centre" > "$dir/float_specials"
 }
 
+seed_option=()
 if [ "$smoke" = yes ]; then
+  seed_option=(-seed=1)  # the same inputs on every run (as far as the time allows)
   corpus_root=$build/smoke-corpus
   crashes=$build/crashes
   rm -rf "$corpus_root"
@@ -83,7 +86,7 @@ for h in "${harnesses[@]}"; do
   [ -d "$corpus" ] || write_seeds "$corpus"
   log=$build/$h.log
   if "$build/tests/fuzz/$h" "$corpus" -max_total_time="$seconds" -max_len=4096 -timeout=10 \
-      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$crashes/$h-" > "$log" 2>&1; then
+      -rss_limit_mb=2048 "${seed_option[@]}" -print_final_stats=1 -artifact_prefix="$crashes/$h-" > "$log" 2>&1; then
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
     printf '%-24s %12s %10s %8s\n' "$h" "$execs" "$rate" "$(ls "$corpus" | wc -l)"

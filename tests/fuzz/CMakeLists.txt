@@ -4,7 +4,8 @@
 # coverage (top-level CMakeLists.txt); scripts/fuzz.sh builds and runs them.
 set(DELTAEST_FUZZERS
   fuzz_ik fuzz_fk fuzz_jacobian fuzz_jacobian_dot fuzz_forward_dynamics
-  fuzz_akf fuzz_akf_decoupled fuzz_lfdm fuzz_amb fuzz_pd_controller fuzz_control_loop)
+  fuzz_akf fuzz_akf_decoupled fuzz_lfdm fuzz_amb fuzz_momentum_observer fuzz_eso
+  fuzz_model_aided_akf fuzz_pd_controller fuzz_control_loop)
 foreach(name IN LISTS DELTAEST_FUZZERS)
   if(name STREQUAL "fuzz_akf_decoupled")  # the AKF harness, on the other filter
     add_executable(${name} fuzz_akf.cpp)

@@ -86,6 +86,8 @@ void run(Input& in) {
     const Snapshot<Amb<Scalar>> amb_before(loop.amb());
     const Snapshot<PdController<Scalar>> pd_before(loop.pd());
     const LoopState<Scalar> before(loop);
+    const double akf_scale =
+        decoupled ? rounding_scale(loop.akf_decoupled()) : rounding_scale(loop.akf());
     const auto akf_unchanged = [&] {
       return decoupled ? akf_decoupled_before.unchanged(loop.akf_decoupled())
                        : akf_before.unchanged(loop.akf());
@@ -134,7 +136,10 @@ void run(Input& in) {
       FUZZ_CHECK(akf_unchanged());
     } else {
       FUZZ_CHECK(loop.akf_estimate().allFinite());
-      FUZZ_CHECK(decoupled ? akf_state_ok(loop.akf_decoupled()) : akf_state_ok(loop.akf()));
+      // With adaptation, P's definiteness is left to fuzz_akf, which knows each sample's R(k).
+      const bool r_pd = !loop.config().akf.adaptive;
+      FUZZ_CHECK(decoupled ? akf_state_ok(loop.akf_decoupled(), akf_scale, r_pd)
+                           : akf_state_ok(loop.akf(), akf_scale, r_pd));
     }
     if (loop.health(Estimator::kLfdm) == Health::kFresh) {
       FUZZ_CHECK(loop.lfdm_estimate().allFinite());

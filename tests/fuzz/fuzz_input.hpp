@@ -6,15 +6,18 @@
 // The contract checked by every harness, per call (checked()): no crash and no sanitizer report
 // (the build adds AddressSanitizer and UndefinedBehaviorSanitizer); the status is one a
 // per-sample function may return; a call that returns Status::kOk leaves finite results (and,
-// for the AKFs, P exactly symmetric and positive semi-definite); a call that returns any other
-// status leaves the object and its output arguments exactly as they were (memcmp against a
-// copy of their bytes taken before the call); and kNonFiniteInput is returned exactly when an
-// input holds NaN or ±inf. Configurations are built through the noexcept configure() calls,
-// with fuzzed values: kOk exactly when validate() accepts them, and a refused one leaves the
-// object as it was (configured()).
+// for the AKFs, P exactly symmetric and, unless eq. 14 made R(k) indefinite, positive
+// semi-definite up to rounding); a call that
+// returns any other status leaves the object and its output arguments exactly as they were
+// (memcmp against a copy of their bytes taken before the call); and kNonFiniteInput is returned
+// exactly when an input holds NaN or ±inf. Configurations are built through the noexcept
+// configure() calls, with fuzzed values: kOk exactly when validate() accepts them, and a refused
+// one leaves the object as it was (configured()).
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -139,6 +142,34 @@ class Input {
     });
   }
 
+  /// Momentum observer gains: K_O = 100 1/s, or K_O per joint over decades.
+  template <typename Scalar>
+  MomentumObserverConfig<Scalar> momentum_config() noexcept {
+    using Config = MomentumObserverConfig<Scalar>;
+    return either_default<Config>([this](Config& c) {
+      for (int i = 0; i < kJoints; ++i) c.gain(i) = decades<Scalar>(2.0, 3.0);
+    });
+  }
+
+  /// ESO bandwidths: ω_o = 200 rad/s, or ω_o per joint over decades.
+  template <typename Scalar>
+  EsoConfig<Scalar> eso_config() noexcept {
+    return either_default<EsoConfig<Scalar>>([this](EsoConfig<Scalar>& c) {
+      for (int i = 0; i < kJoints; ++i) c.bandwidth(i) = decades<Scalar>(2.0, 3.0);
+    });
+  }
+
+  /// Friction coefficients of eq. 36: Table 3, or each coefficient over decades (0, +inf and
+  /// NaN included through the special values, which may fail validation).
+  template <typename Scalar>
+  FrictionParams<Scalar> friction_params() noexcept {
+    return either_default<FrictionParams<Scalar>>([this](FrictionParams<Scalar>& p) {
+      for (Vec3<Scalar>* g : {&p.gamma1, &p.gamma2, &p.gamma3, &p.gamma4, &p.gamma5, &p.gamma6}) {
+        for (int i = 0; i < kJoints; ++i) (*g)(i) = decades<Scalar>(0.0, 3.0);
+      }
+    });
+  }
+
   /// LFDM tuning: σ = 5, or σ per joint over decades.
   template <typename Scalar>
   LfdmConfig<Scalar> lfdm_config() noexcept {
@@ -258,39 +289,98 @@ DeltaRobot<Scalar> robot(Input& in) {
   return out;
 }
 
-/// P symmetric bit for bit and its smallest eigenvalue ≥ −tol·(largest |eigenvalue|); prints
-/// the two eigenvalues when it is not.
+/// A_d of eq. 8 for the filter `f`, in double.
+template <typename Filter>
+Eigen::Matrix<double, kStates, kStates> transition(const Filter& f) {
+  Eigen::Matrix<double, kStates, kStates> a = Eigen::Matrix<double, kStates, kStates>::Identity();
+  a.template block<kJoints, kJoints>(0, kJoints).diagonal().setConstant(double(f.dt()));
+  a.template block<kJoints, kJoints>(kJoints, 2 * kJoints)
+      .diagonal()
+      .setConstant(-double(f.dt()) / double(f.inertia()));
+  return a;
+}
+
+/// The scale of the rounding in one AKF call from the state of `f`: ‖ |A_d| |P| |A_d|ᵀ + Q ‖
+/// (Frobenius), in double. The computed prediction A_d P A_dᵀ + Q carries errors of order ε times
+/// this (the bound of a product of matrices), and the correction P⁻ − Wᵀ W, with Wᵀ W ≤ P⁻,
+/// errors of order ε‖P⁻‖, which this bounds too.
+template <typename Filter>
+double rounding_scale(const Filter& f) {
+  using M = Eigen::Matrix<double, kStates, kStates>;
+  const M a = transition(f).cwiseAbs();
+  const M prior =
+      a * f.P().template cast<double>().cwiseAbs() * a.transpose();
+  return (prior + f.q_diag().template cast<double>().asDiagonal().toDenseMatrix()).norm();
+}
+
+/// Whether the R(k) that eq. 14 gives for the sample (z, u) from the state of `f` is positive
+/// definite (in double; for AkfDecoupled, which keeps only the per-joint 2×2 blocks, those).
+/// Always true without adaptation, where R(k) = R(0).
+template <typename Filter, typename Scalar>
+bool r_update_positive_definite(const Filter& f, const MeasVec<Scalar>& z, const Vec3<Scalar>& u,
+                                bool decoupled) {
+  if (!f.config().adaptive) return true;
+  using MM = Eigen::Matrix<double, kMeasurements, kMeasurements>;
+  const double n_r = double(f.config().n_r), b = double(f.dt()) / double(f.inertia());
+  const Eigen::Matrix<double, kStates, kStates> a = transition(f);
+  Eigen::Matrix<double, kStates, 1> x_prior = a * f.x().template cast<double>();
+  x_prior.template segment<kJoints>(kJoints) += b * u.template cast<double>();
+  const MM p_prior = (a * f.P().template cast<double>() * a.transpose() +
+                      f.q_diag().template cast<double>().asDiagonal().toDenseMatrix())
+                         .template topLeftCorner<kMeasurements, kMeasurements>();
+  const MeasVec<double> e = z.template cast<double>() - x_prior.template head<kMeasurements>();
+  const MeasVec<double> e_bar = (n_r - 1) / n_r * f.e_bar().template cast<double>() + e / n_r;
+  const MeasVec<double> d = e - e_bar;
+  MM r = (n_r - 1) / n_r * f.r_diag().template cast<double>().asDiagonal().toDenseMatrix() +
+         d * d.transpose() / (n_r - 1) - p_prior / n_r;
+  if (decoupled) {  // the per-joint blocks [θ_j, θ̇_j] only
+    MM mask = MM::Zero();
+    for (int j = 0; j < kJoints; ++j) {
+      for (const int i : {j, kJoints + j}) {
+        mask(i, j) = mask(i, kJoints + j) = 1;
+      }
+    }
+    r = r.cwiseProduct(mask);
+  }
+  return r.allFinite() && Eigen::LLT<MM>(r).info() == Eigen::Success;
+}
+
+/// P symmetric bit for bit and its smallest eigenvalue ≥ −64·9·ε·max(largest |eigenvalue|,
+/// `scale`), ε of Scalar: positive semi-definite up to the rounding of a call whose rounding
+/// scale (rounding_scale() of the state before it) is `scale`. Prints the eigenvalues when not.
 template <typename Scalar>
-bool symmetric_psd(const StateMat<Scalar>& P) {
+bool symmetric_psd(const StateMat<Scalar>& P, double scale) {
   if (!(P == P.transpose())) return false;
   // Eigenvalues in double whatever Scalar is: the check must not add rounding of its own.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kStates, kStates>> eig(
       P.template cast<double>(), Eigen::EigenvaluesOnly);
   if (eig.info() != Eigen::Success) return false;
   const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
-  const double tol = 64.0 * kStates * double(std::numeric_limits<Scalar>::epsilon()) * largest;
+  const double tol = 64.0 * kStates * double(std::numeric_limits<Scalar>::epsilon()) *
+                     std::max(largest, scale);
   if (eig.eigenvalues().minCoeff() >= -tol) return true;
-  std::fprintf(stderr, "P: smallest eigenvalue %.17g, largest |eigenvalue| %.17g\n",
-               eig.eigenvalues().minCoeff(), largest);
+  std::fprintf(stderr, "P: smallest eigenvalue %.17g, largest |eigenvalue| %.17g, scale %.17g\n",
+               eig.eigenvalues().minCoeff(), largest, scale);
   return false;
 }
 
 /// The state of an Akf or AkfDecoupled after a kOk call: x̂, P, diag Q, diag R, ē, ω̄ finite,
-/// diag Q and diag R non-negative (eqs. 23, 25), P exactly symmetric and, with R(k) = R(0)
-/// (adaptive = false), positive semi-definite. True, or a failed check naming what is wrong.
-///
-/// With adaptation the filter returns kOk with an indefinite P when eq. 14 makes R(k)
-/// indefinite while S stays positive definite (docs/estimators.md, Numerics; the fuzzer finds it
-/// at once, e.g. T = 1 s, Ī = 0.01, P(0) = 10⁶, R(0) = 10³, N_R = 10^6.5: variances of −2163).
-/// Until the filter refuses such a sample, P's definiteness is checked without adaptation only.
+/// diag Q and diag R non-negative (eqs. 23, 25), P exactly symmetric and, when `r_pd` (the
+/// call's R(k) and those of every accepted call before it were positive definite:
+/// r_update_positive_definite(), true for predict() and without adaptation), positive
+/// semi-definite up to the rounding of a call of rounding scale `scale` (symmetric_psd). Where eq. 14 makes R(k) indefinite, S can stay positive definite and
+/// the paper's correction (18) leaves an indefinite P: the filters follow the paper there
+/// (docs/estimators.md, Numerics; the fuzzer finds it at once, e.g. T = 1 s, Ī = 0.01,
+/// P(0) = 10⁶, R(0) = 10³, N_R = 10^6.5: variances of −2163). True, or a failed check naming
+/// what is wrong.
 template <typename Filter>
-bool akf_state_ok(const Filter& f) {
+bool akf_state_ok(const Filter& f, double scale, bool r_pd) {
   FUZZ_CHECK(f.x().allFinite() && f.P().allFinite());
   FUZZ_CHECK(f.q_diag().allFinite() && f.r_diag().allFinite());
   FUZZ_CHECK(f.e_bar().allFinite() && f.omega_bar().allFinite());
   FUZZ_CHECK((f.q_diag().array() >= 0).all() && (f.r_diag().array() >= 0).all());
   FUZZ_CHECK(f.P() == f.P().transpose());
-  if (!f.config().adaptive) FUZZ_CHECK(symmetric_psd(f.P()));
+  if (r_pd) FUZZ_CHECK(symmetric_psd(f.P(), scale));
   return true;
 }
 
