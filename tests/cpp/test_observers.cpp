@@ -349,6 +349,18 @@ TYPED_TEST(Observers, ModelAidedAkfRejectsBadConfigurationAndInputsWithStateUnch
   nan_z(4) = std::numeric_limits<Scalar>::quiet_NaN();
   EXPECT_EQ(filter.step(nan_z, V3::Zero()), Status::kNonFiniteInput);
   EXPECT_TRUE(same(filter, before));
+  // A finite torque whose model input u' = w (u − n), w = Ī M⁻¹, overflows is the model's
+  // numerical failure, not a non-finite input (found by fuzz_model_aided_akf). Here w = 2 I,
+  // restored as a state, and u = 0.75 of the largest number.
+  ModelAidedAkf<Scalar> doubled = filter;
+  typename ModelAidedAkf<Scalar>::State state = filter.state();
+  state.w = Scalar(2) * Mat3<Scalar>::Identity();
+  state.n.setZero();
+  ASSERT_EQ(doubled.restore(state), Status::kOk);
+  const ModelAidedAkf<Scalar> doubled_before = doubled;
+  const V3 huge = V3::Constant(Scalar(0.75) * std::numeric_limits<Scalar>::max());
+  EXPECT_EQ(doubled.step(z, huge), Status::kNumericalFailure);
+  EXPECT_TRUE(same(doubled, doubled_before));
   // A first measurement at a pose the kinematics reject: with P(0) = 100 the posterior lands
   // next to it; the model's status is passed on and the filter stays as it was.
   ModelAidedAkf<Scalar> fresh(AkfConfig<Scalar>(), robot, Scalar(1e-3), &friction);

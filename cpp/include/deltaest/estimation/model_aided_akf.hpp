@@ -74,7 +74,8 @@ class ModelAidedAkf {
   }
 
   /// One sample: `z` = [θ_m; θ̇_m] at t_k [rad, rad/s], `u` = τ held over [t_{k−1}, t_k] [N·m].
-  /// Returns the inner AKF's status, or that of the model evaluation at the new posterior
+  /// Returns kNonFiniteInput for NaN/inf inputs, kNumericalFailure when the model's input u'
+  /// overflows, the inner AKF's status, or that of the model evaluation at the new posterior
   /// (kSingular, kUnreachable, kNumericalFailure); the state is then unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const MeasVec<Scalar>& z, const V3& u) noexcept;
@@ -147,6 +148,8 @@ Status ModelAidedAkf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexce
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
   // u' = Ī θ̈_m = Ī M⁻¹ (u − C θ̇ − G − τ̂_F), the model at the previous posterior.
   const V3 u_model = w_ * (u - n_);
+  // Finite inputs, a result that overflows: the model's failure, not the input's.
+  if (!u_model.allFinite()) return Status::kNumericalFailure;
   Akf<Scalar> akf = akf_;
   if (const Status s = akf.step(z, u_model); s != Status::kOk) return s;
   const V3 theta = akf.x().template head<kJoints>();
