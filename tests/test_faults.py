@@ -24,7 +24,11 @@ FRESH, HELD, FAILED = (HEALTH.index(h) for h in ("fresh", "held", "failed"))
 
 
 def _health_matrix(result: de.SimulationResult) -> np.ndarray:
-    return np.column_stack([result.health[name] for name in ESTIMATORS])
+    """The reference's health record (every estimator, OFF for a baseline not run)."""
+    out = np.full((result.t.size, len(ref.simulation.NAMES)), ref.simulation.OFF, dtype=np.int8)
+    for name in result.estimators:
+        out[:, ref.simulation.NAMES.index(name)] = result.health[name]
+    return out
 
 
 @pytest.mark.parametrize(

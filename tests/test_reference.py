@@ -675,7 +675,8 @@ def test_simulation_record_is_consistent(short_run: dict[str, np.ndarray]) -> No
     assert set(r) == {*sim.RESULT_KEYS, "failures", "fault_counts"}
     assert r["failures"] == {} and not any(r["fault_counts"].values())
     assert r["t"].shape == (n,) and all(r[k].shape == (n, 3) for k in sim.RESULT_KEYS if k != "t")
-    np.testing.assert_array_equal(r["health"], 0)  # no faults: every estimate fresh
+    np.testing.assert_array_equal(r["health"][:, :3], 0)  # no faults: every estimate fresh
+    np.testing.assert_array_equal(r["health"][:, 3:], 3)  # the baselines are off
     np.testing.assert_allclose(r["t"], np.arange(n) * 1e-3, rtol=0, atol=0)
     # Sample 0: robot at rest at home, no torque yet, so ζ = −Ī θ̈ of the falling robot.
     np.testing.assert_array_equal(r["theta"][0], np.zeros(3))

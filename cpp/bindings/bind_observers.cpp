@@ -70,6 +70,9 @@ void bind_momentum_observer(py::module_& m) {
           "[t_(k-1), t_k] [N m], each shape (3,). Returns zeta_hat, shape (3,) [N m]. Raises "
           "deltaest.Error (state unchanged) for a wrong shape, a non-finite input, or a pose the "
           "model cannot evaluate.")
+      .def("skip", &Mo::skip,
+           "A sample without theta or dtheta: r and zeta_hat held; the next step records the "
+           "momentum afresh.")
       .def("reset", &Mo::reset, "Back to rest: the next step starts the observer again.")
       .def_property_readonly(
           "estimate", [](const Mo& o) { return to_numpy(o.estimate()); },
@@ -147,6 +150,15 @@ void bind_eso(py::module_& m) {
           py::arg("theta"), py::arg("tau"),
           "One sample: theta measured at t_k [rad], tau held over [t_(k-1), t_k] [N m], each "
           "shape (3,). Returns zeta_hat, shape (3,) [N m].")
+      .def(
+          "predict",
+          [](EsoD& o, const py::object& tau) {
+            check(o.predict(to_vec3(tau, "tau")), "Eso.predict", "tau");
+            return to_numpy(o.estimate());
+          },
+          py::arg("tau"),
+          "A sample without theta: prediction only with tau held over the last interval, "
+          "shape (3,) [N m]. Returns zeta_hat.")
       .def("reset", &EsoD::reset, "Back to rest: the next step starts the observer again.")
       .def_property_readonly(
           "estimate", [](const EsoD& o) { return to_numpy(o.estimate()); },
@@ -241,6 +253,16 @@ void bind_model_aided_akf(py::module_& m) {
           "zeta_r_hat, shape (3,) [N m]. Raises deltaest.Error (state unchanged) for a wrong "
           "shape, a non-finite input, a failed factorisation or a posterior the model cannot "
           "evaluate.")
+      .def(
+          "predict",
+          [](Maa& o, const py::object& u) {
+            check(o.predict(to_vec3(u, "u")), "ModelAidedAkf.predict", "u");
+            return to_numpy(o.estimate());
+          },
+          py::arg("u"),
+          "A dropped sample: the inner AKF predicts only, the model is evaluated at the "
+          "prediction; u = the torque held over the last interval, shape (3,) [N m]. Returns "
+          "zeta_hat.")
       .def("reset", &Maa::reset, "Back to the AKF's initial values; the model part to zero.")
       .def_property_readonly(
           "estimate", [](const Maa& o) { return to_numpy(o.estimate()); },

@@ -57,6 +57,44 @@ TrajectoryKind kind_named(const py::handle& v) {
   raise_error("kind must be one of " + choice_names(kTrajectoryKinds) + ", got " + repr_of(v), "kind");
 }
 
+/// The Python names of the Estimator values, in order.
+const char* const kEstimatorNames[kEstimators] = {"akf",      "lfdm", "amb",
+                                                  "momentum", "eso",  "akf_model"};
+
+/// ControlLoopConfig::observers as a list of names.
+py::list observer_names(unsigned bits) {
+  py::list out;
+  for (int i = kPaperEstimators; i < kEstimators; ++i) {
+    if (bits & observer_bit(Estimator(i))) out.append(kEstimatorNames[i]);
+  }
+  return out;
+}
+
+/// The bits of a sequence of baseline names ("momentum", "eso", "akf_model").
+unsigned observer_bits(const py::handle& v) {
+  const std::string n = "observers";
+  const std::string accepted = "a list of names among momentum, eso, akf_model";
+  if (py::isinstance<py::str>(v) || !py::isinstance<py::sequence>(v)) {
+    raise_error(n + " must be " + accepted + ", got " + repr_of(v), n);
+  }
+  unsigned bits = 0;
+  for (const py::handle item : py::reinterpret_borrow<py::sequence>(v)) {
+    bool found = false;
+    if (py::isinstance<py::str>(item)) {
+      const std::string s = item.cast<std::string>();
+      for (int i = kPaperEstimators; i < kEstimators; ++i) {
+        if (s == kEstimatorNames[i]) bits |= observer_bit(Estimator(i)), found = true;
+      }
+    }
+    if (!found) {
+      raise_error(n + " must be " + accepted + " (the paper's three always run), got " +
+                      repr_of(item) + " in " + repr_of(v),
+                  n);
+    }
+  }
+  return bits;
+}
+
 /// SimulationConfig::validate (which requires at least one sample).
 void validate_simulation(const Sim& c) { raise_if_invalid(c.validate()); }
 
@@ -79,6 +117,10 @@ py::dict record(const SimulationResult& r) {
   out["zeta_hat_akf"] = channel(r.zeta_hat_akf);
   out["zeta_hat_lfdm"] = channel(r.zeta_hat_lfdm);
   out["zeta_hat_amb"] = channel(r.zeta_hat_amb);
+  // The baselines' estimates, for those the loop ran only.
+  if (r.zeta_hat_momentum.rows() > 0) out["zeta_hat_momentum"] = channel(r.zeta_hat_momentum);
+  if (r.zeta_hat_eso.rows() > 0) out["zeta_hat_eso"] = channel(r.zeta_hat_eso);
+  if (r.zeta_hat_akf_model.rows() > 0) out["zeta_hat_akf_model"] = channel(r.zeta_hat_akf_model);
   out["lam"] = channel(r.lam);
   out["p"] = channel(r.p);
   out["p_d"] = channel(r.p_d);
@@ -93,7 +135,6 @@ py::dict record(const SimulationResult& r) {
   std::copy(r.health.data(), r.health.data() + r.health.size(), health.mutable_data());
   out["health"] = health;
   py::dict failures;
-  const char* names[kEstimators] = {"akf", "lfdm", "amb"};
   for (int i = 0; i < kEstimators; ++i) {
     const SimulationResult::Failure& f = r.failures[std::size_t(i)];
     if (f.sample < 0) continue;
@@ -101,7 +142,7 @@ py::dict record(const SimulationResult& r) {
     d["sample"] = f.sample;
     d["status"] = py::module_::import("deltaest._core").attr("Status")(int(f.status));
     d["reason"] = f.reason;
-    failures[names[i]] = d;
+    failures[kEstimatorNames[i]] = d;
   }
   out["failures"] = failures;
   py::dict faults;
@@ -271,7 +312,10 @@ void bind_configs(py::module_& m) {
                                                {"akf", Compensation::kAkf},
                                                {"lfdm", Compensation::kLfdm},
                                                {"amb", Compensation::kAmb},
-                                               {"external", Compensation::kExternal}};
+                                               {"external", Compensation::kExternal},
+                                               {"momentum", Compensation::kMomentum},
+                                               {"eso", Compensation::kEso},
+                                               {"akf_model", Compensation::kAkfModel}};
   ConfigClass<Loop>(m, "ControlLoopConfig",
                     "The controller side of one sample: the three estimators, the PD controller "
                     "and the compensation.")
@@ -279,12 +323,20 @@ void bind_configs(py::module_& m) {
       .flag("akf_decoupled", &Loop::akf_decoupled,
             "Use the per-joint AKF approximation instead of the full filter.")
       .nested("lfdm", &Loop::lfdm, "LfdmConfig of the LFDM.")
+      .nested("momentum", &Loop::momentum, "MomentumObserverConfig of the momentum observer.")
+      .nested("eso", &Loop::eso, "EsoConfig of the ESO.")
+      .computed(
+          "observers", [](const Loop& c) -> py::object { return observer_names(c.observers); },
+          [](Loop& c, const py::handle& v) { c.observers = observer_bits(v); },
+          "The baselines run beside the paper's three: a list among momentum, eso, akf_model "
+          "(the compensating one runs whatever this holds).")
       .nested("pd", &Loop::pd, "PdConfig of the PD controller.")
       .nested("gain", &Loop::gain, "AdaptiveGainConfig of lambda.")
       .choice(
           "compensation", compensations, [](const Loop& c) { return c.compensation; },
           [](Loop& c, Compensation v) { c.compensation = v; },
-          "The estimate fed forward: none | akf | lfdm | amb | external.")
+          "The estimate fed forward: none | akf | lfdm | amb | external | momentum | eso | "
+          "akf_model.")
       .integer("fade_samples", &Loop::fade_samples,
                "Consecutive samples without a fresh compensating estimate over which the "
                "compensation fades out (and back in), >= 1.")
@@ -364,7 +416,9 @@ void bind_configs(py::module_& m) {
               "mujoco only: time constant of the constraint stabilisation [s]; 0 = two RK4 steps.")
       .finish();
 
-  const Choices<int> compensate = {{"none", 0}, {"akf", 1}, {"lfdm", 2}, {"amb", 3}, {"true", 4}};
+  const Choices<int> compensate = {{"none", 0},     {"akf", 1},      {"lfdm", 2},
+                                   {"amb", 3},      {"true", 4},     {"momentum", 5},
+                                   {"eso", 6},      {"akf_model", 7}};
   ConfigClass<Sim>(m, "SimulationConfig",
                    "Everything one closed-loop experiment needs (docs/simulation.md).",
                    &validate_simulation)
@@ -384,7 +438,11 @@ void bind_configs(py::module_& m) {
             c.compensate_true = v == 4;
             c.control.compensation = v == 4 ? Compensation::kNone : Compensation(v);
           },
-          "none | akf | lfdm | amb, or true: the true disturbance (the ideal estimator).")
+          "none | akf | lfdm | amb | momentum | eso | akf_model, or true: the true disturbance "
+          "(the ideal estimator).")
+      .flag("akf_model_friction", &Sim::akf_model_friction,
+            "The model-aided AKF predicts the [friction] model's torque (the plant's, known "
+            "exactly) beside the rigid-body terms; false: the rigid-body terms only.")
       .nested("plant", &Sim::plant, "PlantConfig: how the plant integrates a sample.")
       .nested("robot", &Sim::robot, "DeltaParams of the plant, the robot that is simulated.")
       .optional(

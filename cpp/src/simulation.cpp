@@ -86,7 +86,9 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
   const Trajectory<Scalar> trajectory(model, cfg.trajectory);
   ControlLoopConfig<Scalar> control = cfg.control;
   if (cfg.compensate_true) control.compensation = Compensation::kExternal;
-  ControlLoop<Scalar> loop(model, cfg.dt, control);
+  // The model-aided AKF's friction model: the plant's [friction], known exactly (or none).
+  const Friction<Scalar> friction(cfg.friction);
+  ControlLoop<Scalar> loop(model, cfg.dt, control, cfg.akf_model_friction ? &friction : nullptr);
 
   const auto n = static_cast<Eigen::Index>(cfg.samples());  // ≥ 1: validate() checked it
 
@@ -116,6 +118,11 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
                   &r.zeta_hat_lfdm, &r.zeta_hat_amb, &r.lam, &r.p, &r.p_d, &r.theta_m,
                   &r.dtheta_m, &r.accel_m}) {
     c->setZero(n, 3);
+  }
+  SimulationResult::Channel* baselines[] = {&r.zeta_hat_momentum, &r.zeta_hat_eso,
+                                            &r.zeta_hat_akf_model};
+  for (int i = kPaperEstimators; i < kEstimators; ++i) {
+    baselines[i - kPaperEstimators]->setZero(control.runs(Estimator(i)) ? n : 0, 3);
   }
   r.health.setZero(n, kEstimators);
   FaultInjector<Scalar> faults(cfg.faults, cfg.seed);
@@ -173,7 +180,8 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
         const Status s = loop.failure(e);
         r.failures[std::size_t(i)] = {
             k, s,
-            to_string(s) + std::string(e == Estimator::kAkf && s == Status::kNumericalFailure &&
+            to_string(s) + std::string((e == Estimator::kAkf || e == Estimator::kAkfModel) &&
+                                               s == Status::kNumericalFailure &&
                                                cfg.control.akf.short_window() >= 0
                                            ? "; " + short_window_warning(cfg.control.akf)
                                            : "")};
@@ -188,6 +196,10 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
     r.zeta_hat_akf.row(k) = loop.akf_estimate().template cast<double>().transpose();
     r.zeta_hat_lfdm.row(k) = loop.lfdm_estimate().template cast<double>().transpose();
     r.zeta_hat_amb.row(k) = loop.amb_estimate().template cast<double>().transpose();
+    for (int i = kPaperEstimators; i < kEstimators; ++i) {
+      SimulationResult::Channel& c = *baselines[i - kPaperEstimators];
+      if (c.rows() > 0) c.row(k) = loop.estimate(Estimator(i)).template cast<double>().transpose();
+    }
     r.lam.row(k) = loop.lambda().template cast<double>().transpose();
     r.p.row(k) = kin.p.template cast<double>().transpose();
     r.p_d.row(k) = ref.p.template cast<double>().transpose();

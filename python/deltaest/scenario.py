@@ -2,16 +2,20 @@
 
 A scenario is a nested dictionary with the sections of docs/simulation.md ("Scenarios")::
 
-    duration, dt, substeps, seed, compensate      the fields of SimulationConfig
+    duration, dt, substeps, seed, compensate,     the fields of SimulationConfig
+    akf_model_friction
     [plant]       the fields of PlantConfig (integrator, tolerance, max_steps)
     [robot]       the fields of DeltaParams (Table 2)
     [model]       the same keys: the controller's model of the robot, where it differs from
                   the plant (any key not given takes the plant's value)
     [friction]    the fields of FrictionParams (Table 3)
     [controller]  the fields of PdConfig and AdaptiveGainConfig (eqs. 35, 37), fade_samples
-                  and torque_limit (the fault policy of docs/realtime.md)
+                  and torque_limit (the fault policy of docs/realtime.md), observers (the
+                  baselines run beside the paper's three)
     [akf]         the fields of AkfConfig (Table 4), and decoupled
     [lfdm]        the fields of LfdmConfig
+    [momentum]    the fields of MomentumObserverConfig
+    [eso]         the fields of EsoConfig
     [sensors]     the fields of SensorConfig
     [drive]       the fields of DriveConfig (actuation delay, torque noise, payload change)
     [trajectory]  the fields of TrajectoryConfig that its kind uses
@@ -45,6 +49,8 @@ LAYOUT: dict[str, tuple[str, ...]] = {
     "controller": ("control.pd", "control.gain"),
     "akf": ("control.akf",),
     "lfdm": ("control.lfdm",),
+    "momentum": ("control.momentum",),
+    "eso": ("control.eso",),
     "sensors": ("sensors",),
     "drive": ("drive",),
     "trajectory": ("trajectory",),
@@ -56,6 +62,7 @@ EXTRA_KEYS: dict[str, dict[str, str]] = {
     "controller": {
         "fade_samples": "control.fade_samples",
         "torque_limit": "control.torque_limit",
+        "observers": "control.observers",
     },
 }
 _OPTIONAL_LIKE = {"model": "robot"}  # an optional section and the section of its class

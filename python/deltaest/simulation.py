@@ -15,9 +15,30 @@ from .errors import Error
 from .scenario import Scenario
 
 ESTIMATORS = ("akf", "lfdm", "amb")
+#: The baselines of docs/estimators.md, recorded when the loop runs them (``[controller]
+#: observers`` or ``compensate``), in the order of the C++ Estimator enum after the paper's three.
+OBSERVERS = ("momentum", "eso", "akf_model")
 #: The health of an estimate (ControlLoop's fault policy, docs/realtime.md "Faults"), by its
 #: value in :attr:`SimulationResult.health`.
 HEALTH = ("fresh", "held", "failed")
+#: How tables and messages name each estimator.
+LABELS = {
+    "akf": "AKF",
+    "lfdm": "LFDM",
+    "amb": "AMB",
+    "momentum": "momentum",
+    "eso": "ESO",
+    "akf_model": "AKF+model",
+}
+
+
+def label(name: str) -> str:
+    """The name of estimator ``name`` in tables and messages ("AKF", "ESO", "AKF+model")."""
+    return LABELS.get(name, name.upper())
+
+
+#: The paper's three first: the columns of the C++ health record (then the baselines').
+_COLUMNS = ESTIMATORS + OBSERVERS
 FAULT_COUNTS = ("dropped", "nan_channels", "accel_dropped", "stuck", "saturated")
 CHANNELS = (
     "theta",
@@ -42,7 +63,9 @@ class SimulationResult:
 
     theta, dtheta: true joint state; theta_d: desired angles; tau: torque applied from t_k;
     zeta: true disturbance τ − Īθ̈ (eq. 2); zeta_hat_akf / _lfdm / _amb: the three estimates,
-    which all observe the same run; lam: λ of eq. (35); p, p_d: actual and desired platform
+    which all observe the same run; zeta_hat_momentum / _eso / _akf_model: the baselines'
+    estimates where the loop ran them (None otherwise), :attr:`estimators` names every estimator
+    the run has; lam: λ of eq. (35); p, p_d: actual and desired platform
     position; theta_m, dtheta_m, accel_m: the measured signals the estimators see (encoder
     angles, the velocity pseudo-measurement, the accelerometer reading). plant_evaluations,
     plant_steps, plant_rejected: the plant integrator's model evaluations, accepted and
@@ -64,6 +87,10 @@ class SimulationResult:
     zeta_hat_akf: np.ndarray
     zeta_hat_lfdm: np.ndarray
     zeta_hat_amb: np.ndarray
+    zeta_hat_momentum: np.ndarray | None
+    zeta_hat_eso: np.ndarray | None
+    zeta_hat_akf_model: np.ndarray | None
+    estimators: tuple[str, ...]
     lam: np.ndarray
     p: np.ndarray
     p_d: np.ndarray
@@ -84,8 +111,15 @@ class SimulationResult:
             setattr(self, name, np.asarray(arrays[name], dtype=np.float64))
         for name in ("plant_evaluations", "plant_steps", "plant_rejected"):
             setattr(self, name, int(arrays.get(name, 0)))
+        ran = tuple(name for name in OBSERVERS if f"zeta_hat_{name}" in arrays)
+        self.estimators = ESTIMATORS + ran
+        for name in OBSERVERS:
+            key = f"zeta_hat_{name}"
+            setattr(self, key, np.asarray(arrays[key], dtype=np.float64) if name in ran else None)
         health = np.asarray(arrays.get("health", np.zeros((self.t.size, 3))), dtype=np.int8)
-        self.health = {name: health[:, i].copy() for i, name in enumerate(ESTIMATORS)}
+        self.health = {
+            name: health[:, _COLUMNS.index(name)].copy() for name in self.estimators
+        }
         self.failures = {
             name: {
                 "sample": int(f["sample"]),
@@ -102,7 +136,7 @@ class SimulationResult:
         """Per estimator, how many samples were fresh, held and failed."""
         return {
             name: {h: int(np.count_nonzero(self.health[name] == i)) for i, h in enumerate(HEALTH)}
-            for name in ESTIMATORS
+            for name in self.estimators
         }
 
     def all_fresh(self, name: str) -> bool:
@@ -121,10 +155,11 @@ class SimulationResult:
         }
 
     def mse(self) -> dict[str, np.ndarray]:
-        """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator (eq. 38)."""
+        """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator of the run (eq. 38;
+        the baselines where the loop ran them)."""
         return {
             name: np.mean((self.zeta - getattr(self, f"zeta_hat_{name}")) ** 2, axis=0)
-            for name in ESTIMATORS
+            for name in self.estimators
         }
 
     def tracking_error(self) -> np.ndarray:
@@ -147,7 +182,9 @@ class SimulationResult:
         return {
             "t": self.t,
             **{name: getattr(self, name) for name in CHANNELS},
-            **{f"health_{name}": self.health[name] for name in ESTIMATORS},
+            **{f"zeta_hat_{name}": getattr(self, f"zeta_hat_{name}") for name in self.estimators
+               if name in OBSERVERS},
+            **{f"health_{name}": self.health[name] for name in self.estimators},
         }
 
     def save_npz(self, path: str | Path) -> None:
@@ -182,7 +219,7 @@ def failure_lines(failures: Mapping[str, Mapping[str, Any]], label: str = "") ->
     fault_report`): which, at which sample and time, and why; ``label`` names the run."""
     where = f" in {label}" if label else ""
     return [
-        f"{name.upper()} failed{where} at sample {f['sample']} (t = {f['t']:g} s): "
+        f"{label(name)} failed{where} at sample {f['sample']} (t = {f['t']:g} s): "
         f"{f['status']} ({f['reason']}); the run went on without it"
         for name, f in failures.items()
     ]

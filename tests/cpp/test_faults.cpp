@@ -319,12 +319,16 @@ TEST(FaultSimulation, PaperRunWithDropoutsAndNanChannels) {
     };
     EXPECT_LT(rms(akf_run), rms(pd_run)) << "joint " << j;
   }
-  // Held samples: every dropped sample holds all three estimators.
-  for (int i = 0; i < kEstimators; ++i) {
+  // Held samples: every dropped sample holds all three estimators; the baselines are off.
+  for (int i = 0; i < kPaperEstimators; ++i) {
     EXPECT_GE((akf_run.health.col(i).array() == std::int8_t(Health::kHeld)).count(),
               akf_run.faults.dropped);
     EXPECT_EQ(akf_run.failures[std::size_t(i)].sample, -1);
   }
+  for (int i = kPaperEstimators; i < kEstimators; ++i) {
+    EXPECT_TRUE((akf_run.health.col(i).array() == std::int8_t(Health::kOff)).all());
+  }
+  EXPECT_EQ(akf_run.zeta_hat_momentum.rows(), 0);
 }
 
 TEST(FaultSimulation, FailingAkfIsRecordedAndTheRunFinishes) {
@@ -351,6 +355,94 @@ TEST(FaultSimulation, FailingAkfIsRecordedAndTheRunFinishes) {
   EXPECT_EQ(r.tau, h.tau);
   EXPECT_EQ(r.failures[1].sample, -1);
   EXPECT_EQ(r.failures[2].sample, -1);
+}
+
+}  // namespace
+
+namespace {
+
+using namespace deltaest;
+
+// The baselines in the loop (docs/simulation.md, "Compensation"): each steps bit for bit as the
+// estimator alone on the same inputs and applied torque; a missing sample makes the ESO and the
+// model-aided AKF predict only and the momentum observer hold and restart its difference; a
+// baseline that is neither named in `observers` nor compensating is off.
+TYPED_TEST(FaultTest, BaselinesStepAsAloneAndFollowTheFaultPolicy) {
+  using S = TypeParam;
+  using V3 = Vec3<S>;
+  ControlLoopConfig<S> c;
+  c.compensation = Compensation::kEso;
+  c.observers = observer_bit(Estimator::kMomentum) | observer_bit(Estimator::kAkfModel);
+  c.momentum.gain = V3(S(50), S(80), S(120));
+  c.eso.bandwidth = V3::Constant(S(150));
+  const Friction<S> friction;
+  ControlLoop<S> loop(this->robot, this->kT, c, &friction);
+  MomentumObserver<S> momentum(c.momentum, this->robot, this->kT);
+  Eso<S> eso(c.eso, this->robot.nominal_inertia(), this->kT);
+  ModelAidedAkf<S> aided(c.akf, this->robot, this->kT, &friction);
+  V3 tau;
+  const auto expect_same = [&](int k) {
+    EXPECT_TRUE(this->same(loop.estimate(Estimator::kMomentum), momentum.estimate())) << k;
+    EXPECT_TRUE(this->same(loop.estimate(Estimator::kEso), eso.estimate())) << k;
+    EXPECT_TRUE(this->same(loop.estimate(Estimator::kAkfModel), aided.estimate())) << k;
+  };
+  for (int k = 0; k < 40; ++k) {
+    ControlInput<S> in = this->sample(k);
+    const V3 u = loop.applied_torque();
+    const bool missing = k == 25 || k == 26;
+    in.valid = !missing;
+    ASSERT_EQ(loop.step(in, tau), Status::kOk);
+    MeasVec<S> z;
+    z << in.theta, in.dtheta;
+    if (missing) {
+      const V3 held = momentum.estimate();
+      momentum.skip();
+      ASSERT_EQ(eso.predict(u), Status::kOk);
+      ASSERT_EQ(aided.predict(u), Status::kOk);
+      EXPECT_TRUE(this->same(loop.estimate(Estimator::kMomentum), held));
+      for (const Estimator e : {Estimator::kMomentum, Estimator::kEso, Estimator::kAkfModel}) {
+        EXPECT_EQ(loop.health(e), Health::kHeld) << to_string(e);
+      }
+    } else {
+      ASSERT_EQ(momentum.step(in.theta, in.dtheta, u), Status::kOk);
+      ASSERT_EQ(eso.step(in.theta, u), Status::kOk);
+      ASSERT_EQ(aided.step(z, u), Status::kOk);
+      EXPECT_EQ(loop.health(Estimator::kEso), Health::kFresh);
+    }
+    expect_same(k);
+  }
+  // ESO compensation: τ = PD + w λ ζ̂_eso, all fresh again after the gap (the fade recovers).
+  EXPECT_GT(loop.compensation_weight(), S(0.9));
+
+  // Off unless named or compensating; the paper's three always run.
+  ControlLoop<S> plain(this->robot, this->kT, ControlLoopConfig<S>());
+  ASSERT_EQ(plain.step(this->sample(0), tau), Status::kOk);
+  for (const Estimator e : {Estimator::kMomentum, Estimator::kEso, Estimator::kAkfModel}) {
+    EXPECT_EQ(plain.health(e), Health::kOff) << to_string(e);
+    EXPECT_TRUE(plain.estimate(e).isZero());
+  }
+  EXPECT_EQ(plain.health(Estimator::kAkf), Health::kFresh);
+}
+
+TYPED_TEST(FaultTest, ObserversAndTheModelAidedAkfAreValidated) {
+  using S = TypeParam;
+  ControlLoopConfig<S> c;
+  c.observers = 1u;  // the AKF's bit: not a baseline
+  EXPECT_STREQ(c.validate().field, "observers");
+  EXPECT_STREQ(c.validate().section, "controller");
+  c.observers = 0;
+  c.akf_decoupled = true;
+  EXPECT_TRUE(c.validate().ok());
+  c.compensation = Compensation::kAkfModel;  // the model-aided AKF extends the full filter
+  EXPECT_STREQ(c.validate().field, "decoupled");
+  EXPECT_STREQ(c.validate().section, "akf");
+  c.compensation = Compensation::kNone;
+  c.observers = observer_bit(Estimator::kAkfModel);
+  EXPECT_FALSE(c.validate().ok());
+  c.akf_decoupled = false;
+  c.eso.bandwidth(1) = S(0);
+  EXPECT_STREQ(c.validate().field, "bandwidth");
+  EXPECT_STREQ(c.validate().section, "eso");
 }
 
 }  // namespace

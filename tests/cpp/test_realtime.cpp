@@ -797,6 +797,46 @@ TYPED_TEST(Realtime, ControlLoopStepThroughFaultsAllocatesNothing) {
   }
 }
 
+TYPED_TEST(Realtime, ControlLoopStepWithEachBaselineAllocatesNothing) {
+  // Each baseline compensating with the other two observing (observers = all three), with a
+  // friction model, on the clean recording and through the injected faults (held, predicted and
+  // skipped samples, fading), so that every branch of the baselines runs inside the checked calls.
+  using S = TypeParam;
+  const Friction<S> friction;
+  for (const Compensation c :
+       {Compensation::kMomentum, Compensation::kEso, Compensation::kAkfModel}) {
+    for (const bool faulty : {false, true}) {
+      SCOPED_TRACE(std::string("compensation ") + std::to_string(int(c)) +
+                   (faulty ? ", faults" : ", clean"));
+      this->ok = 0;
+      ControlLoopConfig<S> config;
+      config.compensation = c;
+      config.observers = kObserverBits;
+      config.fade_samples = 5;
+      ControlLoop<S> loop(this->robot, kDt<S>, config, &friction);
+      FaultConfig<S> faults;
+      if (faulty) {
+        faults.dropout_prob = S(0.05);
+        faults.nan_prob = S(0.01);
+        faults.accel_dropout_prob = S(0.02);
+      }
+      FaultInjector<S> inject(faults, 5);
+      typename TestFixture::V3 tau = TestFixture::V3::Zero();
+      EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+        ControlInput<S> in = control_input(this->at(k));
+        inject.apply(S(k % 4000) * kDt<S>, in);
+        this->ok += loop.step(in, tau) == Status::kOk;
+        consume(tau);
+      }));
+      for (const Estimator e : {Estimator::kMomentum, Estimator::kEso, Estimator::kAkfModel}) {
+        EXPECT_NE(loop.health(e), Health::kOff) << to_string(e);
+        EXPECT_NE(loop.health(e), Health::kFailed) << to_string(e);
+      }
+      EXPECT_EQ(inject.counts().dropped > 0, faulty);
+    }
+  }
+}
+
 TYPED_TEST(Realtime, PlantStepAllocatesNothing) {
   // The plant under PD control following the recorded reference (100 s of motion), with each
   // integrator. The number of RK4 substeps only repeats the same loop body (4 model evaluations

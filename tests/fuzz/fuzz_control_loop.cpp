@@ -56,7 +56,8 @@ void run(Input& in) {
   const DeltaRobot<Scalar> model = robot<Scalar>(in);
   const Scalar dt = in.dt<Scalar>();
   ControlLoopConfig<Scalar> config;
-  config.compensation = static_cast<Compensation>(in.byte() % 5);
+  config.compensation = static_cast<Compensation>(in.byte() % 8);
+  config.observers = unsigned(in.byte()) & kObserverBits;  // the baselines, some or none
   config.akf_decoupled = in.flag();
   config.akf = in.akf_config<Scalar>();
   config.lfdm = in.lfdm_config<Scalar>();
@@ -129,6 +130,8 @@ void run(Input& in) {
       if (loop.health(e) == Health::kFailed) {
         FUZZ_CHECK(loop.failure(e) != Status::kOk && loop.failed_at(e) >= 0);
       }
+      FUZZ_CHECK((loop.health(e) == Health::kOff) == !loop.config().runs(e));
+      if (loop.health(e) != Health::kOff) FUZZ_CHECK(loop.estimate(e).allFinite());
     }
     // A failed estimator (this step refused, or failed earlier) and a held LFDM or AMB have not
     // moved; the others have finite estimates, the AKF a valid state.

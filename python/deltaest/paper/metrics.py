@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..simulation import ESTIMATORS, SimulationResult
+from ..simulation import SimulationResult
 
 #: λ start value: the minimum of λ over t < LAMBDA_START_WINDOW (the transient), per joint.
 LAMBDA_START_WINDOW = 0.5
@@ -64,7 +64,7 @@ def mse_between(result: SimulationResult, start: float, end: float) -> dict[str,
     mask = (result.t >= start) & (result.t < end)
     return {
         name: np.mean((result.zeta - getattr(result, f"zeta_hat_{name}"))[mask] ** 2, axis=0)
-        for name in ESTIMATORS
+        for name in result.estimators
     }
 
 
@@ -78,7 +78,7 @@ def peak_estimate_error(result: SimulationResult, end: float) -> dict[str, np.nd
     mask = result.t < end
     return {
         name: np.abs(result.zeta - getattr(result, f"zeta_hat_{name}"))[mask].max(axis=0)
-        for name in ESTIMATORS
+        for name in result.estimators
     }
 
 

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation import ESTIMATORS, failure_lines
+from ..simulation import label as estimator_label
 from .data import PAPER
 from .metrics import METHODS
 
@@ -62,8 +63,8 @@ def mse_table(
     for j in (1, 2, 3):
         headers += [f"j{j} ours", "paper", "ratio"] if paper_mse else [f"joint {j}"]
     rows = []
-    for name in ESTIMATORS:
-        row = [name.upper()]
+    for name in (n for n in mse if not paper_mse or n in paper_mse):
+        row = [estimator_label(name)]
         for j in range(3):
             row.append(number(mse[name][j]))
             if paper_mse:

@@ -85,6 +85,11 @@ class MomentumObserver:
         self.r, self._prev, self.zeta_hat = r, (p, beta), zeta
         return zeta.copy()
 
+    def skip(self) -> Array:
+        """A sample without θ or θ̇: r and ζ̂ held; the next step records p and β afresh."""
+        self._prev = None
+        return self.zeta_hat.copy()
+
 
 def eso_matrices(dt: float, inertia: float) -> tuple[Array, Array]:
     """Φ, Γ of x = [θ, θ̇, ζ] under Ī θ̈ + ζ = τ, ζ̇ = 0, with τ held (zero-order hold).
@@ -157,6 +162,13 @@ class Eso:
         self.x, self.started = x, True
         return self.zeta_hat
 
+    def predict(self, tau: ArrayLike) -> Array:
+        """A sample without θ_m: x = Φ x + Γ τ per joint (nothing before the first step)."""
+        tau = as_vector(tau, 3, "tau")
+        if self.started:
+            self.x = np.array([self.phi @ self.x[j] + self.gamma * tau[j] for j in range(3)])
+        return self.zeta_hat
+
 
 class ModelAidedAkf:
     """The paper's AKF on [θ, θ̇, ζ_r] with input Ī θ̈_model in place of τ.
@@ -191,13 +203,23 @@ class ModelAidedAkf:
 
     def step(self, z: ArrayLike, u: ArrayLike) -> Array:
         """z = [θ_m, θ̇_m] (6), u = τ held over the last interval (3) → ζ̂ (3)."""
-        z = as_vector(z, 6, "z")
+        return self._advance(as_vector(z, 6, "z"), u)
+
+    def predict(self, u: ArrayLike) -> Array:
+        """A dropped sample: the inner AKF predicts only, and its prediction stands for the
+        posterior at which the model is evaluated."""
+        return self._advance(None, u)
+
+    def _advance(self, z: Array | None, u: ArrayLike) -> Array:
         u = as_vector(u, 3, "u")
         u_model = u if self._posterior is None else self.inertia * self._model_accel(
             self._posterior, u
         )
         saved = self.akf._s  # restored if the model cannot be evaluated at the new posterior
-        self.akf.step(z, u_model)
+        if z is None:
+            self.akf.predict(u_model)
+        else:
+            self.akf.step(z, u_model)
         posterior = (self.akf.x[0:3], self.akf.x[3:6])
         try:
             model_part = u - self.inertia * self._model_accel(posterior, u)

@@ -2,7 +2,8 @@
 
 The plant is the full model of eq. (1) with the friction of eq. (36), integrated with the torque
 held over each sample by classical RK4 or by the adaptive Dormand–Prince 5(4) pair; AKF, LFDM
-and AMB observe the same run side by side and at most one of them compensates (eqs. 35, 37).
+and AMB observe the same run side by side (with the momentum observer, the ESO and the
+model-aided AKF when asked) and at most one of them compensates (eqs. 35, 37).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 
 from .control import PdController, adaptive_gain
 from .estimators import Akf, AkfDecoupled, Amb, Lfdm
+from .observers import Eso, ModelAidedAkf, MomentumObserver
 from .model import (
     Array,
     DeltaParams,
@@ -67,7 +69,10 @@ class SplitMix64:
 # Configuration
 # --------------------------------------------------------------------------------------------
 
-COMPENSATE = ("none", "akf", "lfdm", "amb", "true")
+COMPENSATE = ("none", "akf", "lfdm", "amb", "true", "momentum", "eso", "akf_model")
+#: The estimators of the record: the paper's three, then the baselines (the health columns).
+NAMES = ("akf", "lfdm", "amb", "momentum", "eso", "akf_model")
+BASELINES = NAMES[3:]
 
 _TOP_KEYS = {
     "duration",
@@ -82,6 +87,9 @@ _TOP_KEYS = {
     "controller",
     "akf",
     "lfdm",
+    "momentum",
+    "eso",
+    "akf_model_friction",
     "sensors",
     "drive",
     "trajectory",
@@ -95,6 +103,7 @@ _CONTROLLER_DEFAULTS: dict[str, Any] = {
     "k_t": 0.3,
     "fade_samples": 50,
     "torque_limit": 0.0,
+    "observers": (),
 }
 _FAULT_DEFAULTS: dict[str, Any] = {
     "dropout_prob": 0.0,
@@ -108,6 +117,8 @@ FAULT_SEED_OFFSET = 0xFA0175EED
 #: The health of an estimate: fresh (took this sample), held (its measurements were missing),
 #: failed (failed numerically at this or an earlier sample).
 FRESH, HELD, FAILED = 0, 1, 2
+#: The health of a baseline the loop does not run.
+OFF = 3
 _SENSOR_DEFAULTS: dict[str, Any] = {
     "velocity_noise_var": 0.001,
     "accel_noise_var": 0.001,
@@ -506,6 +517,21 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     akf = (AkfDecoupled if decoupled else Akf)(dt=dt, inertia=inertia, **akf_cfg)
     lfdm = Lfdm(dt=dt, inertia=inertia, **lfdm_cfg)
     amb = Amb(model)
+    observers = ctrl["observers"]
+    if isinstance(observers, str) or any(name not in BASELINES for name in observers):
+        raise ValueError(f"controller.observers must be a list among {BASELINES}, got {observers!r}")
+    # The baselines run when named or when they compensate, after the paper's three.
+    running = tuple(
+        name for name in NAMES if name in NAMES[:3] or name in observers or name == compensate
+    )
+    if decoupled and "akf_model" in running:
+        raise ValueError("akf.decoupled must be false when the model-aided AKF runs")
+    momentum = MomentumObserver(
+        model, **_section(cfg, "momentum", {"gain"}), dt=dt
+    )
+    eso = Eso(**_section(cfg, "eso", {"bandwidth"}), inertia=inertia, dt=dt)
+    known_friction = friction if bool(cfg.get("akf_model_friction", True)) else None
+    akf_model = ModelAidedAkf(model, known_friction, dt=dt, **akf_cfg)
     sigma_v = math.sqrt(float(sens["velocity_noise_var"]))
     sigma_a = math.sqrt(float(sens["accel_noise_var"]))
     counts = int(sens["encoder_counts"])
@@ -526,9 +552,12 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     dtheta = np.zeros(3)  # the robot starts at rest
     tau_prev = np.zeros(3)
     theta_m_prev = encoder(theta, counts)
-    rec["health"] = np.zeros((n, 3), dtype=np.int8)
-    health = {"akf": FRESH, "lfdm": FRESH, "amb": FRESH}
-    held = {"akf": akf.zeta_hat, "lfdm": np.zeros(3), "amb": np.zeros(3)}
+    rec["health"] = np.full((n, len(NAMES)), OFF, dtype=np.int8)
+    health = {name: FRESH if name in running else OFF for name in NAMES}
+    held = {name: np.zeros(3) for name in NAMES}
+    held["akf"] = akf.zeta_hat
+    for name in running[3:]:
+        rec[f"zeta_hat_{name}"] = np.zeros((n, 3))
     failures: dict[str, int] = {}
     level = fade  # the fade weight is level / fade_samples
     theta_used = akf.x[:3].copy()
@@ -580,6 +609,7 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         # otherwise the AKF predicts only and the LFDM and the AMB keep their estimate.
         has_z = valid and bool(np.all(np.isfinite(np.concatenate([theta_m, dtheta_m]))))
         has_v = valid and bool(np.all(np.isfinite(dtheta_m)))
+        has_t = valid and bool(np.all(np.isfinite(theta_m)))
         has_a = has_z and bool(np.all(np.isfinite(accel_m)))
         wanted = {
             "akf": (
@@ -591,11 +621,32 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
             ),
             "lfdm": (has_v, lambda: lfdm.step(dtheta_m, tau_prev), lfdm),
             "amb": (has_a, lambda: amb.step(theta_m, dtheta_m, accel_m, tau_prev), amb),
+            # The baselines: the momentum observer holds (and restarts its momentum difference),
+            # the ESO (θ only) and the model-aided AKF predict only.
+            "momentum": (
+                has_z,
+                (lambda: momentum.step(theta_m, dtheta_m, tau_prev))
+                if has_z
+                else momentum.skip,
+                momentum,
+            ),
+            "eso": (
+                has_t,
+                (lambda: eso.step(theta_m, tau_prev)) if has_t else (lambda: eso.predict(tau_prev)),
+                eso,
+            ),
+            "akf_model": (
+                has_z,
+                (lambda: akf_model.step(np.concatenate([theta_m, dtheta_m]), tau_prev))
+                if has_z
+                else (lambda: akf_model.predict(tau_prev)),
+                akf_model,
+            ),
         }
         for name, (fresh, call, est) in wanted.items():
-            if health[name] == FAILED:
+            if health[name] in (FAILED, OFF):
                 continue
-            if name == "akf" or fresh:
+            if name in ("akf", "momentum", "eso", "akf_model") or fresh:
                 ok, out = _attempt(est, call)
                 if not ok:
                     health[name] = FAILED
@@ -615,13 +666,15 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
         theta_d, _, _ = traj(t_k)
         e = theta_d - theta_pd
         lam = adaptive_gain(e, e_m, k_t)
-        comp = {"none": np.zeros(3), "akf": z_akf, "lfdm": z_lfdm, "amb": z_amb, "true": zeta}
-        if compensate in ("akf", "lfdm", "amb"):
+        comp = {"none": np.zeros(3), "true": zeta, **held}
+        if compensate in NAMES:
             level = min(level + 1, fade) if health[compensate] == FRESH else max(level - 1, 0)
         tau = pd.step(e) + lam * (level / fade) * comp[compensate]
         tau = np.clip(tau, -tau_limit, tau_limit)
-        for i, name in enumerate(("akf", "lfdm", "amb")):
+        for i, name in enumerate(NAMES):
             rec["health"][k, i] = health[name]
+        for name in running[3:]:
+            rec[f"zeta_hat_{name}"][k] = held[name]
 
         rec["theta"][k] = theta
         rec["theta_d"][k] = theta_d

@@ -85,6 +85,12 @@ class Eso {
   /// state is then unchanged. Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const V3& theta, const V3& tau) noexcept;
 
+  /// A sample whose θ_m is missing: prediction only, x = Φ x + Γ τ (nothing happens before the
+  /// first step). Returns kNonFiniteInput for a non-finite `tau` and kNumericalFailure for a
+  /// non-finite result; the state is then unchanged.
+  /// Real-time safe: no allocation, no exceptions, bounded time.
+  Status predict(const V3& tau) noexcept;
+
   /// ζ̂ [N·m] (zero before the first step).
   const V3& estimate() const noexcept { return zeta_; }
   const V3& theta() const noexcept { return theta_; }    ///< θ̂ [rad]
@@ -174,6 +180,19 @@ Status Eso<Scalar>::step(const V3& theta, const V3& tau) noexcept {
   theta_ = th;
   dtheta_ = dth;
   zeta_ = z;
+  return Status::kOk;
+}
+
+template <typename Scalar>
+Status Eso<Scalar>::predict(const V3& tau) noexcept {
+  if (!tau.allFinite()) return Status::kNonFiniteInput;
+  if (!started_) return Status::kOk;
+  const V3 net = tau - zeta_;
+  const V3 th = theta_ + dt_ * dtheta_ + half_t2_over_i_ * net;
+  const V3 dth = dtheta_ + t_over_i_ * net;
+  if (!th.allFinite() || !dth.allFinite()) return Status::kNumericalFailure;
+  theta_ = th;
+  dtheta_ = dth;
   return Status::kOk;
 }
 

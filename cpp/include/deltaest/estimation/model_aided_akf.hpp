@@ -78,7 +78,13 @@ class ModelAidedAkf {
   /// overflows, the inner AKF's status, or that of the model evaluation at the new posterior
   /// (kSingular, kUnreachable, kNumericalFailure); the state is then unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
-  Status step(const MeasVec<Scalar>& z, const V3& u) noexcept;
+  Status step(const MeasVec<Scalar>& z, const V3& u) noexcept { return advance(&z, u); }
+
+  /// A dropped sample: the inner AKF predicts only (Akf::predict with u' = Ī θ̈_m) and the model
+  /// is evaluated at the prediction, which stands in for the posterior. Statuses and the
+  /// unchanged state on failure as step(). Real-time safe: no allocation, no exceptions,
+  /// bounded time.
+  Status predict(const V3& u) noexcept { return advance(nullptr, u); }
 
   /// ζ̂ = ζ_m + ζ̂_r after the last successful step [N·m] (zero before the first).
   const V3& estimate() const noexcept { return estimate_; }
@@ -128,6 +134,9 @@ class ModelAidedAkf {
   }
 
  private:
+  /// step() with `z`, predict() without.
+  Status advance(const MeasVec<Scalar>* z, const V3& u) noexcept;
+
   void set_friction(const Friction<Scalar>* friction) noexcept {
     has_friction_ = friction != nullptr;
     if (has_friction_) friction_ = *friction;
@@ -144,14 +153,17 @@ class ModelAidedAkf {
 };
 
 template <typename Scalar>
-Status ModelAidedAkf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
-  if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
+Status ModelAidedAkf<Scalar>::advance(const MeasVec<Scalar>* z, const V3& u) noexcept {
+  if ((z != nullptr && !z->allFinite()) || !u.allFinite()) return Status::kNonFiniteInput;
   // u' = Ī θ̈_m = Ī M⁻¹ (u − C θ̇ − G − τ̂_F), the model at the previous posterior.
   const V3 u_model = w_ * (u - n_);
   // Finite inputs, a result that overflows: the model's failure, not the input's.
   if (!u_model.allFinite()) return Status::kNumericalFailure;
   Akf<Scalar> akf = akf_;
-  if (const Status s = akf.step(z, u_model); s != Status::kOk) return s;
+  if (const Status s = z != nullptr ? akf.step(*z, u_model) : akf.predict(u_model);
+      s != Status::kOk) {
+    return s;
+  }
   const V3 theta = akf.x().template head<kJoints>();
   const V3 dtheta = akf.x().template segment<kJoints>(kJoints);
   KinematicsData<Scalar> kin;

@@ -89,6 +89,11 @@ class MomentumObserver {
   /// Real-time safe: no allocation, no exceptions, bounded time.
   Status step(const V3& theta, const V3& dtheta, const V3& tau) noexcept;
 
+  /// A sample whose θ or θ̇ is missing: r and ζ̂ are held, and the next step only records p and
+  /// β again (as the first step does), since p − p_prev would span more than one interval.
+  /// Real-time safe: no allocation, no exceptions, bounded time.
+  void skip() noexcept { started_ = false; }
+
   /// ζ̂ after the last successful step [N·m] (zero before the first).
   const V3& estimate() const noexcept { return estimate_; }
   /// The residual r, the estimate of the unmodelled joint torque d [N·m].

@@ -32,6 +32,9 @@ struct SimulationConfig {
   FrictionParams<Scalar> friction;
   ControlLoopConfig<Scalar> control;
   bool compensate_true = false;  ///< feed the true ζ (the ideal estimator) instead
+  /// The model-aided AKF predicts the torque of `friction` (the plant's, known exactly) beside
+  /// the rigid-body terms; false: the rigid-body terms only.
+  bool akf_model_friction = true;
   SensorConfig<Scalar> sensors;
   DriveConfig<Scalar> drive;  ///< actuation delay, torque noise, a payload change (all off)
   TrajectoryConfig<Scalar> trajectory;
@@ -88,11 +91,15 @@ struct SimulationResult {
   using Channel = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
   Eigen::VectorXd t;
   Channel theta, theta_d, dtheta, tau, zeta, zeta_hat_akf, zeta_hat_lfdm, zeta_hat_amb, lam, p, p_d;
+  /// The baselines' estimates, n×3 for those the loop runs (ControlLoopConfig::runs), 0×3 for
+  /// the others.
+  Channel zeta_hat_momentum, zeta_hat_eso, zeta_hat_akf_model;
   IntegratorStats plant_stats;  ///< the plant's model evaluations and steps over the run
   /// The measured signals the estimators see: θ_m, θ̇_m and the accelerometer reading a_m
   /// (after the injected faults: NaN where a channel or sample is missing).
   Channel theta_m, dtheta_m, accel_m;
-  /// Row k: the Health (as its integer) of the AKF, the LFDM and the AMB at sample k.
+  /// Row k: the Health (as its integer) of each Estimator at sample k (kOff for a baseline that
+  /// does not run).
   Eigen::Matrix<std::int8_t, Eigen::Dynamic, kEstimators, Eigen::RowMajor> health;
   /// How an estimator failed: at which sample (−1: it did not), with which status, and why.
   struct Failure {
@@ -100,7 +107,7 @@ struct SimulationResult {
     Status status = Status::kOk;
     std::string reason;  ///< to_string(status), with a hint where one applies
   };
-  std::array<Failure, kEstimators> failures;  ///< AKF, LFDM, AMB
+  std::array<Failure, kEstimators> failures;  ///< by Estimator
   FaultCounts faults;                         ///< what the fault injector did
 };
 
