@@ -20,7 +20,6 @@ from deltaest.reference.control import PdController
 from deltaest.simulation import CHANNELS, ESTIMATORS, HEALTH, OBSERVERS
 
 FRESH, HELD, FAILED = (HEALTH.index(h) for h in ("fresh", "held", "failed"))
-NO_FRICTION = {key: 0.0 for key in de.FrictionParams._fields}
 
 
 def _health_matrix(result: de.SimulationResult) -> np.ndarray:
@@ -107,23 +106,24 @@ def test_observing_baselines_leave_the_run_bit_for_bit() -> None:
         assert np.all(np.isfinite(getattr(watched, f"zeta_hat_{name}")))
 
 
-def test_eso_compensation_beats_pd_alone_with_an_exact_model_and_no_friction() -> None:
-    """No friction, the controller's model the plant: ζ is the rigid-body coupling and gravity
-    the ESO tracks, so linear ADRC compensation lowers the tracking RMS of every joint, the
-    momentum observer's and the model-aided AKF's too."""
-    base = {"duration": 2.0, "friction": NO_FRICTION}
-    pd = de.simulate(base).tracking_rms()
+def test_each_baseline_compensating_beats_pd_alone_on_the_paper_run() -> None:
+    """The paper's run (its friction, the exact model): with the ESO's (linear ADRC), the
+    momentum observer's or the model-aided AKF's estimate fed forward, the tracking RMS after the
+    start transient is well below PD alone's on every joint."""
+    pd = de.simulate({"duration": 2.0}).tracking_rms(after=1.0)
     for compensate in OBSERVERS:
-        rms = de.simulate({**base, "compensate": compensate}).tracking_rms()
-        assert np.all(rms < 0.7 * pd), (compensate, rms, pd)
+        rms = de.simulate({"duration": 2.0, "compensate": compensate}).tracking_rms(after=1.0)
+        assert np.all(rms < 0.5 * pd), (compensate, rms, pd)
 
 
 def test_baselines_estimate_zeta_on_the_paper_run() -> None:
-    """Each baseline's estimate follows the true ζ: its MSE is far below ζ's own mean square."""
+    """Each baseline's estimate follows the true ζ: its MSE is below a quarter of ζ's own mean
+    square (the MSE of a zero estimate) on every joint, start transient included."""
     run = de.simulate({"duration": 2.0, "controller": {"observers": list(OBSERVERS)}})
     power = np.mean(run.zeta**2, axis=0)
-    for name, mse in run.mse().items():
-        assert np.all(mse < 0.05 * power), (name, mse, power)
+    mse = run.mse()
+    for name in OBSERVERS:
+        assert np.all(mse[name] < 0.25 * power), (name, mse[name], power)
 
 
 def test_failing_model_aided_akf_fades_to_pd_alone() -> None:

@@ -32,7 +32,7 @@ LABELS = {
 }
 
 
-def label(name: str) -> str:
+def display_name(name: str) -> str:
     """The name of estimator ``name`` in tables and messages ("AKF", "ESO", "AKF+model")."""
     return LABELS.get(name, name.upper())
 
@@ -219,7 +219,7 @@ def failure_lines(failures: Mapping[str, Mapping[str, Any]], label: str = "") ->
     fault_report`): which, at which sample and time, and why; ``label`` names the run."""
     where = f" in {label}" if label else ""
     return [
-        f"{label(name)} failed{where} at sample {f['sample']} (t = {f['t']:g} s): "
+        f"{display_name(name)} failed{where} at sample {f['sample']} (t = {f['t']:g} s): "
         f"{f['status']} ({f['reason']}); the run went on without it"
         for name, f in failures.items()
     ]

@@ -15,7 +15,7 @@ from ..estimation import simulation_consistency
 from ..paper.metrics import DEFINITIONS, Windows, run_metrics
 from ..paper.report import format_table, heading, mse_table
 from ..scenario import COMPENSATIONS, SECTIONS, TOP_LEVEL, TRAJECTORIES, TRAJECTORY_KEYS, Scenario
-from ..simulation import SimulationResult, check_memory, failure_lines, label, simulate
+from ..simulation import SimulationResult, check_memory, display_name, failure_lines, simulate
 from . import utils
 from .utils import CliError
 
@@ -218,7 +218,7 @@ def summary(results: dict[str, Any]) -> str:
                     + ", ".join(f"{k} {v}" for k, v in faults["injected"].items()),
                     format_table(
                         ["estimator", "fresh", "held", "failed"],
-                        [[label(name), *map(str, h.values())] for name, h in health.items()],
+                        [[display_name(name), *map(str, h.values())] for name, h in health.items()],
                     ),
                 ]
                 if touched or any(faults.get("injected", {}).values())

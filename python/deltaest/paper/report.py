@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation import ESTIMATORS, failure_lines
-from ..simulation import label as estimator_label
+from ..simulation import display_name
 from .data import PAPER
 from .metrics import METHODS
 
@@ -64,7 +64,7 @@ def mse_table(
         headers += [f"j{j} ours", "paper", "ratio"] if paper_mse else [f"joint {j}"]
     rows = []
     for name in (n for n in mse if not paper_mse or n in paper_mse):
-        row = [estimator_label(name)]
+        row = [display_name(name)]
         for j in range(3):
             row.append(number(mse[name][j]))
             if paper_mse:
