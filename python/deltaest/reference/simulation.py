@@ -425,24 +425,28 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (100: RK4 steps per
     sample), plant ({integrator="rk4" | "dormand_prince", tolerance=1e-8, max_steps=1000}),
     seed (1),
-    compensate ("none" | "akf" | "lfdm" | "amb" | "true"), robot ({DeltaParams fields}: the
+    compensate ("none" | "akf" | "lfdm" | "amb" | "true" | "momentum" | "eso" | "akf_model"),
+    akf_model_friction (True: the model-aided AKF knows the [friction] model), robot ({DeltaParams fields}: the
     plant), model ({DeltaParams fields}: the controller's model, the plant's values where not
     given; without it the model is the plant),
     friction ({FrictionParams fields}), controller ({kp, kd, n, e_m, k_t}),
     akf ({Akf arguments except dt/inertia, plus decoupled=False}), lfdm ({sigma}),
+    momentum ({gain}), eso ({bandwidth}),
     sensors ({velocity_noise_var=0.001, accel_noise_var=0.001, encoder_counts=0,
     accel_bias=[0, 0, 0], accel_cutoff_hz=0, accel_latency=0}), drive ({delay=0,
     torque_noise_var=0, payload_change=0, payload_time=0}), trajectory ({kind="paper", ...} see
     ``make_trajectory``), faults ({dropout_prob=0, nan_prob=0, accel_dropout_prob=0,
     stuck_encoder=(-1, 0, 0), torque_limit=0}: docs/simulation.md "Faults"); controller also
     takes fade_samples (50) and torque_limit (0 = none), the fault policy of docs/realtime.md
-    "Faults".
+    "Faults", and observers (()): the baselines run beside the paper's three.
 
     Returns float64 arrays: ``t`` (n) and, each (n, 3), ``theta`` (true θ), ``theta_d``,
     ``dtheta`` (true θ̇), ``tau`` (torque applied from t_k on), ``zeta`` (true ζ, eq. 2),
     ``zeta_hat_akf``, ``zeta_hat_lfdm``, ``zeta_hat_amb``, ``lam`` (eq. 35), ``p`` (FK(θ)),
     ``p_d``, ``theta_m``, ``dtheta_m``, ``accel_m`` (what the loop saw, NaN where missing),
-    ``health`` (n, 3) int8 (0 fresh, 1 held, 2 failed; columns AKF, LFDM, AMB); n =
+    ``health`` (n, 6) int8 (0 fresh, 1 held, 2 failed, 3 off; columns :data:`NAMES`), and
+    ``zeta_hat_momentum``, ``zeta_hat_eso``, ``zeta_hat_akf_model`` for the baselines that run
+    (``controller.observers`` names them, or they compensate); n =
     round(duration/dt), t_k = k·dt. Besides: ``failures`` (estimator name → the sample at which
     it failed) and ``fault_counts`` (what the injector did).
     """
@@ -519,16 +523,16 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     amb = Amb(model)
     observers = ctrl["observers"]
     if isinstance(observers, str) or any(name not in BASELINES for name in observers):
-        raise ValueError(f"controller.observers must be a list among {BASELINES}, got {observers!r}")
+        raise ValueError(
+            f"controller.observers must be a list among {BASELINES}, got {observers!r}"
+        )
     # The baselines run when named or when they compensate, after the paper's three.
     running = tuple(
         name for name in NAMES if name in NAMES[:3] or name in observers or name == compensate
     )
     if decoupled and "akf_model" in running:
         raise ValueError("akf.decoupled must be false when the model-aided AKF runs")
-    momentum = MomentumObserver(
-        model, **_section(cfg, "momentum", {"gain"}), dt=dt
-    )
+    momentum = MomentumObserver(model, **_section(cfg, "momentum", {"gain"}), dt=dt)
     eso = Eso(**_section(cfg, "eso", {"bandwidth"}), inertia=inertia, dt=dt)
     known_friction = friction if bool(cfg.get("akf_model_friction", True)) else None
     akf_model = ModelAidedAkf(model, known_friction, dt=dt, **akf_cfg)
