@@ -674,7 +674,9 @@ def test_simulation_record_is_consistent(short_run: dict[str, np.ndarray]) -> No
     n = 100
     assert set(r) == {*sim.RESULT_KEYS, "failures", "fault_counts"}
     assert r["failures"] == {} and not any(r["fault_counts"].values())
-    assert r["t"].shape == (n,) and all(r[k].shape == (n, 3) for k in sim.RESULT_KEYS if k != "t")
+    assert r["t"].shape == (n,)
+    assert all(r[k].shape == (n, 3) for k in sim.RESULT_KEYS if k not in ("t", "health"))
+    assert r["health"].shape == (n, len(sim.NAMES))
     np.testing.assert_array_equal(r["health"][:, :3], 0)  # no faults: every estimate fresh
     np.testing.assert_array_equal(r["health"][:, 3:], 3)  # the baselines are off
     np.testing.assert_allclose(r["t"], np.arange(n) * 1e-3, rtol=0, atol=0)
