@@ -175,7 +175,12 @@ Status ModelAidedAkf<Scalar>::advance(const MeasVec<Scalar>* z, const V3& u) noe
   if (has_friction_) n += friction_.torque(dtheta);
   const Eigen::LLT<M3> llt(M);
   if (llt.info() != Eigen::Success) return Status::kNumericalFailure;
-  const M3 w = robot_.nominal_inertia() * llt.solve(M3::Identity());
+  // Ī M⁻¹ column by column: Eigen's solve with a matrix right-hand side goes through its
+  // blocked triangular solver, which references malloc (a link error on the heap-free firmware).
+  M3 w;
+  for (int j = 0; j < kJoints; ++j) {
+    w.col(j) = robot_.nominal_inertia() * llt.solve(V3::Unit(j));
+  }
   const V3 model_part = u - w * (u - n);
   const V3 estimate = model_part + akf.estimate();
   if (!w.allFinite() || !n.allFinite() || !estimate.allFinite()) return Status::kNumericalFailure;
