@@ -55,7 +55,11 @@ def estimates_of(result: SimulationResult) -> dict[str, np.ndarray]:
     """Every estimate the result holds (``zeta_hat_<name>``), by name, in the result's order:
     the figures draw whatever estimators a run has."""
     prefix = "zeta_hat_"
-    return {k[len(prefix) :]: v for k, v in vars(result).items() if k.startswith(prefix)}
+    return {
+        k[len(prefix) :]: v
+        for k, v in vars(result).items()
+        if k.startswith(prefix) and v is not None  # None: a baseline the loop did not run
+    }
 
 
 def scenario_title(result: SimulationResult) -> str:
