@@ -103,5 +103,7 @@ fuzz_smoke() {
 fuzz_smoke
 # ---- end of fuzzing ---------------------------------------------------------------------------
 
+# On every core (pytest-xdist); the install test installs the portable Release tree built above
+# instead of compiling the library once more (tests/test_install.py).
 echo "== Python tests"
-"$DELTAEST_PYTHON" -m pytest tests -q
+DELTAEST_CPP_BUILD_DIR="$PWD/build/cpp-tests" "$DELTAEST_PYTHON" -m pytest tests -q -n auto

@@ -8,6 +8,11 @@ find_package(deltaest CONFIG REQUIRED) — with CMAKE_PREFIX_PATH=<prefix> and n
 it, runs the 1 kHz control-loop program and checks what it prints: AKF compensation must beat PD
 alone. Then a controller-side consumer that links deltaest::deltaest alone (no simulator) runs
 an AKF on a known disturbance. About a minute on 2 cores (Ninja, -j2).
+
+DELTAEST_CPP_BUILD_DIR may name a Release build tree of this source, built without the Python
+module (scripts/test.sh passes its build/cpp-tests): the test then installs from that tree
+instead of compiling the library a second time. The tree is checked first: this source, Release,
+no ISA flags.
 """
 
 from __future__ import annotations
@@ -43,6 +48,18 @@ def _generator() -> list[str]:
     return ["-G", "Ninja"] if NINJA else []
 
 
+def _cmake_cache(build: Path) -> dict[str, str]:
+    """The entries of BUILD/CMakeCache.txt (NAME:TYPE=VALUE), by name."""
+    path = build / "CMakeCache.txt"
+    assert path.is_file(), f"{build} is not a configured CMake build tree (no CMakeCache.txt)"
+    entries: dict[str, str] = {}
+    for line in path.read_text().splitlines():
+        m = re.match(r"^([A-Za-z_][A-Za-z0-9_.+-]*):[A-Z]+=(.*)$", line)
+        if m:
+            entries[m.group(1)] = m.group(2)
+    return entries
+
+
 def _configure(source: Path, build: Path, *options: str) -> str:
     assert CMAKE is not None
     return _run([CMAKE, "-S", str(source), "-B", str(build), *_generator(), *options])
@@ -51,21 +68,42 @@ def _configure(source: Path, build: Path, *options: str) -> str:
 @pytest.mark.skipif(CMAKE is None, reason="cmake is not installed")
 def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> None:
     assert CMAKE is not None
-    build, prefix, app_build = tmp_path / "build", tmp_path / "prefix", tmp_path / "app"
+    prefix, app_build = tmp_path / "prefix", tmp_path / "app"
     jobs = ["-j", "2"]
 
-    # 1. Configure, build and install the library alone.
-    _configure(
-        REPO,
-        build,
-        "-DCMAKE_BUILD_TYPE=Release",
-        "-DDELTAEST_BUILD_PYTHON=OFF",
-        "-DDELTAEST_BUILD_TESTS=OFF",
-        "-DDELTAEST_BUILD_BENCH=OFF",
-        "-DDELTAEST_BUILD_EXAMPLES=OFF",
-        "-DCMAKE_INSTALL_LIBDIR=lib",
-    )
-    _run([CMAKE, "--build", str(build), *jobs])
+    # 1. Configure, build and install the library alone, or install a given build tree of it.
+    given = os.environ.get("DELTAEST_CPP_BUILD_DIR")
+    if given:
+        build = Path(given)
+        cache = _cmake_cache(build)
+        assert Path(cache["CMAKE_HOME_DIRECTORY"]).resolve() == REPO, (
+            f"DELTAEST_CPP_BUILD_DIR={given} is a build of {cache['CMAKE_HOME_DIRECTORY']}, "
+            f"not of {REPO}"
+        )
+        for key, want in (
+            ("CMAKE_BUILD_TYPE", "Release"),
+            ("DELTAEST_BUILD_PYTHON", "OFF"),
+            ("DELTAEST_ARCH_FLAGS", ""),
+        ):
+            assert cache.get(key, "") == want, (
+                f"DELTAEST_CPP_BUILD_DIR={given} has {key}={cache.get(key)!r}; "
+                f"this test needs {want!r}"
+            )
+    else:
+        build = tmp_path / "build"
+        _configure(
+            REPO,
+            build,
+            "-DCMAKE_BUILD_TYPE=Release",
+            "-DDELTAEST_BUILD_PYTHON=OFF",
+            "-DDELTAEST_BUILD_TESTS=OFF",
+            "-DDELTAEST_BUILD_BENCH=OFF",
+            "-DDELTAEST_BUILD_EXAMPLES=OFF",
+        )
+    _run([CMAKE, "--build", str(build), *jobs])  # a given, built tree: nothing to do
+    # The library directory the tree was configured with (GNUInstallDirs: lib, lib64 or
+    # lib/<multiarch>), below whatever prefix it is installed into.
+    libdir = _cmake_cache(build).get("CMAKE_INSTALL_LIBDIR", "lib")
     _run([CMAKE, "--install", str(build), "--prefix", str(prefix)])
 
     # 2. The installed layout.
@@ -74,11 +112,11 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
         "include/deltaest/version.hpp",
         "include/deltaest/estimation/akf.hpp",
         "include/deltaest/sim.hpp",
-        "lib/libdeltaest.a",
-        "lib/libdeltaest_sim.a",
-        "lib/cmake/deltaest/deltaestConfig.cmake",
-        "lib/cmake/deltaest/deltaestConfigVersion.cmake",
-        "lib/cmake/deltaest/deltaestTargets.cmake",
+        f"{libdir}/libdeltaest.a",
+        f"{libdir}/libdeltaest_sim.a",
+        f"{libdir}/cmake/deltaest/deltaestConfig.cmake",
+        f"{libdir}/cmake/deltaest/deltaestConfigVersion.cmake",
+        f"{libdir}/cmake/deltaest/deltaestTargets.cmake",
     ):
         assert (prefix / rel).is_file(), f"{rel} missing from the install prefix"
     # The benchmark baseline and the bindings are not part of the C++ package.
@@ -87,12 +125,12 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     # Two libraries: the controller side holds no simulator code (docs/architecture.md).
     nm = shutil.which("nm")
     if nm is not None:
-        core_symbols = _run([nm, "-C", str(prefix / "lib/libdeltaest.a")])
-        sim_symbols = _run([nm, "-C", str(prefix / "lib/libdeltaest_sim.a")])
+        core_symbols = _run([nm, "-C", str(prefix / libdir / "libdeltaest.a")])
+        sim_symbols = _run([nm, "-C", str(prefix / libdir / "libdeltaest_sim.a")])
         assert "deltaest::simulate" not in core_symbols
         assert "deltaest::simulate" in sim_symbols
     # The default package is portable: no instruction-set flags imposed on its users.
-    targets = (prefix / "lib/cmake/deltaest/deltaestTargets.cmake").read_text()
+    targets = (prefix / libdir / "cmake/deltaest/deltaestTargets.cmake").read_text()
     assert not re.search(r"-march|-mcpu|-mavx", targets), targets
 
     # 3. The consumer project, with the installed prefix as its only hint.
@@ -105,7 +143,7 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     cache = (app_build / "CMakeCache.txt").read_text()
     found = re.search(r"^deltaest_DIR:PATH=(.*)$", cache, re.MULTILINE)
     assert found is not None, "find_package(deltaest) did not record deltaest_DIR"
-    assert Path(found.group(1)).resolve() == (prefix / "lib" / "cmake" / "deltaest").resolve()
+    assert Path(found.group(1)).resolve() == (prefix / libdir / "cmake" / "deltaest").resolve()
     _run([CMAKE, "--build", str(app_build), *jobs])
 
     # 4. Run it: 3 s of the paper trajectory, PD alone and PD + AKF compensation.
