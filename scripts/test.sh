@@ -60,7 +60,9 @@ aarch64_tests
 firmware_tests() {
   local dir=build/firmware
   echo "== firmware: Cortex-M7 image under qemu-system-arm (tests/firmware)"
-  cmake -S tests/firmware -B "$dir" -G Ninja > build-firmware.log \
+  # record_run (the host float build's recording) from the portable build above
+  cmake -S tests/firmware -B "$dir" -G Ninja \
+    -DDELTAEST_RECORD_RUN="$PWD/build/cpp-tests/tests/cpp/record_run" > build-firmware.log \
     || { cat build-firmware.log; exit 1; }
   rm -f build-firmware.log
   cmake --build "$dir" -j 2

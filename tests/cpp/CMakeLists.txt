@@ -37,3 +37,10 @@ deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.c
                              test_robustness.cpp test_sensors.cpp test_faults.cpp)
 deltaest_add_test_executable(deltaest_observer_tests test_observers.cpp)
 deltaest_add_test_executable(deltaest_realtime_tests test_realtime.cpp)
+
+# The host half of the bare-metal test (tests/firmware/record_run.cpp), built here as well: a
+# firmware build takes it with -DDELTAEST_RECORD_RUN=<this build>/tests/cpp/record_run instead of
+# compiling the host library once more (scripts/test.sh).
+add_executable(record_run ../firmware/record_run.cpp)
+target_link_libraries(record_run PRIVATE deltaest::sim)
+target_compile_options(record_run PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)

@@ -28,20 +28,34 @@ set(DELTAEST_CORE_ONLY ON)
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../.. deltaest EXCLUDE_FROM_ALL)
 
 # ---- the host side: record_run and the recorded run ------------------------------------------
-include(ExternalProject)
-set(_record_run ${CMAKE_CURRENT_BINARY_DIR}/host/record_run)
-ExternalProject_Add(record_run_host
-  SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/host
-  BINARY_DIR ${CMAKE_CURRENT_BINARY_DIR}/host
-  CMAKE_ARGS -DCMAKE_BUILD_TYPE=Release
-  BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --target record_run
-  INSTALL_COMMAND ""
-  BUILD_ALWAYS ON
-  BUILD_BYPRODUCTS ${_record_run})
+# DELTAEST_RECORD_RUN: a record_run a host Release build of deltaest with DELTAEST_BUILD_TESTS=ON
+# has built already (<build>/tests/cpp/record_run; scripts/test.sh passes its portable build's),
+# so that the host library is not compiled once more here. Empty: built here, as an external
+# project (tests/firmware/host).
+set(DELTAEST_RECORD_RUN "" CACHE FILEPATH "A prebuilt host record_run (empty: build one)")
+if(DELTAEST_RECORD_RUN)
+  if(NOT EXISTS ${DELTAEST_RECORD_RUN})
+    message(FATAL_ERROR "DELTAEST_RECORD_RUN=${DELTAEST_RECORD_RUN} does not exist")
+  endif()
+  set(_record_run ${DELTAEST_RECORD_RUN})
+  set(_record_run_target "")
+else()
+  include(ExternalProject)
+  set(_record_run ${CMAKE_CURRENT_BINARY_DIR}/host/record_run)
+  ExternalProject_Add(record_run_host
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/host
+    BINARY_DIR ${CMAKE_CURRENT_BINARY_DIR}/host
+    CMAKE_ARGS -DCMAKE_BUILD_TYPE=Release
+    BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --target record_run
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON
+    BUILD_BYPRODUCTS ${_record_run})
+  set(_record_run_target record_run_host)
+endif()
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/recorded_run.cpp
   COMMAND ${_record_run} ${DELTAEST_FIRMWARE_SAMPLES} ${CMAKE_CURRENT_BINARY_DIR}/recorded_run.cpp
-  DEPENDS record_run_host ${_record_run}
+  DEPENDS ${_record_run_target} ${_record_run}
   COMMENT "Recording ${DELTAEST_FIRMWARE_SAMPLES} samples with the host float build")
 
 # ---- the images ------------------------------------------------------------------------------
