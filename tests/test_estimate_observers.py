@@ -151,3 +151,96 @@ def test_the_command_line_runs_them_with_a_friction_section(sim, tmp_path, capsy
     # without akf_model among them the [friction] section is not an error (it tunes nothing)
     assert main(["estimate", str(path), "--estimators", "eso", "--robot", str(robot), "--out",
                  str(tmp_path / "o2"), "--no-figures"]) == 0
+
+
+def test_the_momentum_section_sets_the_gain_as_the_closed_form_says() -> None:
+    """At rest against a constant torque d the residual is r_k = d (1 − a^k), a = e^(−K_O T),
+    so ζ − ζ̂ = Ī M⁻¹ (d ∘ a^k) (docs/estimators.md): with [momentum] gain = 20, 40, 60 the
+    error decays at those rates, not at the default 100 1/s."""
+    log, tau = _at_rest(400)
+    robot = de.DeltaRobot()
+    gain = np.array([20.0, 40.0, 60.0])
+    d = tau - robot.gravity(log.theta[0])
+    k = np.arange(log.n)[:, None]
+    mix = robot.nominal_inertia * np.linalg.inv(robot.mass_matrix(log.theta[0]))
+    for config, rates in (({"momentum": {"gain": gain.tolist()}}, gain),
+                          (None, np.full(3, 100.0))):
+        res = de.estimate(log, estimators=("momentum",), config=config)
+        expected = (d * np.exp(-rates * log.dt * k)) @ mix.T
+        np.testing.assert_allclose(tau - res.estimates["momentum"], expected, rtol=0,
+                                   atol=1e-12)
+    # the same through the command line's --set
+    slow = de.estimate(log, estimators=("momentum",), config={"momentum": {"gain": 20.0}})
+    assert np.abs(tau - slow.estimates["momentum"])[50].max() > 1e-2  # still far at 50 ms
+
+
+def test_the_eso_section_puts_the_poles_where_the_bandwidth_says() -> None:
+    """At rest the ESO's error e_k = ((I − LH)Φ)^k e_0 has its three eigenvalues at
+    β = e^(−ω_o T) (a triple pole), so by Cayley–Hamilton each component obeys
+    e_{k+3} − 3β e_{k+2} + 3β² e_{k+1} − β³ e_k = 0: checked on ζ − ζ̂ with the [eso]
+    bandwidths, and shown to fail with the default one."""
+    log, tau = _at_rest(200)
+    bandwidth = np.array([50.0, 120.0, 300.0])
+
+    def residual(err: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        b = np.exp(-omega * log.dt)
+        return err[3:] - 3 * b * err[2:-1] + 3 * b**2 * err[1:-2] - b**3 * err[:-3]
+
+    res = de.estimate(log, estimators=("eso",), config={"eso": {"bandwidth": bandwidth.tolist()}})
+    err = tau - res.estimates["eso"]
+    assert np.abs(err[:5]).min() > 1e-2  # a real transient to test on
+    assert np.abs(residual(err, bandwidth)).max() < 1e-9 * np.abs(err).max()
+    assert np.abs(residual(err, np.full(3, 200.0))).max() > 1e-4
+    default = tau - de.estimate(log, estimators=("eso",)).estimates["eso"]
+    assert np.abs(residual(default, np.full(3, 200.0))).max() < 1e-9 * np.abs(default).max()
+
+
+def test_the_tuning_sections_equal_the_simulators(tmp_path) -> None:
+    """A run with non-default [momentum] and [eso] replayed through de.estimate with the run's
+    own scenario as config gives the loop's baseline estimates bit for bit."""
+    scenario = {"duration": 0.5, "substeps": 2, "momentum": {"gain": 35.0},
+                "eso": {"bandwidth": [80.0, 90.0, 100.0]},
+                "controller": {"observers": ["momentum", "eso"]}}
+    run = de.simulate(scenario)
+    log = de.load_log(run.save_log(tmp_path / "run.csv"))
+    res = de.estimate(log, estimators=("momentum", "eso"), config=scenario)
+    for name in ("momentum", "eso"):
+        np.testing.assert_array_equal(res.estimates[name], getattr(run, f"zeta_hat_{name}"))
+    default = de.estimate(log, estimators=("momentum", "eso")).estimates
+    for name in ("momentum", "eso"):
+        assert not np.array_equal(default[name], res.estimates[name]), name
+
+
+@pytest.mark.parametrize(
+    ("config", "field", "text"),
+    [
+        ({"momentum": {"gains": 30.0}}, "momentum.gains", "unknown key momentum.gains"),
+        ({"momentum": {"gain": -1.0}}, "momentum.gain[0]", "must be finite and positive, got -1"),
+        ({"eso": {"bandwidth": [50.0, 0.0, 50.0]}}, "eso.bandwidth[1]", "0"),
+        ({"eso": {"omega": 50.0}}, "eso.omega", "unknown key eso.omega"),
+    ],
+)
+def test_a_wrong_tuning_key_or_value_is_named(sim, config, field, text) -> None:
+    _, log = sim
+    with pytest.raises(ValueError, match=text) as e:
+        de.estimate(log, estimators=("momentum", "eso"), config=config)
+    assert isinstance(e.value, de.Error) and e.value.field == field, e.value.field
+    assert field in str(e.value), str(e.value)
+
+
+def test_the_command_line_reads_momentum_and_eso(sim, tmp_path) -> None:
+    run, _ = sim
+    path = run.save_log(tmp_path / "run.csv")
+    robot = tmp_path / "robot.toml"
+    robot.write_text("[momentum]\ngain = 30.0\n")
+    out = tmp_path / "o"
+    assert main(["estimate", str(path), "--estimators", "momentum,eso", "--robot", str(robot),
+                 "--set", "eso.bandwidth=150", "--out", str(out), "--no-figures"]) == 0
+    data = np.genfromtxt(out / "estimates.csv", delimiter=",", names=True)
+    lib = de.estimate(de.load_log(path), estimators=("momentum", "eso"),
+                      config={"momentum": {"gain": 30.0}, "eso": {"bandwidth": 150.0}})
+    for name in ("momentum", "eso"):
+        got = np.column_stack([data[f"zeta_hat_{name}_{j}"] for j in (1, 2, 3)])
+        assert np.array_equal(got, lib.estimates[name]), name
+    assert main(["estimate", str(path), "--estimators", "eso", "--set", "eso.bandwidth=-5",
+                 "--out", str(tmp_path / "o2"), "--no-figures"]) == 2

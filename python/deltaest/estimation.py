@@ -53,14 +53,19 @@ def robot_from(robot: Any) -> _core.DeltaRobot:
     raise TypeError(f"robot must be a DeltaRobot, DeltaParams or mapping, got {robot!r}")
 
 
-def _tuning(config: Mapping[str, Any] | Scenario | None) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The [akf] and [lfdm] sections of ``config`` (validated by Scenario)."""
+#: The sections of a scenario-like ``config`` that tune the estimators.
+TUNING = ("akf", "lfdm", "momentum", "eso")
+
+
+def _tuning(config: Mapping[str, Any] | Scenario | None) -> dict[str, dict[str, Any]]:
+    """The [akf], [lfdm], [momentum] and [eso] sections of ``config`` (validated by Scenario:
+    an unknown key or a bad value raises :class:`Error` naming it, e.g. ``momentum.gain``)."""
     if config is None:
-        return {}, {}
+        return {name: {} for name in TUNING}
     if isinstance(config, Scenario):
         config = config.to_dict()
-    Scenario(dict(config))  # unknown sections and keys are named here
-    return dict(config.get("akf", {})), dict(config.get("lfdm", {}))
+    Scenario(dict(config))  # unknown sections and keys, and bad values, are named here
+    return {name: dict(config.get(name, {})) for name in TUNING}
 
 
 def make_akf(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
@@ -72,7 +77,32 @@ def make_akf(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
 
 
 def make_lfdm(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
-    return _core.Lfdm(sigma=section.get("sigma", 5.0), dt=dt, inertia=inertia)
+    """The LFDM of a scenario's [lfdm] section (defaults: LfdmConfig's)."""
+    return _core.Lfdm(sigma=_core.LfdmConfig(**section).sigma, dt=dt, inertia=inertia)
+
+
+def make_momentum(section: Mapping[str, Any], robot: _core.DeltaRobot, dt: float) -> Any:
+    """The momentum observer of a scenario's [momentum] section (defaults:
+    MomentumObserverConfig's)."""
+    return _core.MomentumObserver(robot, gain=_core.MomentumObserverConfig(**section).gain, dt=dt)
+
+
+def make_eso(section: Mapping[str, Any], inertia: float, dt: float) -> Any:
+    """The ESO of a scenario's [eso] section (defaults: EsoConfig's)."""
+    return _core.Eso(_core.EsoConfig(**section).bandwidth, inertia=inertia, dt=dt)
+
+
+def make_akf_model(
+    section: Mapping[str, Any], robot: _core.DeltaRobot, friction: _core.Friction | None,
+    dt: float,
+) -> Any:
+    """The model-aided AKF of a scenario's [akf] section, predicting ``robot``'s rigid-body
+    terms and ``friction`` (None: none). It has no decoupled form."""
+    section = dict(section)
+    if section.pop("decoupled", False):
+        raise Error("akf.decoupled: the model-aided AKF has no decoupled form; run "
+                    "'akf_model' with decoupled = false", "akf.decoupled")
+    return _core.ModelAidedAkf(_core.AkfConfig(**section), robot=robot, friction=friction, dt=dt)
 
 
 def friction_from(friction: Any) -> _core.Friction | None:
@@ -258,8 +288,9 @@ def estimate(
     observer and the model-aided AKF. ``estimators``: any of "akf", "lfdm", "amb" (the
     paper's) and "momentum", "eso", "akf_model" (docs/estimators.md); None runs the paper's
     three as far as the log allows (the AMB needs ax..az). ``config``: a scenario-like mapping
-    whose [akf] and [lfdm] sections tune the filters ([akf] tunes the model-aided AKF too; the
-    momentum observer and the ESO run at their default gains). ``friction``: the friction model
+    whose [akf], [lfdm], [momentum] and [eso] sections tune the estimators ([akf] tunes the
+    model-aided AKF too); a key or value they do not take raises :class:`Error` naming it
+    (``momentum.gain``). ``friction``: the friction model
     the model-aided AKF predicts (a Friction, FrictionParams, FrictionFit or a mapping of
     [friction] keys; None: rigid-body terms only). ``progress``: a tqdm progress bar on long
     logs.
@@ -287,7 +318,7 @@ def estimate(
             "the AMB needs the platform acceleration, columns ax, ay, az", path=log.source,
             column="ax",
         )
-    akf_section, lfdm_section = _tuning(config)
+    tuning = _tuning(config)
     inertia, dt = model.nominal_inertia, log.dt
 
     # The sample grid: rows at log.index, dropped samples between them.
@@ -319,7 +350,7 @@ def estimate(
     akf_out: dict[str, np.ndarray] = {}
     try:
         if "akf" in estimators:
-            akf = make_akf(akf_section, inertia, dt)
+            akf = make_akf(tuning["akf"], inertia, dt)
             z_grid = np.zeros((grid, 6))
             z_grid[rows, :3] = log.theta
             z_grid[rows, 3:] = velocity
@@ -338,7 +369,7 @@ def estimate(
             out["akf"] = res.pop("zeta_hat")[rows]
             akf_out = {k: v[rows] for k, v in res.items()}
         if "lfdm" in estimators:
-            lfdm = make_lfdm(lfdm_section, inertia, dt)
+            lfdm = make_lfdm(tuning["lfdm"], inertia, dt)
             v_grid = on_grid(velocity)
             out["lfdm"] = _chunked(grid, bar, lambda s: lfdm.run(v_grid[s], u_grid[s]), grid_row,
                                    log.source)[rows]
@@ -354,22 +385,17 @@ def estimate(
         if any(name in estimators for name in OBSERVERS):
             th_grid, v_grid = on_grid(log.theta), on_grid(velocity)
         if "momentum" in estimators:
-            momentum = _core.MomentumObserver(model, dt=dt)
+            momentum = make_momentum(tuning["momentum"], model, dt)
             out["momentum"] = _chunked(
                 grid, bar, lambda s: momentum.run(th_grid[s], v_grid[s], u_grid[s]), grid_row,
                 log.source,
             )[rows]
         if "eso" in estimators:
-            eso = _core.Eso(inertia=inertia, dt=dt)
+            eso = make_eso(tuning["eso"], inertia, dt)
             out["eso"] = _chunked(grid, bar, lambda s: eso.run(th_grid[s], u_grid[s]), grid_row,
                                   log.source)[rows]
         if "akf_model" in estimators:
-            akf_section = dict(akf_section)
-            if akf_section.pop("decoupled", False):
-                raise Error("akf.decoupled: the model-aided AKF has no decoupled form; run "
-                            "'akf_model' with decoupled = false", "akf.decoupled")
-            aided = _core.ModelAidedAkf(_core.AkfConfig(**akf_section), robot=model,
-                                        friction=friction_model, dt=dt)
+            aided = make_akf_model(tuning["akf"], model, friction_model, dt)
             zv_grid = np.hstack([th_grid, v_grid])
             out["akf_model"] = _chunked(grid, bar, lambda s: aided.run(zv_grid[s], u_grid[s]),
                                         grid_row, log.source)[rows]

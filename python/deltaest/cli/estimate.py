@@ -4,8 +4,8 @@
                       [--map theta1=joint_a_pos ...] [log options] [--out DIR]
 
 ROBOT.toml is scenario-like: [robot] (with [model] on top where given: the model the controller
-used) is the robot model, [akf] and [lfdm] the tuning, [friction] (e.g. written by ``identify``)
-the friction model the model-aided AKF ("akf_model") predicts. Writes estimates.csv,
+used) is the robot model, [akf], [lfdm], [momentum] and [eso] the tuning, [friction] (e.g.
+written by ``identify``) the friction model the model-aided AKF ("akf_model") predicts. Writes estimates.csv,
 summary.json and figures. The log options here are shared with ``identify``.
 """
 
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..consistency import summary_lines
-from ..estimation import ESTIMATORS, OBSERVERS, estimate
+from ..estimation import ESTIMATORS, OBSERVERS, TUNING, estimate
 from ..logs import Log, load_log, parse_mapping
 from ..scenario import Scenario
 from . import utils
@@ -39,7 +39,7 @@ def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None
     parser.add_argument("log", type=Path, metavar="LOG", help=".csv, .npz, .parquet or .mcap")
     parser.add_argument("--robot", type=Path, metavar="ROBOT.toml",
                         help="scenario-like TOML/JSON: [robot] (and [model]), [akf], [lfdm], "
-                        "[friction]")
+                        "[momentum], [eso], [friction]")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="SECTION.KEY=VALUE", help="override a value of ROBOT.toml")
     parser.add_argument("--map", dest="mapping", action="append", default=[],
@@ -67,7 +67,7 @@ def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None
 
 
 def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(robot keys, {akf, lfdm, friction}) from --robot and --set."""
+    """(robot keys, {akf, lfdm, momentum, eso, friction}) from --robot and --set."""
     config: dict[str, Any] = {}
     if args.robot is not None:
         config = Scenario.from_file(args.robot).to_dict()
@@ -75,7 +75,7 @@ def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str
         apply_override(config, assignment)
     Scenario(config)
     robot = {**config.get("robot", {}), **config.get("model", {})}
-    return robot, {k: v for k, v in config.items() if k in ("akf", "lfdm", "friction")}
+    return robot, {k: v for k, v in config.items() if k in (*TUNING, "friction")}
 
 
 def log_from_args(args: argparse.Namespace) -> Log:
