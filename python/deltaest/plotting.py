@@ -24,6 +24,7 @@ ESTIMATOR_STYLE: dict[str, dict[str, Any]] = {
     "momentum": {"color": "tab:purple", "label": "momentum"},
     "eso": {"color": "tab:brown", "label": "ESO"},
     "akf_model": {"color": "tab:cyan", "label": "model-aided AKF"},
+    "akf_decoupled": {"color": "navy", "label": "decoupled AKF"},
 }
 SPARE_COLORS = ("tab:olive", "tab:pink", "tab:gray", "gold", "navy", "teal")
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")

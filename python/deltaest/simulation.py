@@ -29,6 +29,7 @@ LABELS = {
     "momentum": "momentum",
     "eso": "ESO",
     "akf_model": "AKF+model",
+    "akf_decoupled": "AKF decoupled",
 }
 
 

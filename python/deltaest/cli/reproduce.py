@@ -16,7 +16,8 @@ from . import utils
 HELP = "run the paper's experiment set (section 6)"
 DESCRIPTION = (
     "Run the paper's estimation and compensation experiments on the 'paper' trajectory, the "
-    "sensitivity runs that explain the differences, and write figures, arrays and results.json."
+    "sensitivity runs that explain the differences, a comparison of every estimator beyond the "
+    "paper, and write figures, arrays and results.json."
 )
 
 
@@ -42,6 +43,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-evidence",
         action="store_true",
         help="skip the sensitivity runs (the explanations then lack evidence)",
+    )
+    parser.add_argument(
+        "--no-comparison",
+        action="store_true",
+        help="skip the comparison beyond the paper (every estimator on three trajectories)",
     )
     utils.add_output_arguments(parser, "deltaest-reproduce")
 
@@ -77,12 +83,18 @@ def run(args: argparse.Namespace) -> int:
         utils.progress,
         evidence=not args.no_evidence,
         on_main_runs=on_main_runs,
+        comparison=not args.no_comparison,
     )
     if "evidence" in results and not args.no_figures:
         from ..paper.figures import evidence
 
         figure = evidence(results["evidence"])
         files.append(utils.write_figure(out / utils.EVIDENCE_FIGURE, figure))
+    if "comparison" in results and not args.no_figures:
+        from ..paper.figures import comparison
+
+        files.append(utils.write_figure(out / utils.COMPARISON_FIGURE,
+                                        comparison(results["comparison"])))
     results["files"] = {
         "npz": dict(utils.REPRODUCE_NPZ),
         "figures": [p.name for p in files if p.suffix == ".png"],

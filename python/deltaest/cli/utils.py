@@ -45,6 +45,8 @@ REPRODUCE_FIGURES = {
     11: "fig11_lambda_amb_compensation.png",
 }
 EVIDENCE_FIGURE = "evidence_sensitivity.png"
+#: The figure of reproduce's comparison beyond the paper.
+COMPARISON_FIGURE = "comparison_estimators.png"
 #: Figures and arrays of ``simulate``.
 SIMULATE_FIGURES = ("tracking.png", "estimates.png", "lambda.png")
 SIMULATE_NPZ = "run.npz"
@@ -60,6 +62,7 @@ RUN_FILES = frozenset(
         *REPRODUCE_NPZ.values(),
         *REPRODUCE_FIGURES.values(),
         EVIDENCE_FIGURE,
+        COMPARISON_FIGURE,
         *SIMULATE_FIGURES,
         SIMULATE_NPZ,
         RESULTS,

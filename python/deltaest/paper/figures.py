@@ -489,6 +489,68 @@ def evidence(ev: Mapping[str, Any], paper_mse: Mapping[str, Sequence[float]] = P
     return fig
 
 
+#: Panels of the comparison figure: the record's key, its scale, the y label, the title.
+COMPARISON_PANELS: tuple[tuple[str, float, str, str], ...] = (
+    ("mse", 1.0, r"MSE, mean over joints [(N·m)$^2$]", "a) estimation MSE (eq. 38)"),
+    ("tracking_rms_steady", 1e3, "tracking RMS, mean over joints [mrad]",
+     "b) compensation: steady tracking RMS, t ≥ {steady:g} s"),
+    ("max_abs_error_after_transient", 1e3, "max |e| over the joints [mrad]",
+     "c) compensation: worst tracking error, t ≥ {transient:g} s"),
+)
+
+
+def _comparison_value(row: Mapping[str, Any], key: str) -> float:
+    values = row.get(key)
+    if values is None:
+        return np.nan
+    return float(np.max(values) if key.startswith("max") else np.mean(values))
+
+
+def comparison(cmp: Mapping[str, Any]) -> Figure:
+    """The comparison beyond the paper: per trajectory, bars per estimator of the MSE, the
+    steady tracking RMS and the worst tracking error after the start (log axes; PD alone as a
+    grey bar), and the C++ cost per step. Not a paper figure."""
+    fig = Figure(figsize=(20, 5.2), layout="constrained")
+    axes = fig.subplots(1, 4, width_ratios=(1, 1, 1, 0.75))
+    kinds = [k for k in cmp["trajectories"] if "error" not in cmp["runs"].get(k, {"error": 1})]
+    names = list(cmp["estimators"])
+    x = np.arange(len(kinds))
+    d = cmp["definitions"]
+    for ax, (key, scale, ylabel, title) in zip(axes, COMPARISON_PANELS, strict=False):
+        bars = names if key == "mse" else ["pd", *names]
+        width = 0.84 / len(bars)
+        for k, name in enumerate(bars):
+            style = ({"color": BACKGROUND, "label": "PD alone"} if name == "pd"
+                     else estimator_style(name, names))
+            values = [scale * _comparison_value(cmp["runs"][kind].get(name, {}), key)
+                      for kind in kinds]
+            ax.bar(x + (k - 0.5 * (len(bars) - 1)) * width, values, width, color=style["color"],
+                   label=style["label"])
+        ax.set_yscale("log")
+        ax.set_xticks(x, kinds)
+        ax.set_xlabel("trajectory")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3, axis="y")
+        ax.set_title(title.format(steady=d["steady_after"], transient=d["transient_end"]),
+                     fontsize=10)
+    legend_beside(axes[2])
+    ax = axes[3]
+    cost = cmp.get("cost", {}).get("ns_per_step", {})
+    shown = [n for n in names if n in cost]
+    ax.barh(np.arange(len(shown)), [cost[n] for n in shown],
+            color=[estimator_style(n, names)["color"] for n in shown])
+    ax.set_yticks(np.arange(len(shown)), [estimator_label(n) for n in shown], fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("C++ step [ns], median, this machine")
+    ax.grid(alpha=0.3, axis="x")
+    ax.set_title("d) cost per step (measured in this run)", fontsize=10)
+    fig.suptitle(
+        "Beyond the paper (ours, not a paper figure): every estimator on three trajectories, "
+        f"substeps = {cmp['substeps']}"
+    )
+    return fig
+
+
 #: Figures 4–11 of the paper: number → (the main run it shows, the plot).
 FIGURES: dict[int, tuple[str, str]] = {
     4: ("pd", "tracking"),

@@ -11,6 +11,8 @@ import numpy as np
 
 from ..simulation import ESTIMATORS, failure_lines
 from ..simulation import display_name
+from .comparison import COMPARED, beats_akf
+from .comparison import mean as joint_mean
 from .data import PAPER
 from .metrics import METHODS
 
@@ -219,6 +221,98 @@ def _evidence(results: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def comparison_table(comparison: Mapping[str, Any]) -> str:
+    """Per trajectory and estimator, means over the joints: MSE, the worst estimation error of
+    the start transient, tracking RMS (whole run, steady), the worst tracking error after the
+    start, and the C++ cost per step."""
+    d = comparison["definitions"]
+    cost = comparison.get("cost", {}).get("ns_per_step", {})
+    headers = [
+        "trajectory / estimator", "MSE (N·m)^2", f"max|ζ-ζ̂| t<{d['transient_end']:g}s N·m",
+        "RMS all mrad", f"RMS t≥{d['steady_after']:g}s mrad",
+        f"max|e| t≥{d['transient_end']:g}s mrad", "ns/step",
+    ]
+    rows = []
+    for kind, runs in comparison["runs"].items():
+        if "error" in runs:
+            rows.append([f"{kind}: failed: {runs['error']}", *("—",) * 6])
+            continue
+        for name in ("pd", *COMPARED):
+            row = runs.get(name, {})
+            label = "PD alone" if name == "pd" else f"PD + {display_name(name)}"
+            if "error" in row or row.get("failures"):
+                label += "¹"
+            rows.append([
+                f"{kind}: {label}",
+                number(joint_mean(row["mse"])) if "mse" in row else "—",
+                number(max(row["estimate_peak_error_transient"]), ".3g")
+                if "estimate_peak_error_transient" in row else "—",
+                *(number(1e3 * joint_mean(row[k]), ".2f") if k in row else "—"
+                  for k in ("tracking_rms", "tracking_rms_steady")),
+                number(1e3 * max(row["max_abs_error_after_transient"]), ".2f")
+                if "max_abs_error_after_transient" in row else "—",
+                number(cost.get(name), ".0f") if name != "pd" else "—",
+            ])
+    return format_table(headers, rows)
+
+
+def model_error_table(comparison: Mapping[str, Any]) -> str:
+    """The AKF and the model-aided AKF with an exact model and with model errors."""
+    section = comparison["model_error"]
+    rows = []
+    for label, runs in section["rows"].items():
+        if "error" in runs:
+            rows.append([label, "failed", *("—",) * 4])
+            continue
+        rows.append([
+            label,
+            *(number(joint_mean(runs[n]["mse"])) if "mse" in runs.get(n, {}) else "—"
+              for n in ("akf", "akf_model")),
+            *(number(1e3 * joint_mean(runs[n]["tracking_rms_steady"]), ".2f")
+              if "tracking_rms_steady" in runs.get(n, {}) else "—"
+              for n in ("pd", "akf", "akf_model")),
+        ])
+    after = comparison["definitions"]["steady_after"]
+    headers = ["model la, mp", "MSE AKF", "MSE AKF+model", f"RMS t≥{after:g}s PD",
+               "PD + AKF", "PD + AKF+model"]
+    return format_table(headers, rows)
+
+
+def _comparison(results: Mapping[str, Any]) -> list[str]:
+    cmp = results["comparison"]
+    out = [
+        heading("Beyond the paper (ours, not in the paper): every estimator on three trajectories"),
+        textwrap.fill(
+            "One estimation run per trajectory (PD alone, every estimator observing) and one "
+            f"compensation run per estimator, substeps = {cmp['substeps']}; every column is the "
+            "mean over the three joints but the max|·| columns, the largest joint. ns/step: "
+            "the estimator's C++ step, " + cmp.get("cost", {}).get("method", "not measured")
+            + ".", WIDTH),
+        comparison_table(cmp),
+    ]
+    notes = []
+    for kind, runs in cmp["runs"].items():
+        for name, row in runs.items():
+            if "error" in row:
+                notes.append(f"¹ {kind}, {display_name(name)}: the run failed: {row['error']}")
+            elif row.get("failures"):
+                notes += ["¹ " + line for line in failure_lines(
+                    row["failures"], f"{kind}, PD + {display_name(name)}")]
+    out += notes
+    if "substeps_check" in cmp:
+        check = cmp["substeps_check"]
+        out.append(
+            f"On the paper trajectory these runs differ from the main runs (substeps = "
+            f"{check['main_substeps']}) by at most {100 * check['max_relative_difference']:.2g} %."
+        )
+    out.append("\nWhere the others beat the paper's AKF (means over the joints):")
+    out += [textwrap.fill(line, WIDTH, initial_indent="  ", subsequent_indent="    ")
+            for line in beats_akf(cmp)]
+    out += ["\nThe model-aided AKF against the AKF with model errors (paper trajectory, means "
+            "over the joints, RMS in mrad):", model_error_table(cmp)]
+    return out
+
+
 def _findings(results: Mapping[str, Any]) -> list[str]:
     out = [heading("Where we agree with the paper and where not")]
     for item in results["findings"]:
@@ -246,6 +340,8 @@ def reproduce_summary(results: Mapping[str, Any]) -> str:
     out = [_title(results), *_table5(results), *_tracking(results), *_lambda(results)]
     if "evidence" in results:
         out += _evidence(results)
+    if "comparison" in results:
+        out += _comparison(results)
     out += _findings(results)
     out += _failures(results)
     return "\n".join(out)

@@ -7,7 +7,9 @@
 * three **compensation runs** with AKF, LFDM or AMB in the loop (Figures 6–11);
 * the **evidence** (:mod:`.sweeps`, :mod:`.evidence`): estimation runs that each vary one
   suspected cause of a difference from the paper, a compensation run with the true disturbance
-  as a reference, and quantities derived from the estimation run's arrays without new runs.
+  as a reference, and quantities derived from the estimation run's arrays without new runs;
+* the **comparison** (:mod:`.comparison`, not in the paper): every estimator, the baselines
+  of docs/estimators.md included, on three trajectories, with its C++ cost per step.
 
 It returns a JSON-ready dictionary with the :mod:`.findings`. Nothing here is tuned towards the
 paper's values: every parameter is the paper's, and sweeps only vary one cause at a time.
@@ -23,8 +25,10 @@ from .. import __version__
 from ..scenario import Scenario
 from ..simulation import ESTIMATORS, SimulationResult, check_memory
 from .data import PAPER, paper_ranking, paper_scenario
+from .comparison import build_comparison, comparison_specs, step_costs
 from .evidence import build_evidence
 from .findings import findings
+from .comparison import tracking_metrics
 from .metrics import DEFINITIONS, METHODS, Windows, run_metrics
 from .runner import ProgressFn, Runner, RunSpec
 from .sweeps import Sweep, sweep_specs, sweeps
@@ -52,8 +56,10 @@ def reproduce(
     progress: ProgressFn | None = None,
     evidence: bool = True,
     on_main_runs: MainRunsFn | None = None,
+    comparison: bool = True,
 ) -> tuple[dict[str, Any], dict[str, SimulationResult]]:
-    """Run the paper's set (and, unless ``evidence=False``, the sensitivity runs).
+    """Run the paper's set (and, unless ``evidence=False``, the sensitivity runs; unless
+    ``comparison=False``, the comparison of every estimator beyond the paper).
 
     The four main runs use the default integration (``substeps`` of docs/simulation.md); the
     evidence runs use fewer substeps, and ``evidence["substeps_check"]`` reports how little
@@ -68,16 +74,22 @@ def reproduce(
     check_memory(scenario)  # at once, not once per run
     windows = Windows.for_duration(duration)
     all_sweeps, ev_specs = evidence_specs(scenario) if evidence else ((), [])
+    cmp_est, cmp_comp = comparison_specs(scenario) if comparison else ([], [])
+    total = len(MAIN_RUNS) + len(ev_specs) + len(cmp_est) + len(cmp_comp)
     started = time.perf_counter()
-    with Runner(scenario, jobs, len(MAIN_RUNS) + len(ev_specs), progress) as runner:
+    with Runner(scenario, jobs, total, progress) as runner:
         main_futures = runner.submit(MAIN_RUNS)
         ev_futures = runner.submit(ev_specs)
+        cmp_est_futures = runner.submit(cmp_est)
+        cmp_comp_futures = runner.submit(cmp_comp)
         main = _main_runs(runner.collect(main_futures))
         if on_main_runs is not None:
             on_main_runs(main)
         reduced = runner.collect(
             ev_futures, lambda r: (run_metrics(r, windows), r.fault_report()["failures"])
         )
+        cmp_runs = runner.collect(cmp_est_futures)
+        cmp_tracking = runner.collect(cmp_comp_futures, lambda r: tracking_metrics(r, windows))
     runs = {
         k: v if isinstance(v, Exception) else {**v[0], "failures": v[1]}
         for k, v in reduced.items()
@@ -88,10 +100,23 @@ def reproduce(
     failed = [
         *((name, result.fault_report()["failures"]) for name, result in main.items()),
         *((name, v[1]) for name, v in reduced.items() if not isinstance(v, Exception)),
+        *((name, r.fault_report()["failures"]) for name, r in cmp_runs.items()
+          if not isinstance(r, Exception)),
+        *((name, v["failures"]) for name, v in cmp_tracking.items()
+          if not isinstance(v, Exception)),
     ]
     results["estimator_failures"] = {name: f for name, f in failed if f}
     if evidence:
         results["evidence"] = build_evidence(main["pd"], all_sweeps, runs, windows, metrics["pd"])
+    if comparison:
+        cost_started = time.perf_counter()  # every simulation has ended: nothing else runs
+        paper_run = cmp_runs["comparison/paper/estimation"]
+        results["comparison"] = build_comparison(
+            cmp_runs, cmp_tracking, windows, metrics, int(scenario["substeps"])
+        )
+        if not isinstance(paper_run, Exception):
+            results["comparison"]["cost"] = step_costs(paper_run)
+        results["comparison"]["cost_runtime_s"] = time.perf_counter() - cost_started
     results["findings"] = findings(results)
     results["runtime_s"] = time.perf_counter() - started
     return results, main

@@ -19,11 +19,13 @@ Outcome = Future[tuple[SimulationResult, float]]
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One simulation: a name, a progress label and the overrides of the base scenario."""
+    """One simulation: a name, a progress label and the overrides of the base scenario (of
+    ``scenario`` where given, else of the runner's)."""
 
     name: str
     label: str
     overrides: Mapping[str, Any]
+    scenario: Scenario | None = None
 
 
 def _run_one(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[SimulationResult, float]:
@@ -59,7 +61,12 @@ class Runner:
         self._pool.shutdown(wait=True, cancel_futures=exc is not None)
 
     def submit(self, specs: Sequence[RunSpec]) -> dict[Outcome, RunSpec]:
-        return {self._pool.submit(_run_one, self._scenario, s.overrides): s for s in specs}
+        return {
+            self._pool.submit(
+                _run_one, self._scenario if s.scenario is None else s.scenario, s.overrides
+            ): s
+            for s in specs
+        }
 
     def collect(
         self,

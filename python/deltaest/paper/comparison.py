@@ -1,0 +1,319 @@
+"""Beyond the paper (ours, not in the paper): every estimator on three trajectories.
+
+The paper compares its three estimators on one run. :func:`comparison_specs` adds, on the
+"paper", "circle" and "adept" trajectories of docs/simulation.md, an estimation run in which
+every estimator observes (the paper's three and the baselines of docs/estimators.md) and one
+compensation run per estimator: the AKF, the decoupled AKF, the LFDM, the AMB, the momentum
+observer, the ESO and the model-aided AKF. The decoupled AKF's estimate in the estimation run
+is its filter replayed over the run's measured signals (``de.estimate``), which is the filter
+the loop would have run, since an observing estimator changes nothing in the run. Two model
+errors (the model's la and mp both ±10 %) repeat the paper trajectory's AKF and model-aided AKF
+runs. :func:`step_costs` times each estimator's C++ step on the recorded signals of the paper
+run. Every run uses the evidence runs' substeps; ``substeps_check`` compares the paper
+trajectory's numbers of the paper's three with the main runs.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from ..estimation import (
+    estimate,
+    make_akf,
+    make_akf_model,
+    make_eso,
+    make_lfdm,
+    make_momentum,
+    robot_from,
+)
+from ..scenario import Scenario
+from ..simulation import OBSERVERS, SimulationResult, display_name
+from .metrics import Windows, peak_estimate_error
+from .runner import RunSpec
+from .sweeps import EVIDENCE_SUBSTEPS
+
+#: The estimators compared, in the order of the table.
+COMPARED = ("akf", "akf_decoupled", "lfdm", "amb", "momentum", "eso", "akf_model")
+#: The trajectories (docs/simulation.md, "Reference trajectories").
+TRAJECTORIES = ("paper", "circle", "adept")
+#: RK4 substeps of the comparison runs (those of the evidence runs).
+SUBSTEPS = EVIDENCE_SUBSTEPS
+#: The model errors of the model-aided AKF against the AKF: factor on the model's la and mp.
+MODEL_ERRORS = (0.9, 1.1)
+#: Repeats of each estimator's timed batch run; the median is reported.
+COST_REPEATS = 7
+PREFIX = "comparison"
+
+NOTE = (
+    "not in the paper: every estimator on the paper, circle and adept trajectories, each "
+    "trajectory one estimation run (PD alone, all estimators observing) and one compensation "
+    "run per estimator"
+)
+DEFINITIONS: dict[str, str] = {
+    "mse": "eq. (38) per joint over all samples of the trajectory's estimation run, (N m)^2",
+    "mse_after_transient": "the same over the samples with t >= transient_end",
+    "estimate_peak_error_transient": "max |zeta - zeta_hat| per joint over t < transient_end "
+    "in the estimation run, N m: the worst error of the estimator's start transient",
+    "tracking_rms": "sqrt(mean((theta_d - theta)^2)) per joint over all samples of the run "
+    "compensating with that estimator (pd: the estimation run), rad",
+    "tracking_rms_steady": "the same over the samples with t >= steady_after, rad",
+    "max_abs_error_after_transient": "max |theta_d - theta| per joint over t >= transient_end "
+    "in the compensation run, rad: the worst tracking error once the start is over (on the "
+    "paper trajectory the start from home sets max |e| for every method alike)",
+    "ns_per_step": "C++ cost of one estimator step, ns: the median over the repeats of the "
+    "wall time of one batch run() call (the loop in C++) over the recorded samples, divided "
+    "by their number; measured in this run on this machine, with no simulation running",
+}
+
+
+def _compensation(name: str) -> dict[str, Any]:
+    if name == "akf_decoupled":
+        return {"compensate": "akf", "akf": {"decoupled": True}}
+    return {"compensate": name}
+
+
+def trajectory_scenario(scenario: Scenario, kind: str) -> Scenario:
+    """``scenario`` on the trajectory ``kind`` (its default keys), everything else kept."""
+    data = scenario.to_dict()
+    if data.get("trajectory", {}).get("kind") != kind:
+        data["trajectory"] = {"kind": kind}
+    return Scenario(data).resolved()
+
+
+def _model_error(scenario: Scenario, factor: float) -> dict[str, Any]:
+    robot = scenario["robot"]
+    return {"model": {"la": robot["la"] * factor, "mp": robot["mp"] * factor}}
+
+
+def _label(factor: float) -> str:
+    return f"{100 * (factor - 1):+.0f}%"
+
+
+def comparison_specs(scenario: Scenario) -> tuple[list[RunSpec], list[RunSpec]]:
+    """(estimation runs, compensation runs) of the comparison around ``scenario``."""
+    common = {"substeps": SUBSTEPS}
+    observe = {"controller": {"observers": list(OBSERVERS)}}
+    estimation, compensation = [], []
+    for kind in TRAJECTORIES:
+        base = trajectory_scenario(scenario, kind)
+        estimation.append(RunSpec(f"{PREFIX}/{kind}/estimation", f"comparison: {kind}, all "
+                                  "observing", {**common, "compensate": "none", **observe}, base))
+        for name in COMPARED:
+            compensation.append(RunSpec(f"{PREFIX}/{kind}/{name}", f"comparison: {kind}, "
+                                        f"compensate {name}", {**common, **_compensation(name)},
+                                        base))
+    for factor in MODEL_ERRORS:
+        model = _model_error(scenario, factor)
+        key = f"{PREFIX}/model{_label(factor)}"
+        estimation.append(RunSpec(f"{key}/estimation", f"comparison: model {_label(factor)}",
+                                  {**common, "compensate": "none", **observe, **model}))
+        for name in ("akf", "akf_model"):
+            compensation.append(RunSpec(f"{key}/{name}", f"comparison: model {_label(factor)}, "
+                                        f"compensate {name}", {**common, "compensate": name,
+                                                               **model}))
+    return estimation, compensation
+
+
+def _lists(values: Mapping[str, Any]) -> dict[str, list[float]]:
+    return {k: np.asarray(v, dtype=float).tolist() for k, v in values.items()}
+
+
+def decoupled_estimate(result: SimulationResult) -> np.ndarray:
+    """The decoupled AKF over the measured signals of an estimation run: the run's own [akf]
+    tuning and robot model (``de.estimate``; the full AKF so replayed equals the run's)."""
+    sc = result.scenario.resolved().to_dict()
+    model = {**sc["robot"], **sc.get("model", {})}
+    config = {"akf": {**sc["akf"], "decoupled": True}}
+    return estimate(result.to_log(), robot=model, estimators=("akf",), config=config).estimates[
+        "akf"
+    ]
+
+
+def estimation_metrics(result: SimulationResult, windows: Windows) -> dict[str, dict[str, Any]]:
+    """Per estimator of the run (and the decoupled AKF): MSE, MSE after the start transient and
+    the peak estimation error of the start transient."""
+    est = {name: getattr(result, f"zeta_hat_{name}") for name in result.estimators}
+    est["akf_decoupled"] = decoupled_estimate(result)
+    late = result.t >= windows.transient_end
+    peak = peak_estimate_error(result, windows.transient_end)
+    early = result.t < windows.transient_end
+    peak["akf_decoupled"] = np.abs(result.zeta - est["akf_decoupled"])[early].max(axis=0)
+    out = {}
+    for name, z in est.items():
+        err = (result.zeta - z) ** 2
+        out[name] = {
+            "mse": err.mean(axis=0).tolist(),
+            "mse_after_transient": err[late].mean(axis=0).tolist(),
+            "estimate_peak_error_transient": np.asarray(peak[name]).tolist(),
+        }
+    return out
+
+
+def tracking_metrics(result: SimulationResult, windows: Windows) -> dict[str, Any]:
+    """Tracking RMS (whole run and steady), the worst error after the start, and the failures."""
+    error = np.abs(result.tracking_error())[result.t >= windows.transient_end]
+    return {
+        "tracking_rms": result.tracking_rms().tolist(),
+        "tracking_rms_steady": result.tracking_rms(after=windows.steady_after).tolist(),
+        "max_abs_error_after_transient": error.max(axis=0).tolist(),
+        "failures": result.fault_report()["failures"],
+    }
+
+
+def step_costs(result: SimulationResult, repeats: int = COST_REPEATS) -> dict[str, Any]:
+    """Each compared estimator's C++ cost per step over the measured signals of ``result``
+    (an estimation run): ``repeats`` batch run() calls, each on a fresh estimator, timed with
+    time.perf_counter; the median and every repeat in ns per step."""
+    sc = result.scenario.resolved().to_dict()
+    model = robot_from({**sc["robot"], **sc.get("model", {})})
+    log = result.to_log()
+    inertia, dt = model.nominal_inertia, log.dt
+    theta, v, tau, accel = log.theta, log.velocity(), log.tau, log.accel
+    z = np.hstack([theta, v])
+    friction = _core.Friction(result.scenario.config.friction) if sc["akf_model_friction"] else None
+    akf = {**sc["akf"], "decoupled": False}
+    # name -> (a fresh estimator, the arguments of its run())
+    make: dict[str, Callable[[], tuple[Any, tuple[np.ndarray, ...]]]] = {
+        "akf": lambda: (make_akf(akf, inertia, dt), (z, tau)),
+        "akf_decoupled": lambda: (make_akf({**akf, "decoupled": True}, inertia, dt), (z, tau)),
+        "lfdm": lambda: (make_lfdm(sc["lfdm"], inertia, dt), (v, tau)),
+        "amb": lambda: (_core.Amb(model), (theta, v, accel, tau)),
+        "momentum": lambda: (make_momentum(sc["momentum"], model, dt), (theta, v, tau)),
+        "eso": lambda: (make_eso(sc["eso"], inertia, dt), (theta, tau)),
+        "akf_model": lambda: (make_akf_model(akf, model, friction, dt), (z, tau)),
+    }
+    per_step: dict[str, list[float]] = {}
+    for name in COMPARED:
+        per_step[name] = []
+        for _ in range(repeats):
+            estimator, args = make[name]()
+            start = time.perf_counter()
+            estimator.run(*args)
+            per_step[name].append(1e9 * (time.perf_counter() - start) / log.n)
+    return {
+        "method": f"median of {repeats} batch run() calls over the {log.n} recorded samples of "
+        "the paper trajectory's estimation run, a fresh estimator each, timed with "
+        "time.perf_counter around the C++ loop (one Python call per run, its array conversion "
+        "included), after every simulation has ended",
+        "samples": log.n,
+        "repeats": repeats,
+        "ns_per_step": {n: statistics.median(v) for n, v in per_step.items()},
+        "ns_per_step_repeats": per_step,
+    }
+
+
+def _relative(a: Sequence[float], b: Sequence[float]) -> float:
+    return max(abs(x - y) / abs(y) if y else abs(x - y) for x, y in zip(a, b, strict=True))
+
+
+def build_comparison(
+    estimation: Mapping[str, SimulationResult | Exception],
+    compensation: Mapping[str, Any],
+    windows: Windows,
+    main_metrics: Mapping[str, Mapping[str, Any]],
+    main_substeps: int,
+) -> dict[str, Any]:
+    """The comparison's record: per trajectory and estimator the numbers of :data:`DEFINITIONS`
+    (``compensation`` holds :func:`tracking_metrics` or the ValueError of a failed run), the
+    model-error runs, the step costs and the substeps check against the main runs."""
+    trajectories: dict[str, dict[str, Any]] = {}
+    for kind in TRAJECTORIES:
+        run = estimation[f"{PREFIX}/{kind}/estimation"]
+        if isinstance(run, Exception):
+            trajectories[kind] = {"error": str(run)}
+            continue
+        est = estimation_metrics(run, windows)
+        rows: dict[str, Any] = {"pd": tracking_metrics(run, windows)}
+        for name in COMPARED:
+            got = compensation[f"{PREFIX}/{kind}/{name}"]
+            rows[name] = {**est[name], **({"error": str(got)} if isinstance(got, Exception)
+                                          else got)}
+        trajectories[kind] = rows
+    model_error: dict[str, Any] = {"exact": _model_rows(trajectories.get("paper", {}))}
+    for factor in MODEL_ERRORS:
+        key = f"{PREFIX}/model{_label(factor)}"
+        run = estimation[f"{key}/estimation"]
+        if isinstance(run, Exception):
+            model_error[_label(factor)] = {"error": str(run)}
+            continue
+        est = estimation_metrics(run, windows)
+        rows = {"pd": tracking_metrics(run, windows)}
+        for name in ("akf", "akf_model"):
+            got = compensation[f"{key}/{name}"]
+            rows[name] = {**est[name], **({"error": str(got)} if isinstance(got, Exception)
+                                          else got)}
+        model_error[_label(factor)] = rows
+    out: dict[str, Any] = {
+        "note": NOTE,
+        "substeps": SUBSTEPS,
+        "trajectories": list(TRAJECTORIES),
+        "estimators": list(COMPARED),
+        "definitions": {**DEFINITIONS, **windows.__dict__},
+        "runs": trajectories,
+        "model_error": {
+            "parameter": "the model's la and mp (robot.la, robot.mp of the controller's model; "
+            "the plant keeps Table 2), paper trajectory",
+            "rows": model_error,
+        },
+    }
+    paper_rows = trajectories.get("paper", {})
+    if "akf" in paper_rows and "mse" in paper_rows["akf"]:
+        diffs = [_relative(paper_rows[n]["mse"], main_metrics["pd"]["mse"][n])
+                 for n in ("akf", "lfdm", "amb")]
+        diffs += [_relative(paper_rows[m]["tracking_rms_steady"],
+                            main_metrics[m]["tracking_rms_steady"])
+                  for m in ("pd", "akf", "lfdm", "amb") if "tracking_rms_steady" in paper_rows[m]]
+        out["substeps_check"] = {
+            "main_substeps": main_substeps,
+            "comparison_substeps": SUBSTEPS,
+            "max_relative_difference": max(diffs),
+            "what": "MSE of AKF, LFDM, AMB and steady tracking RMS of PD alone and PD + each, "
+            "paper trajectory, against the main runs",
+        }
+    return out
+
+
+def _model_rows(rows: Mapping[str, Any]) -> dict[str, Any]:
+    return {name: rows[name] for name in ("pd", "akf", "akf_model") if name in rows}
+
+
+def mean(values: Sequence[float] | None) -> float:
+    """The mean over the joints (NaN when missing)."""
+    return math.nan if values is None else float(np.mean(values))
+
+
+def beats_akf(comparison: Mapping[str, Any]) -> list[str]:
+    """Plain sentences: on each trajectory, the estimators with a smaller MSE than the paper's
+    AKF, and those whose compensation tracks better than PD + AKF (steady RMS, mean over the
+    joints)."""
+    out = []
+    for kind, rows in comparison["runs"].items():
+        if "akf" not in rows or "tracking_rms_steady" not in rows["akf"]:
+            continue
+        akf = rows["akf"]
+        others = [n for n in COMPARED if n != "akf" and "mse" in rows.get(n, {})]
+        mse = [n for n in others if mean(rows[n]["mse"]) < mean(akf["mse"])]
+        rms = [n for n in others if "tracking_rms_steady" in rows[n]
+               and mean(rows[n]["tracking_rms_steady"]) < mean(akf["tracking_rms_steady"])]
+
+        def listed(names: list[str], key: str, scale: float, fmt: str) -> str:
+            if not names:
+                return "none"
+            return ", ".join(f"{display_name(n)} {scale * mean(rows[n][key]):{fmt}}" for n in names)
+
+        out.append(
+            f"{kind}: smaller MSE than the AKF ({mean(akf['mse']):.2e}): "
+            f"{listed(mse, 'mse', 1.0, '.2e')}; better steady tracking than PD + AKF "
+            f"({1e3 * mean(akf['tracking_rms_steady']):.2f} mrad): "
+            f"{listed(rms, 'tracking_rms_steady', 1e3, '.2f')}"
+        )
+    return out
+
+
