@@ -19,7 +19,7 @@ import deltaest as de
 from deltaest import cli, paper
 from deltaest.cli import simulate as simulate_command
 from deltaest.cli import utils
-from deltaest.paper import data, evidence, findings, sweeps
+from deltaest.paper import comparison, data, evidence, findings, metrics, sweeps
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 
@@ -96,6 +96,7 @@ def test_reproduce_writes_every_promised_file(reproduced: tuple[Path, str, str])
     # 150 dpi: the 14 in x 5.6 in lambda figure is 2100 x 840 pixels.
     assert png_size(out / "fig07_lambda_akf_compensation.png") == (2100, 840)
     png_size(out / "evidence_sensitivity.png")
+    png_size(out / "comparison_estimators.png")
     for name in NPZ.values():
         with np.load(out / name) as z:
             assert set(z.files) == {
@@ -106,10 +107,13 @@ def test_reproduce_writes_every_promised_file(reproduced: tuple[Path, str, str])
             assert z["t"].shape == (1000,) and z["theta"].shape == (1000, 3)
     results = load(out / "results.json")
     assert results["files"]["npz"] == NPZ
-    assert sorted(results["files"]["figures"]) == sorted([*FIGURES, "evidence_sensitivity.png"])
+    assert sorted(results["files"]["figures"]) == sorted(
+        [*FIGURES, "evidence_sensitivity.png", "comparison_estimators.png"]
+    )
     assert {p.name for p in out.iterdir()} == {
         *FIGURES,
         "evidence_sensitivity.png",
+        "comparison_estimators.png",
         *NPZ.values(),
         "results.json",
     }
@@ -236,18 +240,20 @@ def test_reproduce_prints_summary_and_progress(reproduced: tuple[Path, str, str]
     assert "DIFFERS" in stdout or "AGREES" in stdout
     lines = stderr.strip().splitlines()
     total = len(paper.MAIN_RUNS) + len(sweeps.sweep_specs(sweeps.sweeps(paper.paper_scenario())))
+    total += sum(map(len, comparison.comparison_specs(paper.paper_scenario())))
     assert len(lines) == total
     assert lines[-1].startswith(f"[{total}/{total}] ")
     assert any("compensation: akf ..." in line for line in lines)
 
 
 def test_reproduce_default_duration(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """The paper's 10 s set (without the sensitivity runs and figures, which the 1 s set above
-    checks): the arrays and results.json as promised."""
-    assert cli.main(["reproduce", "--out", str(tmp_path), "--no-evidence", "--no-figures"]) == 0
+    """The paper's 10 s set (without the sensitivity runs, the comparison and the figures,
+    which the 1 s set above checks): the arrays and results.json as promised."""
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--no-evidence", "--no-comparison",
+                     "--no-figures"]) == 0
     results = load(tmp_path / "results.json")
     assert results["scenario"]["duration"] == 10.0 and results["scenario"]["seed"] == 1
-    assert "evidence" not in results
+    assert "evidence" not in results and "comparison" not in results
     with np.load(tmp_path / NPZ["pd"]) as z:
         assert z["t"].shape == (10_000,)
         for name in ("akf", "lfdm", "amb"):
@@ -260,6 +266,132 @@ def test_reproduce_default_duration(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert {p.name for p in tmp_path.iterdir()} == {*NPZ.values(), "results.json"}
     assert results["files"]["figures"] == []
     assert "Table 5" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------------------------------------
+# reproduce: the comparison beyond the paper
+# ---------------------------------------------------------------------------------------------
+
+
+def _comparison_run(overrides: dict[str, Any], kind: str = "paper") -> de.SimulationResult:
+    """A run of the comparison, built here from its description (1 s, seed 3 as the fixture)."""
+    base = paper.paper_scenario(1.0, 3).to_dict()
+    if kind != "paper":
+        base["trajectory"] = {"kind": kind}
+    return de.simulate(de.Scenario(base).with_overrides(substeps=comparison.SUBSTEPS, **overrides))
+
+
+def test_reproduce_comparison_record(reproduced: tuple[Path, str, str]) -> None:
+    cmp = load(reproduced[0] / "results.json")["comparison"]
+    assert "not in the paper" in cmp["note"]
+    assert cmp["trajectories"] == ["paper", "circle", "adept"]
+    assert cmp["estimators"] == [
+        "akf", "akf_decoupled", "lfdm", "amb", "momentum", "eso", "akf_model"
+    ]
+    for kind in cmp["trajectories"]:
+        rows = cmp["runs"][kind]
+        assert set(rows) == {"pd", "true", *cmp["estimators"]}
+        for name, row in rows.items():
+            keys = ["tracking_rms", "tracking_rms_steady", "max_abs_error_after_transient"]
+            if name not in ("pd", "true"):
+                keys += ["mse", "mse_after_transient", "estimate_peak_error_transient"]
+            for key in keys:
+                per_joint(row[key])
+            assert row["failures"] == {}, (kind, name)
+        # compensating with any estimator tracks better than PD alone, steady
+        pd = np.mean(rows["pd"]["tracking_rms_steady"])
+        for name in ("akf", "amb", "momentum", "eso"):
+            assert np.mean(rows[name]["tracking_rms_steady"]) < pd, (kind, name)
+    assert set(cmp["model_error"]["rows"]) == {"exact", "-10%", "+10%"}
+    for rows in cmp["model_error"]["rows"].values():
+        assert set(rows) == {"pd", "akf", "akf_model", "akf_model_rigid"}
+        for name in ("akf", "akf_model", "akf_model_rigid"):
+            per_joint(rows[name]["mse"])
+            per_joint(rows[name]["tracking_rms_steady"])
+    cost = cmp["cost"]
+    assert set(cost["ns_per_step"]) == set(cmp["estimators"])
+    for name, repeats in cost["ns_per_step_repeats"].items():
+        assert len(repeats) == cost["repeats"] and all(v > 0 for v in repeats)
+        assert cost["ns_per_step"][name] == sorted(repeats)[len(repeats) // 2]
+    assert cost["samples"] == 1000 and "perf_counter" in cost["method"]
+    assert cmp["substeps_check"]["max_relative_difference"] < 1e-2
+    for key in comparison.DEFINITIONS:
+        assert key in cmp["definitions"]
+
+
+def test_reproduce_comparison_numbers_are_those_of_the_runs_it_describes(
+    reproduced: tuple[Path, str, str]
+) -> None:
+    """Rebuilt here from the description: the circle's estimation run (every observer), the
+    Adept cycle compensated by the momentum observer, the model-aided AKF with the model 10 %
+    short and light; and the decoupled AKF replayed over the estimation run is the filter a
+    loop with akf.decoupled = true runs."""
+    cmp = load(reproduced[0] / "results.json")["comparison"]
+    windows = metrics.Windows.for_duration(1.0)
+    est = _comparison_run({"controller": {"observers": ["momentum", "eso", "akf_model"]}},
+                          "circle")
+    for name, mse in est.mse().items():
+        np.testing.assert_allclose(cmp["runs"]["circle"][name]["mse"], mse, rtol=1e-12)
+    np.testing.assert_allclose(cmp["runs"]["circle"]["pd"]["tracking_rms"],
+                               est.tracking_rms(), rtol=1e-12)
+    run = _comparison_run({"compensate": "momentum"}, "adept")
+    row = cmp["runs"]["adept"]["momentum"]
+    np.testing.assert_allclose(row["tracking_rms_steady"],
+                               run.tracking_rms(after=windows.steady_after), rtol=1e-12)
+    late = np.abs(run.tracking_error())[run.t >= windows.transient_end].max(axis=0)
+    np.testing.assert_allclose(row["max_abs_error_after_transient"], late, rtol=1e-12)
+    robot = paper.paper_scenario()["robot"]
+    model = {"model": {"la": 0.9 * robot["la"], "mp": 0.9 * robot["mp"]}}
+    run = _comparison_run({"compensate": "akf_model", **model})
+    np.testing.assert_allclose(cmp["model_error"]["rows"]["-10%"]["akf_model"]["tracking_rms"],
+                               run.tracking_rms(), rtol=1e-12)
+    run = _comparison_run({"compensate": "akf_model", "akf_model_friction": False})
+    np.testing.assert_allclose(
+        cmp["model_error"]["rows"]["exact"]["akf_model_rigid"]["tracking_rms"],
+        run.tracking_rms(), rtol=1e-12)
+    # the decoupled AKF: replayed over the estimation run = run in a loop of its own
+    plain = _comparison_run({"duration": 0.3})
+    looped = _comparison_run({"duration": 0.3, "akf": {"decoupled": True}})
+    replayed = comparison.decoupled_estimate(plain)
+    np.testing.assert_array_equal(replayed, looped.zeta_hat_akf)
+    assert not np.array_equal(replayed, plain.zeta_hat_akf)
+
+
+def test_reproduce_prints_the_comparison(reproduced: tuple[Path, str, str]) -> None:
+    stdout = reproduced[1]
+    section = stdout[stdout.index("Beyond the paper (ours, not in the paper)"):]
+    for kind in ("paper", "circle", "adept"):
+        for label in ("PD alone", "PD + AKF", "PD + AKF decoupled", "PD + LFDM", "PD + AMB",
+                      "PD + momentum", "PD + ESO", "PD + AKF+model", "PD + true ζ (ref.)"):
+            assert f"{kind}: {label} " in section, (kind, label)
+    assert "Where the others beat the paper's AKF" in section
+    assert "The model-aided AKF against the AKF with model errors" in section
+    assert "time.perf_counter" in section
+
+
+def test_the_comparison_leaves_the_papers_numbers_unchanged() -> None:
+    """Short runs without evidence: the main results with and without the comparison."""
+    with_cmp, _ = paper.reproduce(0.3, 2, 2, evidence=False, comparison=True)
+    without, _ = paper.reproduce(0.3, 2, 2, evidence=False, comparison=False)
+    assert "comparison" in with_cmp and "comparison" not in without
+    for key in ("mse", "mse_transient", "tracking_rms", "tracking_rms_steady", "lambda_start",
+                "runs", "findings"):
+        assert with_cmp[key] == without[key], key
+
+
+def test_beats_akf_says_who_beats_the_akf_plainly() -> None:
+    rows = {
+        "akf": {"mse": [2.0, 2.0, 2.0], "tracking_rms_steady": [3e-3, 3e-3, 3e-3]},
+        "momentum": {"mse": [1.0, 1.0, 1.0], "tracking_rms_steady": [1e-3, 2e-3, 3e-3]},
+        "eso": {"mse": [3.0, 3.0, 3.0], "tracking_rms_steady": [4e-3, 4e-3, 4e-3]},
+    }
+    (line,) = comparison.beats_akf({"runs": {"circle": rows}})
+    assert line == (
+        "circle: MSE smaller than the AKF's (2.00e+00): momentum 1.00e+00; steady tracking "
+        "better than PD + AKF's (3.00 mrad): momentum 2.00"
+    )
+    rows["momentum"] = rows["eso"]
+    assert comparison.beats_akf({"runs": {"circle": rows}})[0].count("none") == 2
 
 
 def test_paper_scenario_is_the_default_scenario() -> None:

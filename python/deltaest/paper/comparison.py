@@ -47,6 +47,8 @@ TRAJECTORIES = ("paper", "circle", "adept")
 SUBSTEPS = EVIDENCE_SUBSTEPS
 #: The model errors of the model-aided AKF against the AKF: factor on the model's la and mp.
 MODEL_ERRORS = (0.9, 1.1)
+#: "Beats the AKF": a mean over the joints below this fraction of the AKF's.
+BEATS = 0.99
 #: Repeats of each estimator's timed batch run; the median is reported.
 COST_REPEATS = 7
 PREFIX = "comparison"
@@ -74,6 +76,7 @@ DEFINITIONS: dict[str, str] = {
 
 
 def _compensation(name: str) -> dict[str, Any]:
+    """The overrides of the run compensating with ``name`` ("true": the true ζ, a reference)."""
     if name == "akf_decoupled":
         return {"compensate": "akf", "akf": {"decoupled": True}}
     return {"compensate": name}
@@ -96,28 +99,38 @@ def _label(factor: float) -> str:
     return f"{100 * (factor - 1):+.0f}%"
 
 
+def _model_key(factor: float) -> str:
+    return f"{PREFIX}/model/{'exact' if factor == 1.0 else _label(factor)}"
+
+
 def comparison_specs(scenario: Scenario) -> tuple[list[RunSpec], list[RunSpec]]:
     """(estimation runs, compensation runs) of the comparison around ``scenario``."""
     common = {"substeps": SUBSTEPS}
-    observe = {"controller": {"observers": list(OBSERVERS)}}
+    observe = {"compensate": "none", "controller": {"observers": list(OBSERVERS)}}
+    rigid = {"akf_model_friction": False}
     estimation, compensation = [], []
     for kind in TRAJECTORIES:
         base = trajectory_scenario(scenario, kind)
         estimation.append(RunSpec(f"{PREFIX}/{kind}/estimation", f"comparison: {kind}, all "
-                                  "observing", {**common, "compensate": "none", **observe}, base))
-        for name in COMPARED:
+                                  "observing", {**common, **observe}, base))
+        for name in (*COMPARED, "true"):
             compensation.append(RunSpec(f"{PREFIX}/{kind}/{name}", f"comparison: {kind}, "
                                         f"compensate {name}", {**common, **_compensation(name)},
                                         base))
-    for factor in MODEL_ERRORS:
-        model = _model_error(scenario, factor)
-        key = f"{PREFIX}/model{_label(factor)}"
-        estimation.append(RunSpec(f"{key}/estimation", f"comparison: model {_label(factor)}",
-                                  {**common, "compensate": "none", **observe, **model}))
-        for name in ("akf", "akf_model"):
-            compensation.append(RunSpec(f"{key}/{name}", f"comparison: model {_label(factor)}, "
-                                        f"compensate {name}", {**common, "compensate": name,
-                                                               **model}))
+    for factor in (1.0, *MODEL_ERRORS):
+        model = {} if factor == 1.0 else _model_error(scenario, factor)
+        key, label = _model_key(factor), f"comparison: model {_label(factor)}"
+        if factor != 1.0:  # the exact model's are the paper trajectory's runs
+            estimation.append(RunSpec(f"{key}/estimation", label,
+                                      {**common, **observe, **model}))
+            for name in ("akf", "akf_model"):
+                compensation.append(RunSpec(f"{key}/{name}", f"{label}, compensate {name}",
+                                            {**common, "compensate": name, **model}))
+        estimation.append(RunSpec(f"{key}/estimation_rigid", f"{label}, no friction model",
+                                  {**common, **observe, **model, **rigid}))
+        compensation.append(RunSpec(f"{key}/akf_model_rigid", f"{label}, compensate akf_model, "
+                                    "no friction model",
+                                    {**common, "compensate": "akf_model", **model, **rigid}))
     return estimation, compensation
 
 
@@ -231,25 +244,27 @@ def build_comparison(
             continue
         est = estimation_metrics(run, windows)
         rows: dict[str, Any] = {"pd": tracking_metrics(run, windows)}
-        for name in COMPARED:
-            got = compensation[f"{PREFIX}/{kind}/{name}"]
-            rows[name] = {**est[name], **({"error": str(got)} if isinstance(got, Exception)
-                                          else got)}
+        for name in (*COMPARED, "true"):
+            rows[name] = {**est.get(name, {}), **_tracking(compensation[f"{PREFIX}/{kind}/{name}"])}
         trajectories[kind] = rows
-    model_error: dict[str, Any] = {"exact": _model_rows(trajectories.get("paper", {}))}
-    for factor in MODEL_ERRORS:
-        key = f"{PREFIX}/model{_label(factor)}"
-        run = estimation[f"{key}/estimation"]
-        if isinstance(run, Exception):
-            model_error[_label(factor)] = {"error": str(run)}
-            continue
-        est = estimation_metrics(run, windows)
-        rows = {"pd": tracking_metrics(run, windows)}
-        for name in ("akf", "akf_model"):
-            got = compensation[f"{key}/{name}"]
-            rows[name] = {**est[name], **({"error": str(got)} if isinstance(got, Exception)
-                                          else got)}
-        model_error[_label(factor)] = rows
+    model_error: dict[str, Any] = {}
+    for factor in (1.0, *MODEL_ERRORS):
+        key = _model_key(factor)
+        rows = {}
+        if factor == 1.0:
+            rows = {n: trajectories.get("paper", {}).get(n, {}) for n in ("pd", "akf", "akf_model")}
+        else:
+            run = estimation[f"{key}/estimation"]
+            est = {} if isinstance(run, Exception) else estimation_metrics(run, windows)
+            rows["pd"] = ({"error": str(run)} if isinstance(run, Exception)
+                          else tracking_metrics(run, windows))
+            for name in ("akf", "akf_model"):
+                rows[name] = {**est.get(name, {}), **_tracking(compensation[f"{key}/{name}"])}
+        run = estimation[f"{key}/estimation_rigid"]
+        est = {} if isinstance(run, Exception) else estimation_metrics(run, windows)
+        rows["akf_model_rigid"] = {**est.get("akf_model", {}),
+                                   **_tracking(compensation[f"{key}/akf_model_rigid"])}
+        model_error["exact" if factor == 1.0 else _label(factor)] = rows
     out: dict[str, Any] = {
         "note": NOTE,
         "substeps": SUBSTEPS,
@@ -258,8 +273,10 @@ def build_comparison(
         "definitions": {**DEFINITIONS, **windows.__dict__},
         "runs": trajectories,
         "model_error": {
-            "parameter": "the model's la and mp (robot.la, robot.mp of the controller's model; "
-            "the plant keeps Table 2), paper trajectory",
+            "parameter": "the model's la and mp (model.la, model.mp: the controller's model; "
+            "the plant keeps Table 2), paper trajectory; akf_model_rigid: the model-aided AKF "
+            "with akf_model_friction = false (rigid-body terms only), akf_model with the "
+            "plant's friction model",
             "rows": model_error,
         },
     }
@@ -280,8 +297,9 @@ def build_comparison(
     return out
 
 
-def _model_rows(rows: Mapping[str, Any]) -> dict[str, Any]:
-    return {name: rows[name] for name in ("pd", "akf", "akf_model") if name in rows}
+def _tracking(got: Any) -> dict[str, Any]:
+    """A compensation run's :func:`tracking_metrics`, or the error of a failed run."""
+    return {"error": str(got)} if isinstance(got, Exception) else dict(got)
 
 
 def mean(values: Sequence[float] | None) -> float:
@@ -290,18 +308,18 @@ def mean(values: Sequence[float] | None) -> float:
 
 
 def beats_akf(comparison: Mapping[str, Any]) -> list[str]:
-    """Plain sentences: on each trajectory, the estimators with a smaller MSE than the paper's
-    AKF, and those whose compensation tracks better than PD + AKF (steady RMS, mean over the
-    joints)."""
+    """Plain sentences: on each trajectory, the estimators with an MSE smaller than the paper's
+    AKF's by more than 1 % (:data:`BEATS`), and those whose compensation tracks better than
+    PD + AKF by as much (steady RMS); means over the joints."""
     out = []
     for kind, rows in comparison["runs"].items():
         if "akf" not in rows or "tracking_rms_steady" not in rows["akf"]:
             continue
         akf = rows["akf"]
         others = [n for n in COMPARED if n != "akf" and "mse" in rows.get(n, {})]
-        mse = [n for n in others if mean(rows[n]["mse"]) < mean(akf["mse"])]
+        mse = [n for n in others if mean(rows[n]["mse"]) < BEATS * mean(akf["mse"])]
         rms = [n for n in others if "tracking_rms_steady" in rows[n]
-               and mean(rows[n]["tracking_rms_steady"]) < mean(akf["tracking_rms_steady"])]
+               and mean(rows[n]["tracking_rms_steady"]) < BEATS * mean(akf["tracking_rms_steady"])]
 
         def listed(names: list[str], key: str, scale: float, fmt: str) -> str:
             if not names:
@@ -309,8 +327,8 @@ def beats_akf(comparison: Mapping[str, Any]) -> list[str]:
             return ", ".join(f"{display_name(n)} {scale * mean(rows[n][key]):{fmt}}" for n in names)
 
         out.append(
-            f"{kind}: smaller MSE than the AKF ({mean(akf['mse']):.2e}): "
-            f"{listed(mse, 'mse', 1.0, '.2e')}; better steady tracking than PD + AKF "
+            f"{kind}: MSE smaller than the AKF's ({mean(akf['mse']):.2e}): "
+            f"{listed(mse, 'mse', 1.0, '.2e')}; steady tracking better than PD + AKF's "
             f"({1e3 * mean(akf['tracking_rms_steady']):.2f} mrad): "
             f"{listed(rms, 'tracking_rms_steady', 1e3, '.2f')}"
         )

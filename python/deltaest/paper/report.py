@@ -237,9 +237,10 @@ def comparison_table(comparison: Mapping[str, Any]) -> str:
         if "error" in runs:
             rows.append([f"{kind}: failed: {runs['error']}", *("—",) * 6])
             continue
-        for name in ("pd", *COMPARED):
+        for name in ("pd", *COMPARED, "true"):
             row = runs.get(name, {})
-            label = "PD alone" if name == "pd" else f"PD + {display_name(name)}"
+            label = {"pd": "PD alone", "true": "PD + true ζ (ref.)"}.get(
+                name, f"PD + {display_name(name)}")
             if "error" in row or row.get("failures"):
                 label += "¹"
             rows.append([
@@ -251,30 +252,29 @@ def comparison_table(comparison: Mapping[str, Any]) -> str:
                   for k in ("tracking_rms", "tracking_rms_steady")),
                 number(1e3 * max(row["max_abs_error_after_transient"]), ".2f")
                 if "max_abs_error_after_transient" in row else "—",
-                number(cost.get(name), ".0f") if name != "pd" else "—",
+                number(cost.get(name), ".0f"),
             ])
     return format_table(headers, rows)
 
 
 def model_error_table(comparison: Mapping[str, Any]) -> str:
-    """The AKF and the model-aided AKF with an exact model and with model errors."""
+    """The AKF and the model-aided AKF (with the plant's friction model and with the rigid-body
+    terms only) with an exact model and with model errors: MSE and steady tracking RMS."""
     section = comparison["model_error"]
+    names = ("akf", "akf_model", "akf_model_rigid")
     rows = []
     for label, runs in section["rows"].items():
-        if "error" in runs:
-            rows.append([label, "failed", *("—",) * 4])
-            continue
         rows.append([
             label,
             *(number(joint_mean(runs[n]["mse"])) if "mse" in runs.get(n, {}) else "—"
-              for n in ("akf", "akf_model")),
+              for n in names),
             *(number(1e3 * joint_mean(runs[n]["tracking_rms_steady"]), ".2f")
               if "tracking_rms_steady" in runs.get(n, {}) else "—"
-              for n in ("pd", "akf", "akf_model")),
+              for n in ("pd", *names)),
         ])
     after = comparison["definitions"]["steady_after"]
-    headers = ["model la, mp", "MSE AKF", "MSE AKF+model", f"RMS t≥{after:g}s PD",
-               "PD + AKF", "PD + AKF+model"]
+    headers = ["model la, mp", "MSE AKF", "AKF+model", "AKF+model rigid",
+               f"RMS t≥{after:g}s PD", "PD + AKF", "AKF+model", "AKF+model rigid"]
     return format_table(headers, rows)
 
 
@@ -309,7 +309,8 @@ def _comparison(results: Mapping[str, Any]) -> list[str]:
     out += [textwrap.fill(line, WIDTH, initial_indent="  ", subsequent_indent="    ")
             for line in beats_akf(cmp)]
     out += ["\nThe model-aided AKF against the AKF with model errors (paper trajectory, means "
-            "over the joints, RMS in mrad):", model_error_table(cmp)]
+            "over the joints, RMS in mrad; rigid: akf_model_friction = false, the rigid-body "
+            "terms only; else the plant's friction model too):", model_error_table(cmp)]
     return out
 
 
