@@ -5,8 +5,8 @@
 
 ROBOT.toml is scenario-like: [robot] (with [model] on top where given: the model the controller
 used) is the robot model, [akf], [lfdm], [momentum] and [eso] the tuning, [friction] (e.g.
-written by ``identify``) the friction model the model-aided AKF ("akf_model") predicts. Writes estimates.csv,
-summary.json and figures. The log options here are shared with ``identify``.
+written by ``identify``) the friction model the model-aided AKF ("akf_model") predicts. Writes
+estimates.csv, summary.json and figures. The log options here are shared with ``identify``.
 """
 
 from __future__ import annotations

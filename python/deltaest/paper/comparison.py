@@ -9,13 +9,16 @@ is its filter replayed over the run's measured signals (``de.estimate``), which 
 the loop would have run, since an observing estimator changes nothing in the run. Two model
 errors (the model's la and mp both ±10 %) repeat the paper trajectory's AKF and model-aided AKF
 runs. :func:`step_costs` times each estimator's C++ step on the recorded signals of the paper
-run. Every run uses the evidence runs' substeps; ``substeps_check`` compares the paper
-trajectory's numbers of the paper's three with the main runs.
+run. A compensation run with the true ζ on each trajectory is the reference of what an exact
+estimate gives, and the model-aided AKF also runs with the rigid-body terms alone
+(``akf_model_friction = false``). Every run uses the evidence runs' substeps; ``substeps_check``
+compares the paper trajectory's numbers of the paper's three with the main runs.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import statistics
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -217,6 +220,8 @@ def step_costs(result: SimulationResult, repeats: int = COST_REPEATS) -> dict[st
         "included), after every simulation has ended",
         "samples": log.n,
         "repeats": repeats,
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "cpus": os.cpu_count(),
         "ns_per_step": {n: statistics.median(v) for n, v in per_step.items()},
         "ns_per_step_repeats": per_step,
     }

@@ -290,6 +290,10 @@ def _comparison(results: Mapping[str, Any]) -> list[str]:
             + ".", WIDTH),
         comparison_table(cmp),
     ]
+    cost = cmp.get("cost", {})
+    if cost.get("load_average"):
+        out.append(f"ns/step measured with load average {cost['load_average'][0]:.2f} on "
+                   f"{cost['cpus']} CPUs.")
     notes = []
     for kind, runs in cmp["runs"].items():
         for name, row in runs.items():
