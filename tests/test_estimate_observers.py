@@ -244,3 +244,25 @@ def test_the_command_line_reads_momentum_and_eso(sim, tmp_path) -> None:
         assert np.array_equal(got, lib.estimates[name]), name
     assert main(["estimate", str(path), "--estimators", "eso", "--set", "eso.bandwidth=-5",
                  "--out", str(tmp_path / "o2"), "--no-figures"]) == 2
+
+
+def test_the_tuning_sections_equal_the_numpy_reference(sim) -> None:
+    """Non-default [momentum] and [eso] tuning over a moving log: de.estimate equals the NumPy
+    reference's observers stepped over the same signals."""
+    from deltaest import reference as ref
+    from deltaest.reference import observers as obs
+
+    _, log = sim
+    n = 400
+    gain, bandwidth = [30.0, 60.0, 90.0], [80.0, 150.0, 250.0]
+    res = de.estimate(log, estimators=("momentum", "eso"),
+                      config={"momentum": {"gain": gain}, "eso": {"bandwidth": bandwidth}})
+    v = log.velocity()
+    momentum = obs.MomentumObserver(ref.DeltaParams(), gain=gain, dt=log.dt)
+    eso = obs.Eso(bandwidth, dt=log.dt)
+    expected_m = np.array([momentum.step(log.theta[k], v[k], log.tau[k]) for k in range(n)])
+    expected_e = np.array([eso.step(log.theta[k], log.tau[k]) for k in range(n)])
+    np.testing.assert_allclose(res.estimates["momentum"][:n], expected_m, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res.estimates["eso"][:n], expected_e, rtol=0, atol=1e-7)
+    default = de.estimate(log, estimators=("momentum",)).estimates["momentum"][:n]
+    assert np.abs(default - expected_m).max() > 1e-3  # the gain made a difference

@@ -8,7 +8,7 @@ observer, the ESO and the model-aided AKF. The decoupled AKF's estimate in the e
 is its filter replayed over the run's measured signals (``de.estimate``), which is the filter
 the loop would have run, since an observing estimator changes nothing in the run. Two model
 errors (the model's la and mp both ±10 %) repeat the paper trajectory's AKF and model-aided AKF
-runs. :func:`step_costs` times each estimator's C++ step on the recorded signals of the paper
+runs (:data:`MODEL_ERRORS`). :func:`step_costs` times each estimator's C++ step on the recorded signals of the paper
 run. A compensation run with the true ζ on each trajectory is the reference of what an exact
 estimate gives, and the model-aided AKF also runs with the rigid-body terms alone
 (``akf_model_friction = false``). Every run uses the evidence runs' substeps; ``substeps_check``
@@ -122,7 +122,8 @@ def comparison_specs(scenario: Scenario) -> tuple[list[RunSpec], list[RunSpec]]:
                                         base))
     for factor in (1.0, *MODEL_ERRORS):
         model = {} if factor == 1.0 else _model_error(scenario, factor)
-        key, label = _model_key(factor), f"comparison: model {_label(factor)}"
+        key = _model_key(factor)
+        label = f"comparison: model {'exact' if factor == 1.0 else _label(factor)}"
         if factor != 1.0:  # the exact model's are the paper trajectory's runs
             estimation.append(RunSpec(f"{key}/estimation", label,
                                       {**common, **observe, **model}))
@@ -135,10 +136,6 @@ def comparison_specs(scenario: Scenario) -> tuple[list[RunSpec], list[RunSpec]]:
                                     "no friction model",
                                     {**common, "compensate": "akf_model", **model, **rigid}))
     return estimation, compensation
-
-
-def _lists(values: Mapping[str, Any]) -> dict[str, list[float]]:
-    return {k: np.asarray(v, dtype=float).tolist() for k, v in values.items()}
 
 
 def decoupled_estimate(result: SimulationResult) -> np.ndarray:
