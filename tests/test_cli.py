@@ -369,6 +369,26 @@ def test_reproduce_prints_the_comparison(reproduced: tuple[Path, str, str]) -> N
     assert "time.perf_counter" in section
 
 
+def test_reproduce_comparison_figure_draws_every_number(reproduced: tuple[Path, str, str]) -> None:
+    """A bar per estimator and trajectory (PD alone too in the tracking panels), heights the
+    record's; the true-zeta reference drawn; a cost bar per estimator."""
+    from deltaest.paper.figures import comparison as comparison_figure
+
+    cmp = load(reproduced[0] / "results.json")["comparison"]
+    fig = comparison_figure(cmp)
+    mse, steady, worst, cost = fig.axes[:4]
+    n, kinds = len(cmp["estimators"]), len(cmp["trajectories"])
+    assert len(mse.patches) == n * kinds and len(steady.patches) == (n + 1) * kinds
+    assert mse.get_yscale() == steady.get_yscale() == worst.get_yscale() == "log"
+    heights = sorted(p.get_height() for p in mse.patches)
+    expected = sorted(float(np.mean(cmp["runs"][k][e]["mse"])) for k in cmp["trajectories"]
+                      for e in cmp["estimators"])
+    np.testing.assert_allclose(heights, expected, rtol=1e-12)
+    assert len(steady.collections) == 1  # the true-zeta lines
+    widths = sorted(p.get_width() for p in cost.patches)
+    np.testing.assert_allclose(widths, sorted(cmp["cost"]["ns_per_step"].values()), rtol=1e-12)
+
+
 def test_the_comparison_leaves_the_papers_numbers_unchanged() -> None:
     """Short runs without evidence: the main results with and without the comparison."""
     with_cmp, _ = paper.reproduce(0.3, 2, 2, evidence=False, comparison=True)

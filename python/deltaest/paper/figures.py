@@ -509,7 +509,8 @@ def _comparison_value(row: Mapping[str, Any], key: str) -> float:
 def comparison(cmp: Mapping[str, Any]) -> Figure:
     """The comparison beyond the paper: per trajectory, bars per estimator of the MSE, the
     steady tracking RMS and the worst tracking error after the start (log axes; PD alone as a
-    grey bar), and the C++ cost per step. Not a paper figure."""
+    grey bar, the true ζ compensating as a dashed line), and the C++ cost per step. Not a paper
+    figure."""
     fig = Figure(figsize=(20, 5.2), layout="constrained")
     axes = fig.subplots(1, 4, width_ratios=(1, 1, 1, 0.75))
     kinds = [k for k in cmp["trajectories"] if "error" not in cmp["runs"].get(k, {"error": 1})]
@@ -526,6 +527,11 @@ def comparison(cmp: Mapping[str, Any]) -> Figure:
                       for kind in kinds]
             ax.bar(x + (k - 0.5 * (len(bars) - 1)) * width, values, width, color=style["color"],
                    label=style["label"])
+        if key != "mse":  # the true ζ compensating: what an exact estimate gives
+            true = [scale * _comparison_value(cmp["runs"][kind].get("true", {}), key)
+                    for kind in kinds]
+            ax.hlines(true, x - 0.45, x + 0.45, colors="k", linestyles="--", lw=1.2,
+                      label="true ζ compensating")
         ax.set_yscale("log")
         ax.set_xticks(x, kinds)
         ax.set_xlabel("trajectory")
