@@ -2,7 +2,7 @@
 ``sweep`` many, ``estimate`` over a recorded log or ``identify`` the friction from one.
 
     deltaest reproduce [--out DIR] [--force] [--seed N] [--duration S] [--jobs N]
-                       [--no-evidence] [--no-figures]
+                       [--no-evidence] [--no-comparison] [--no-figures]
     deltaest simulate [--scenario FILE] [--compensate M] [--trajectory K] [--duration S]
                       [--seed N] [--velocity-noise-var V] [--accel-noise-var V]
                       [--set section.key=value ...] [--out DIR] [--force] [--no-figures]
