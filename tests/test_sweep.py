@@ -130,7 +130,7 @@ def test_two_worker_local_cluster_equals_the_serial_run(tmp_path: Path) -> None:
     assert len(cluster.rows) == len(serial.rows) == 8
     for a, b in zip(serial.rows, cluster.rows, strict=True):
         assert a["key"] == b["key"]
-        assert {k: a[k] for k in metrics} == {k: b[k] for k in metrics}  # bit for bit
+        assert {k: a.get(k) for k in metrics} == {k: b.get(k) for k in metrics}  # bit for bit
     # The files: one row per run, a column per swept key and per metric.
     rows = _rows(tmp_path / "dask" / "results.csv")
     assert len(rows) == 8
@@ -282,3 +282,23 @@ def test_cli_sweep_refuses_a_bad_spec_and_a_missing_scheduler(tmp_path: Path, ca
         )
     assert code == 2
     assert capsys.readouterr().err.strip()
+
+
+def test_baselines_have_their_mse_columns_where_the_run_ran_them(tmp_path: Path) -> None:
+    # One run with the baselines observing, one without: their MSE columns are filled from the
+    # run's own record in the first and empty in the second; the paper's three in both.
+    spec = {
+        "scenario": {"duration": 0.2, "substeps": 10},
+        "grid": {"controller.observers": [["momentum", "eso", "akf_model"], []]},
+    }
+    result = sw.sweep(spec, tmp_path, serial=True, figure=False)
+    with_baselines, without = result.rows
+    run = de.simulate(
+        {"duration": 0.2, "substeps": 10, "seed": with_baselines["seed"],
+         "controller": {"observers": ["momentum", "eso", "akf_model"]}}
+    )
+    for name in ("momentum", "eso", "akf_model", "akf"):
+        assert with_baselines[f"mse_{name}_2"] == float(run.mse()[name][1])
+    assert "mse_momentum_1" not in without and without["mse_akf_1"] > 0
+    rows = _rows(tmp_path / "results.csv")
+    assert rows[0]["mse_eso_3"] != "" and rows[1]["mse_eso_3"] == ""

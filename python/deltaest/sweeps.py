@@ -24,7 +24,9 @@ The points are the grid's combinations times the random draws (either may be abs
 seed ([random].seed, else 1) and i, so the whole sweep is reproducible.
 
 Each run yields one row: the swept keys (columns named by their dotted key), ``seed``, the
-metrics (the MSE of eq. 38 per estimator and joint, the RMS tracking error per joint over the
+metrics (the MSE of eq. 38 per estimator and joint: the paper's three always, the baselines
+momentum, eso and akf_model where the run ran them, ``[controller] observers`` or
+``compensate``, and empty otherwise; the RMS tracking error per joint over the
 whole run and over its steady part, t ≥ steady_after of deltaest.paper.metrics, the plant's
 model evaluations per sample), ``key`` (a hash of the resolved scenario, which makes a rerun
 skip the runs already done), ``error`` (empty, or why the run failed: the sweep goes on; or
@@ -53,7 +55,7 @@ import numpy as np
 
 from .paper.metrics import Windows
 from .scenario import SECTIONS, TOP_LEVEL, Scenario
-from .simulation import ESTIMATORS, failure_lines, simulate
+from .simulation import ESTIMATORS, OBSERVERS, failure_lines, simulate
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform")
 JOURNAL = "runs.jsonl"  # one JSON object per finished run: the resumable record
@@ -62,7 +64,7 @@ DEFAULT_ROOT_SEED = 1
 
 def metric_columns() -> list[str]:
     """The metric columns of a results row, in order."""
-    cols = [f"mse_{name}_{j}" for name in ESTIMATORS for j in (1, 2, 3)]
+    cols = [f"mse_{name}_{j}" for name in (*ESTIMATORS, *OBSERVERS) for j in (1, 2, 3)]
     cols += [f"tracking_rms_{j}" for j in (1, 2, 3)]
     cols += [f"tracking_rms_steady_{j}" for j in (1, 2, 3)]
     cols += ["plant_evaluations_per_sample"]
@@ -518,14 +520,19 @@ def summary_figure(result: SweepResult, swept: Sequence[str], path: Path) -> Pat
     """Mean MSE over the joints of each estimator against each swept key (log scale)."""
     from matplotlib.figure import Figure
 
+    from .plotting import estimator_style
+
     keys = [k for k in swept if _numeric([r.get(k) for r in result.rows])] or ["run"]
     fig = Figure(figsize=(4.5 * len(keys), 3.6), layout="constrained")
     ok = [r for r in result.rows if not r.get("error") and "mse_akf_1" in r]
     for ax, key in zip(fig.subplots(1, len(keys), squeeze=False)[0], keys, strict=True):
         x = [r.get(key) for r in ok] if key != "run" else list(range(len(ok)))
-        for name in ESTIMATORS:
-            y = [np.mean([r[f"mse_{name}_{j}"] for j in (1, 2, 3)]) for r in ok]
-            ax.scatter(x, y, s=14, label=name.upper())
+        for name in (*ESTIMATORS, *OBSERVERS):
+            have = [(xi, r) for xi, r in zip(x, ok, strict=True) if f"mse_{name}_1" in r]
+            if not have:  # a baseline no run ran
+                continue
+            y = [np.mean([r[f"mse_{name}_{j}"] for j in (1, 2, 3)]) for _, r in have]
+            ax.scatter([xi for xi, _ in have], y, s=14, **estimator_style(name))
         ax.set_yscale("log")
         if key != "run" and x and min(x) > 0 and max(x) >= 100 * min(x):
             ax.set_xscale("log")
