@@ -30,12 +30,15 @@ def test_the_specs_are_the_documented_factorial() -> None:
     assert {p["compensate"] for p in analytic.points()} == set(COMPENSATIONS)
     scenario = analytic.scenario_of(analytic.points()[0])
     assert scenario["controller"]["observers"] == ["momentum", "eso", "akf_model"]
+    # One noise realisation for every run of both sweeps, so that the plants compare on it.
+    assert {analytic.scenario_of(p)["seed"] for p in analytic.points()} == {1}
     for keys, nominal in study.FACTORS.values():
         for k, v in zip(keys, nominal, strict=True):
             assert v in {p[k] for p in analytic.points()}, k
     mujoco = sw.SweepSpec.from_file(study.SPECS["mujoco"])
     assert len(mujoco.points()) == 7 * 2
     assert mujoco.scenario_of(mujoco.points()[0])["plant"]["kind"] == "mujoco"
+    assert {mujoco.scenario_of(p)["seed"] for p in mujoco.points()} == {1}
 
 
 def _rows() -> list[dict]:
