@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Cholesky>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -53,11 +54,18 @@ class AkfNaive {
     const Scalar a1 = (NR - 1) / NR, a2 = (NQ - 1) / NQ;                        // (12)
     MeasVec<Scalar> e_bar = e_bar_;
     MeasMat<Scalar> Rk = R_;
+    bool guarded = false;
     if (config_.adaptive) {
       e_bar = a1 * e_bar_ + e / NR;                                             // (13)
       const MeasVec<Scalar> d = e - e_bar;
       Rk = a1 * R_ + (d * d.transpose()) / (NR - 1) -                           // (14)-(15)
            (H_ * Pm * H_.transpose()) / NR;
+      // The safeguard of deltaest::Akf::step: an R(k) that is not positive definite is
+      // replaced by the biased estimate without the −H P⁻ Hᵀ/N_R term.
+      if (Eigen::LLT<MeasMat<Scalar>>(Rk).info() != Eigen::Success) {
+        Rk = a1 * R_ + (d * d.transpose()) / (NR - 1);
+        guarded = true;
+      }
     }
     const MeasMat<Scalar> S = H_ * Pm * H_.transpose() + Rk;
     const Eigen::LLT<MeasMat<Scalar>> llt(S);
@@ -89,6 +97,7 @@ class AkfNaive {
     R_ = R_new;
     e_bar_ = e_bar;
     omega_bar_ = omega_bar;
+    guarded_ += guarded ? 1 : 0;
     return Status::kOk;
   }
 
@@ -113,6 +122,7 @@ class AkfNaive {
     omega_bar_ = config_.omega_bar0;
     q_ = Q_.diagonal();
     r_ = R_.diagonal();
+    guarded_ = 0;
   }
 
   const StateVec<Scalar>& x() const noexcept { return x_; }
@@ -123,6 +133,7 @@ class AkfNaive {
   const MeasVec<Scalar>& e_bar() const noexcept { return e_bar_; }
   const StateVec<Scalar>& omega_bar() const noexcept { return omega_bar_; }
   const Config& config() const noexcept { return config_; }
+  std::int64_t guarded_samples() const noexcept { return guarded_; }  ///< as Akf's
 
  private:
   Config config_;
@@ -137,6 +148,7 @@ class AkfNaive {
   StateVec<Scalar> omega_bar_;
   mutable StateVec<Scalar> q_;  // views of diag(Q_), diag(R_) for the shared interface
   mutable MeasVec<Scalar> r_;
+  std::int64_t guarded_ = 0;
 };
 
 }  // namespace deltaest::bench

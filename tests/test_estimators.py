@@ -43,27 +43,37 @@ def assert_rel(a: np.ndarray, b: np.ndarray, rel: float) -> None:
 
 
 AKF_VARIANTS = [
-    pytest.param(de.Akf, ref.Akf, {}, id="full"),
-    pytest.param(de.Akf, ref.Akf, {"adaptive": False}, id="full-fixed"),
-    pytest.param(de.Akf, ref.Akf, {"n_r": 2e4, "n_q": 5e3}, id="full-short-windows"),
-    pytest.param(de.AkfDecoupled, ref.AkfDecoupled, {}, id="decoupled"),
-    pytest.param(de.AkfDecoupled, ref.AkfDecoupled, {"n_r": 2e4, "n_q": 5e3}, id="decoupled-short"),
+    pytest.param(de.Akf, ref.Akf, {}, 1e-10, id="full"),
+    pytest.param(de.Akf, ref.Akf, {"adaptive": False}, 1e-10, id="full-fixed"),
+    pytest.param(de.Akf, ref.Akf, {"n_r": 2e4, "n_q": 5e3}, 1e-10, id="full-short-windows"),
+    pytest.param(de.AkfDecoupled, ref.AkfDecoupled, {}, 1e-10, id="decoupled"),
+    pytest.param(de.AkfDecoupled, ref.AkfDecoupled, {"n_r": 2e4, "n_q": 5e3}, 1e-10,
+                 id="decoupled-short"),
+    # N_R < P(0)/R(0): the safeguard of eq. (14) acts (docs/estimators.md, Numerics), on the
+    # same samples in both. The full filter's P then has a smallest eigenvalue ~1e-14 of its
+    # largest, and the rounding of P⁻ − P⁻Hᵀ S⁻¹ H P⁻ grows to a relative 6e-6 in ζ̂ over the
+    # 6 s (1e-7 in P); the decoupled filter's per-joint P stays well conditioned.
+    pytest.param(de.Akf, ref.Akf, {"n_r": 100, "n_q": 100}, 1e-4, id="full-guarded"),
+    pytest.param(de.AkfDecoupled, ref.AkfDecoupled, {"n_r": 100, "n_q": 100}, 1e-10,
+                 id="decoupled-guarded"),
 ]
 
 
-@pytest.mark.parametrize(("cpp_cls", "ref_cls", "kw"), AKF_VARIANTS)
-def test_akf_equals_reference(loop_data, cpp_cls, ref_cls, kw) -> None:
+@pytest.mark.parametrize(("cpp_cls", "ref_cls", "kw", "rel"), AKF_VARIANTS)
+def test_akf_equals_reference(loop_data, cpp_cls, ref_cls, kw, rel) -> None:
     cpp = cpp_cls(de.AkfConfig(**kw), inertia=INERTIA, dt=DT)
     py = ref_cls(dt=DT, inertia=INERTIA, **kw)
     z = np.hstack([loop_data["theta"], loop_data["dtheta"]])
     ours = np.array([cpp.step(zk, uk) for zk, uk in zip(z, loop_data["tau"])])
     theirs = np.array([py.step(zk, uk) for zk, uk in zip(z, loop_data["tau"])])
     assert len(ours) >= 5000
-    assert_rel(ours, theirs, 1e-10)
-    assert_rel(cpp.x, py.x, 1e-10)
-    assert_rel(cpp.P, py.P, 1e-10)
-    assert_rel(np.diag(cpp.Q), np.diag(py.Q), 1e-10)
-    assert_rel(np.diag(cpp.R), np.diag(py.R), 1e-10)
+    assert_rel(ours, theirs, rel)
+    assert_rel(cpp.x, py.x, rel)
+    assert_rel(cpp.P, py.P, rel)
+    assert_rel(np.diag(cpp.Q), np.diag(py.Q), rel)
+    assert_rel(np.diag(cpp.R), np.diag(py.R), rel)
+    assert cpp.guarded_samples == py.guarded_samples
+    assert (cpp.guarded_samples > 0) == (kw.get("n_r", 1e6) < 1000)
 
 
 def test_akf_predict_equals_reference(loop_data) -> None:
@@ -306,21 +316,57 @@ def test_invalid_configuration_is_rejected() -> None:
         de.AkfConfig(n_r=1.0)
 
 
-def test_short_window_failure_says_why(loop_data) -> None:
-    """A valid but too short N_R (below P(0)/R(0), docs/estimators.md) fails within the first
-    samples; the error says so, and the state is unchanged."""
-    z, u = np.hstack([loop_data["theta"], loop_data["dtheta"]]), loop_data["tau"]
-    f = de.Akf(de.AkfConfig(n_r=100.0, n_q=100.0))
-    with pytest.raises(ValueError, match=r"N_R = 100 is below p0\[0\]/r0\[0\] = 1000"):
-        for k in range(10):
-            before = (f.x.copy(), f.P.copy())
-            f.step(z[k], u[k])
-    np.testing.assert_array_equal(f.x, before[0])
-    np.testing.assert_array_equal(f.P, before[1])
-    # a long enough window gives no such failure on the same data
-    g = de.Akf(de.AkfConfig(n_r=1e4, n_q=1e4))
-    for k in range(10):
-        g.step(z[k], u[k])
+def test_short_window_is_guarded_on_the_paper_run() -> None:
+    """N_R = N_Q < P(0)/R(0) = 1000 (docs/estimators.md, Numerics): eq. (14) alone makes R(k)
+    indefinite in the first sample, and at N = 100 the filter failed at the second. With the
+    safeguard both run the 10 s of the paper run, P positive semi-definite at every sample
+    (smallest eigenvalue ≥ −1e-12 of the largest). At N = 1000 the guard acts on the first
+    sample only; at N = 100 on the first and, the window being short, on many later ones
+    (3355 of 10⁴ samples for the full filter, 404 for the decoupled one)."""
+    for n, want in ((1000, {"Akf": 1, "AkfDecoupled": 1}), (100, {"Akf": 3355, "AkfDecoupled": 404})):
+        run = de.simulate({"duration": 10.0, "akf": {"n_r": n, "n_q": n}})
+        assert not run.failures
+        z = np.hstack([run.theta_m, run.dtheta_m])
+        tau_prev = np.vstack([np.zeros(3), run.tau[:-1]])  # the torque held over each interval
+        for cls in (de.Akf, de.AkfDecoupled):
+            f = cls(de.AkfConfig(n_r=float(n), n_q=float(n)))
+            guarded = []
+            for k, (zk, uk) in enumerate(zip(z, tau_prev, strict=True)):
+                before = f.guarded_samples
+                zeta = f.step(zk, uk)
+                if cls is de.Akf:  # the run's AKF (observing only, PD alone) took the same inputs
+                    np.testing.assert_array_equal(zeta, run.zeta_hat_akf[k])
+                if f.guarded_samples > before:
+                    guarded.append(k)
+                eig = np.linalg.eigvalsh(f.P)
+                assert eig[0] >= -1e-12 * eig[-1], (n, cls.__name__, k, eig[0], eig[-1])
+            assert len(z) == 10_000
+            assert guarded[0] == 0 and len(guarded) == want[cls.__name__], (n, cls.__name__)
+
+
+def test_guarded_sample_matches_the_closed_form() -> None:
+    """One sample from x(0) = 0 with z = 0, u = 0 and N_R = 10: eq. (14) gives R(1) = α₁ r I −
+    H P⁻ Hᵀ/N_R, indefinite (diagonal ≈ 0.09 − 10), so the safeguard takes R = α₁ r I, and per
+    joint P = P⁻ − M S⁻¹ Mᵀ with P⁻ = [[a, pT, 0], [pT, b, pc], [0, pc, p + q]], a = p(1 + T²) + q,
+    b = p(1 + c²) + q, c = −T/Ī, S = [[a + ρ, pT], [pT, b + ρ]], ρ = α₁ r, M = P⁻[:, :2]. The C++
+    filters and the reference's agree with it."""
+    p, q, r, n, T = 100.0, 1e-3, 0.1, 10.0, DT
+    c, rho = -T / INERTIA, (n - 1) / n * r
+    a, b = p * (1 + T * T) + q, p * (1 + c * c) + q
+    pm = np.array([[a, p * T, 0.0], [p * T, b, p * c], [0.0, p * c, p + q]])
+    det = (a + rho) * (b + rho) - (p * T) ** 2
+    s_inv = np.array([[b + rho, -p * T], [-p * T, a + rho]]) / det
+    p_joint = pm - pm[:, :2] @ s_inv @ pm[:, :2].T
+    want = np.kron(p_joint, np.eye(3))  # state order [θ1..3, θ̇1..3, ζ1..3]
+    cfg = {"p0": p, "q0": q, "r0": r, "n_r": n, "n_q": n}
+    for f in (de.Akf(de.AkfConfig(**cfg), inertia=INERTIA, dt=T),
+              de.AkfDecoupled(de.AkfConfig(**cfg), inertia=INERTIA, dt=T),
+              ref.Akf(dt=T, inertia=INERTIA, **cfg), ref.AkfDecoupled(dt=T, inertia=INERTIA, **cfg)):
+        f.step(np.zeros(6), np.zeros(3))
+        assert f.guarded_samples == 1, type(f)
+        np.testing.assert_allclose(f.P, want, rtol=0, atol=1e-10 * p, err_msg=str(type(f)))
+        np.testing.assert_allclose(np.diag(f.R), rho, rtol=1e-12, err_msg=str(type(f)))
+        np.testing.assert_array_equal(f.x, np.zeros(9))
 
 
 def test_reset_restores_the_initial_state(loop_data) -> None:

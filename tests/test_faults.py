@@ -22,6 +22,13 @@ from deltaest.simulation import CHANNELS, ESTIMATORS, HEALTH, failure_lines
 
 FRESH, HELD, FAILED = (HEALTH.index(h) for h in ("fresh", "held", "failed"))
 
+#: ζ̂₁(0) = 4e153 N·m: the AKF's θ̇ innovation grows by (T/Ī)·ζ̂₁ per sample until its square
+#: overflows in eq. (14), a genuine numerical failure a few samples in (docs/estimators.md).
+OVERFLOWING_X0 = [0.0] * 6 + [4e153, 0.0, 0.0]
+#: A torque limit [N·m] above the PD's own torques that keeps the plant finite while that ζ̂ is
+#: compensated or its predicted θ̂ stands in for a missing reading.
+TORQUE_LIMIT = 30.0
+
 
 def _health_matrix(result: de.SimulationResult) -> np.ndarray:
     """The reference's health record (every estimator, OFF for a baseline not run)."""
@@ -50,10 +57,11 @@ def _health_matrix(result: de.SimulationResult) -> np.ndarray:
             "seed": 4,
         },
         {
-            "compensate": "akf",
-            "akf": {"n_r": 100, "n_q": 100},
+            # No missing θ before the failure: the PD would act on the AKF's predicted θ̂, whose
+            # huge drift the reference and the C++ loop round differently.
+            "akf": {"x0": OVERFLOWING_X0},
             "controller": {"fade_samples": 20},
-            "faults": {"dropout_prob": 0.02},
+            "faults": {"accel_dropout_prob": 0.1, "stuck_encoder": [2, 0.1, 0.2]},
         },
         {
             "compensate": "akf",
@@ -145,16 +153,16 @@ def test_faults_off_runs_bit_for_bit_as_without_the_section() -> None:
 
 
 def test_numerical_failure_is_reported_and_the_run_goes_on() -> None:
-    """akf.n_r = 100 drives R(k) indefinite (docs/estimators.md): the AKF is failed from the
-    sample the reference's filter fails at, the run finishes, and with PD alone (which does not
-    depend on the AKF) the LFDM and AMB results equal those of a healthy run bit for bit."""
-    cfg = {"duration": 0.3, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}}
+    """An overflowing innovation (OVERFLOWING_X0): the AKF is failed from the sample the
+    reference's filter fails at, the run finishes, and with PD alone (which does not depend on
+    the AKF) the LFDM and AMB results equal those of a healthy run bit for bit."""
+    cfg = {"duration": 0.3, "substeps": 4, "akf": {"x0": OVERFLOWING_X0}}
     run = de.simulate(cfg)
     assert run.t.size == 300
     failure = run.failures["akf"]
     assert failure["status"] == de.Status.NUMERICAL_FAILURE
-    assert "N_R = 100 is below p0[0]/r0[0] = 1000" in failure["reason"]
     k = failure["sample"]
+    assert k > 0
     assert failure["t"] == pytest.approx(k * 1e-3)
     assert k == ref.simulate(cfg)["failures"]["akf"]
     np.testing.assert_array_equal(run.health["akf"][:k], FRESH)
@@ -171,8 +179,8 @@ def test_numerical_failure_is_reported_and_the_run_goes_on() -> None:
 
 def test_failing_compensating_estimator_fades_to_pd_alone() -> None:
     """AKF compensation with the failing filter: after fade_samples the torque is PD alone."""
-    cfg = {"duration": 0.3, "substeps": 4, "compensate": "akf", "akf": {"n_r": 100, "n_q": 100},
-           "controller": {"fade_samples": 10}}
+    cfg = {"duration": 0.3, "substeps": 4, "compensate": "akf", "akf": {"x0": OVERFLOWING_X0},
+           "controller": {"fade_samples": 10, "torque_limit": TORQUE_LIMIT}}
     run = de.simulate(cfg)
     k = run.failures["akf"]["sample"]
     assert ref.simulate(cfg)["failures"] == {"akf": k}
@@ -260,7 +268,10 @@ def test_results_json_and_console_name_the_failed_estimator(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     status = cli.main(
-        ["simulate", "--duration", "0.2", "--set", "akf.n_r=100", "--set", "akf.n_q=100",
+        # P(0) and Q(0) of ζ₁ = 1e308: the first prediction P⁻ = A_d P A_dᵀ + Q overflows, so
+        # the AKF fails at once and its estimate stays at x̂(0) = 0
+        ["simulate", "--duration", "0.2", "--set", "akf.p0=[100, 100, 100, 100, 100, 100, 1e308, 100, 100]",
+         "--set", "akf.q0=[1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e308, 1e-3, 1e-3]",
          "--set", "faults.dropout_prob=0.1", "--no-figures", "--out", str(tmp_path)]
     )
     out = capsys.readouterr().out
@@ -268,7 +279,7 @@ def test_results_json_and_console_name_the_failed_estimator(
     results = json.loads((tmp_path / "results.json").read_text())
     failure = results["faults"]["failures"]["akf"]
     assert failure["status"] == "NUMERICAL_FAILURE"
-    assert "N_R = 100" in failure["reason"]
+    assert "numerical failure" in failure["reason"]
     assert results["faults"]["health"]["akf"]["failed"] == 200 - failure["sample"]
     assert results["faults"]["injected"]["dropped"] > 5
     assert results["faults"]["health"]["lfdm"]["held"] == results["faults"]["injected"]["dropped"]

@@ -127,14 +127,15 @@ def test_baselines_estimate_zeta_on_the_paper_run() -> None:
 
 
 def test_failing_model_aided_akf_fades_to_pd_alone() -> None:
-    """akf.n_r = 100 makes the model-aided AKF's R(k) indefinite as the AKF's: it is failed from
-    the sample the reference's fails at, and fade_samples later the torque is PD alone."""
+    """ζ̂_r1(0) = 4e153 N·m makes the inner AKF's innovation overflow in eq. (14) as the AKF's
+    (tests/test_faults.py): the model-aided AKF is failed from the sample the reference's fails
+    at, and fade_samples later the torque is PD alone."""
     cfg = {
         "duration": 0.3,
         "substeps": 4,
         "compensate": "akf_model",
-        "akf": {"n_r": 100, "n_q": 100},
-        "controller": {"fade_samples": 10},
+        "akf": {"x0": [0.0] * 6 + [4e153, 0.0, 0.0]},
+        "controller": {"fade_samples": 10, "torque_limit": 30.0},  # above the PD's torques
     }
     run = de.simulate(cfg)
     k = run.failures["akf_model"]["sample"]

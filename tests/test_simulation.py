@@ -180,15 +180,15 @@ def test_scenario_files_load(tmp_path) -> None:
 
 
 def test_failure_during_the_run_names_the_estimator() -> None:
-    """Short AKF windows make eq. (14) drive R negative (docs/estimators.md): the run goes on
-    without the AKF (the fault policy of docs/realtime.md) and says which estimator failed, when
-    and why, never with NaN in the record."""
-    run = de.simulate({"duration": 0.1, "substeps": 4, "akf": {"n_r": 100, "n_q": 100}})
+    """An absurd ζ̂₁(0) = 4e153 N·m makes the AKF's θ̇ innovation grow until its square overflows
+    in eq. (14) (docs/estimators.md, Numerics): the run goes on without the AKF (the fault policy
+    of docs/realtime.md) and says which estimator failed, when and why, never with NaN in the
+    record."""
+    run = de.simulate({"duration": 0.1, "substeps": 4, "akf": {"x0": [0] * 6 + [4e153, 0, 0]}})
     assert run.t.size == 100 and set(run.failures) == {"akf"}
     failure = run.failures["akf"]
-    assert failure["status"] == de.Status.NUMERICAL_FAILURE and failure["t"] < 0.01
-    # and says why: N_R below P(0)/R(0) = 100/0.1
-    assert "N_R = 100 is below p0[0]/r0[0] = 1000" in failure["reason"]
+    assert failure["status"] == de.Status.NUMERICAL_FAILURE and 0.001 < failure["t"] < 0.05
+    assert "numerical failure" in failure["reason"]
     for name in CHANNELS:
         assert np.all(np.isfinite(getattr(run, name))), name
 

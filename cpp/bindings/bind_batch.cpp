@@ -65,11 +65,9 @@ Array empty(py::ssize_t n, py::ssize_t cols) {
 }
 
 /// Raises ValueError for the sample that failed, after the GIL is back.
-void check_sample(const std::string& what, py::ssize_t failed, Status status,
-                  const std::string& hint = {}) {
+void check_sample(const std::string& what, py::ssize_t failed, Status status) {
   if (failed < 0) return;
   raise_error(what + ": sample " + std::to_string(failed) + ": " + to_string(status) +
-                  (hint.empty() ? "" : " (" + hint + ")") +
                   (failed == 0 ? std::string("; the estimator is left as before the run")
                                : "; the estimator is left as after sample " +
                                      std::to_string(failed - 1)),
@@ -195,10 +193,7 @@ void def_akf_run(py::handle cls_handle, const char* name) {
             }
           }
         }
-        const std::string hint = status == Status::kNumericalFailure
-                                     ? short_window_warning(f.config())
-                                     : std::string();
-        check_sample(what, failed, status, hint);
+        check_sample(what, failed, status);
         if (!state && !innovations && !has_truth) return std::move(zeta);
         py::dict result;
         result["zeta_hat"] = zeta;

@@ -56,10 +56,7 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
           [step_what](Filter& f, const py::object& z, const py::object& u) {
             const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");
             const Vec3<double> uv = to_vec3(u, "u");
-            const Status s = f.step(zv, uv);
-            const std::string hint =
-                s == Status::kNumericalFailure ? short_window_warning(f.config()) : std::string();
-            check(s, hint.empty() ? step_what : step_what + " (" + hint + ")");
+            check(f.step(zv, uv), step_what);
             return to_numpy(f.estimate());
           },
           py::arg("z"), py::arg("u"),
@@ -108,6 +105,13 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
           "A copy of the configuration the filter was built with.")
       .def_property_readonly("inertia", &Filter::inertia, "Nominal inertia I [kg m^2].")
       .def_property_readonly("dt", &Filter::dt, "Sample time T [s].")
+      .def_property_readonly(
+          "guarded_samples", &Filter::guarded_samples,
+          "Number of accepted steps since construction or reset() in which eq. (14)'s R(k) was "
+          "not positive definite, so that the step used the safeguard's biased estimate "
+          "alpha1 R(k-1) + (e - e_bar)(e - e_bar)^T/(N_R - 1) instead (docs/estimators.md, "
+          "Numerics). A diagnostic, not part of the state: a copy or an unpickled filter "
+          "counts from 0.")
       .def("__repr__", [name](const Filter& f) {
         return std::string(name) + "(" + repr_of(py::cast(f.config())) +
                ", inertia=" + float_repr(f.inertia()) + ", dt=" + float_repr(f.dt()) + ")";

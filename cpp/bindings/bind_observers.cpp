@@ -240,11 +240,7 @@ void bind_model_aided_akf(py::module_& m) {
           [](Maa& o, const py::object& z, const py::object& u) {
             const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");
             const Vec3<double> uv = to_vec3(u, "u");
-            const Status s = o.step(zv, uv);
-            const std::string hint =
-                s == Status::kNumericalFailure ? short_window_warning(o.config()) : std::string();
-            check(s, hint.empty() ? "ModelAidedAkf.step" : "ModelAidedAkf.step (" + hint + ")",
-                  "z");
+            check(o.step(zv, uv), "ModelAidedAkf.step", "z");
             return to_numpy(o.estimate());
           },
           py::arg("z"), py::arg("u"),
@@ -293,6 +289,11 @@ void bind_model_aided_akf(py::module_& m) {
                              "Whether a friction model is predicted.")
       .def_property_readonly("inertia", &Maa::inertia, "Nominal inertia I of the robot [kg m^2].")
       .def_property_readonly("dt", &Maa::dt, "Sample time T [s].")
+      .def_property_readonly(
+          "guarded_samples", [](const Maa& o) { return o.akf().guarded_samples(); },
+          "The inner AKF's Akf.guarded_samples: accepted steps since construction or reset() "
+          "in which eq. (14)'s R(k) was not positive definite and the safeguard's biased "
+          "estimate was used (a diagnostic, not part of the state).")
       .def("__repr__", [](const Maa& o) {
         return "ModelAidedAkf(" + repr_of(py::cast(o.config())) +
                ", robot=" + repr_of(py::cast(o.robot())) + ", friction=" +

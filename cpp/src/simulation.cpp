@@ -178,13 +178,7 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
       r.health(k, i) = std::int8_t(loop.health(e));
       if (loop.failed_at(e) == k) {
         const Status s = loop.failure(e);
-        r.failures[std::size_t(i)] = {
-            k, s,
-            to_string(s) + std::string((e == Estimator::kAkf || e == Estimator::kAkfModel) &&
-                                               s == Status::kNumericalFailure &&
-                                               cfg.control.akf.short_window() >= 0
-                                           ? "; " + short_window_warning(cfg.control.akf)
-                                           : "")};
+        r.failures[std::size_t(i)] = {k, s, to_string(s)};
       }
     }
 

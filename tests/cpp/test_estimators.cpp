@@ -575,22 +575,100 @@ TYPED_TEST(EstimatorTest, BadInputReturnsStatusAndLeavesStateBitIdentical) {
   expect_bad_input_leaves_state<S, AkfDecoupled<S>>(AkfConfig<S>());
 }
 
-TYPED_TEST(EstimatorTest, IndefiniteRUpdateIsReportedNotHidden) {
+/// Smallest eigenvalue of P over its largest (P symmetric, computed in double).
+template <typename S>
+double min_eigen_ratio(const StateMat<S>& P) {
+  const Eigen::SelfAdjointEigenSolver<StateMat<double>> eig(P.template cast<double>());
+  return eig.eigenvalues().minCoeff() / eig.eigenvalues().maxCoeff();
+}
+
+TYPED_TEST(EstimatorTest, IndefiniteRUpdateIsGuarded) {
   using S = TypeParam;
-  // With P(0) = 100 and R(0) = 0.1, eq. 14's −H P⁻ Hᵀ / N_R term makes R(k) indefinite when N_R
-  // is small (here 50): P loses definiteness after the first step and the next S is not positive
-  // definite. The filter reports it and keeps its last state; the naive transcription agrees.
-  AkfConfig<S> c;
-  c.n_r = c.n_q = S(50);
-  Akf<S> f(c, table2_inertia<S>(), kT<S>);
-  bench::AkfNaive<S> naive(c, table2_inertia<S>(), kT<S>);
-  const AkfData<S> data(3, 19);
-  ASSERT_EQ(f.step(data.z[0], data.u[0]), Status::kOk);
-  ASSERT_EQ(naive.step(data.z[0], data.u[0]), Status::kOk);
-  const Snapshot<S> before(f);
-  EXPECT_EQ(f.step(data.z[1], data.u[1]), Status::kNumericalFailure);
-  EXPECT_EQ(naive.step(data.z[1], data.u[1]), Status::kNumericalFailure);
-  EXPECT_TRUE(Snapshot<S>(f) == before);
+  // With P(0) = 100 and R(0) = 0.1, eq. 14's −H P⁻ Hᵀ / N_R term makes R(k) indefinite in the
+  // first samples when N_R < P(0)/R(0) = 1000 (here 50 and 100): followed literally, P of eq. 18
+  // turns indefinite and the next S cannot be factorised. The safeguard uses the biased
+  // estimate for those samples: every step succeeds, P stays positive semi-definite (to
+  // rounding) at every sample, the guard acts in the first samples only, and the naive
+  // transcription (which applies the same rule through Eigen's LLT) agrees.
+  const S eps = std::numeric_limits<S>::epsilon();
+  for (const S window : {S(50), S(100)}) {
+    SCOPED_TRACE(double(window));
+    AkfConfig<S> c;
+    c.n_r = c.n_q = window;
+    Akf<S> f(c, table2_inertia<S>(), kT<S>);
+    AkfDecoupled<S> dec(c, table2_inertia<S>(), kT<S>);
+    bench::AkfNaive<S> naive(c, table2_inertia<S>(), kT<S>);
+    const AkfData<S> data(3000, 19);
+    double worst_diff = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const std::int64_t before = f.guarded_samples();
+      ASSERT_EQ(f.step(data.z[k], data.u[k]), Status::kOk) << k;
+      ASSERT_EQ(dec.step(data.z[k], data.u[k]), Status::kOk) << k;
+      ASSERT_EQ(naive.step(data.z[k], data.u[k]), Status::kOk) << k;
+      // The first sample is the indefinite one (R(0) − P(0)/N_R < 0); on these noisy data
+      // the short window's R(k) later turns indefinite now and then as well.
+      if (k == 0) ASSERT_EQ(f.guarded_samples(), before + 1);
+      ASSERT_GE(min_eigen_ratio<S>(f.P()), -64 * eps) << "sample " << k;
+      ASSERT_GE(min_eigen_ratio<S>(dec.P()), -64 * eps) << "sample " << k;
+      worst_diff = std::max(worst_diff, double((f.x() - naive.x()).cwiseAbs().maxCoeff()));
+    }
+    EXPECT_GE(dec.guarded_samples(), 1);
+    EXPECT_EQ(naive.guarded_samples(), f.guarded_samples());
+    EXPECT_LT(worst_diff, (std::is_same_v<S, double> ? 1e-9 : 1e-2));
+  }
+  // With N_R well above P(0)/R(0) the guard never acts.
+  Akf<S> paper;
+  const AkfData<S> data(500, 19);
+  for (int k = 0; k < 500; ++k) ASSERT_EQ(paper.step(data.z[k], data.u[k]), Status::kOk);
+  EXPECT_EQ(paper.guarded_samples(), 0);
+  paper.reset();
+  EXPECT_EQ(paper.guarded_samples(), 0);
+}
+
+TYPED_TEST(EstimatorTest, GuardedSampleMatchesTheClosedForm) {
+  using S = TypeParam;
+  // One sample from x(0) = 0 with z = 0, u = 0, P(0) = p I, Q(0) = q I, R(0) = r I and N_R = 10:
+  // e = ē = 0, and eq. 14 gives R(1) = α₁ r I − H P⁻ Hᵀ/N_R with diagonal entries α₁ r − P⁻_ii/10
+  // ≈ 0.09 − 10 < 0, so the safeguard takes R = α₁ r I. Per joint, with c = −T/Ī,
+  //   P⁻ = [[a, pT, 0], [pT, b, pc], [0, pc, p + q]],  a = p(1 + T²) + q,  b = p(1 + c²) + q,
+  //   S = [[a + ρ, pT], [pT, b + ρ]] (ρ = α₁ r),  P = P⁻ − M S⁻¹ Mᵀ,  M = P⁻[:, 0:2],
+  // S⁻¹ written out as the adjugate over the determinant.
+  const double p = 100, q = 1e-3, r = 0.1, n = 10, T = 1e-3;
+  const double inertia = double(table2_inertia<S>()), c = -T / inertia, rho = (n - 1) / n * r;
+  const double a = p * (1 + T * T) + q, b = p * (1 + c * c) + q;
+  Eigen::Matrix3d Pm;
+  Pm << a, p * T, 0, p * T, b, p * c, 0, p * c, p + q;
+  const Eigen::Matrix<double, 3, 2> M = Pm.leftCols<2>();
+  const double det = (a + rho) * (b + rho) - p * T * p * T;
+  Eigen::Matrix2d S_inv;
+  S_inv << b + rho, -p * T, -p * T, a + rho;
+  S_inv /= det;
+  const Eigen::Matrix3d P_joint = Pm - M * S_inv * M.transpose();
+  AkfConfig<S> cfg;
+  cfg.p0.setConstant(S(p));
+  cfg.q0.setConstant(S(q));
+  cfg.r0.setConstant(S(r));
+  cfg.n_r = cfg.n_q = S(n);
+  Akf<S> f(cfg, table2_inertia<S>(), kT<S>);
+  AkfDecoupled<S> dec(cfg, table2_inertia<S>(), kT<S>);
+  ASSERT_EQ(f.step(MeasVec<S>::Zero(), Vec3<S>::Zero()), Status::kOk);
+  ASSERT_EQ(dec.step(MeasVec<S>::Zero(), Vec3<S>::Zero()), Status::kOk);
+  EXPECT_EQ(f.guarded_samples(), 1);
+  EXPECT_EQ(dec.guarded_samples(), 1);
+  const double tol = std::is_same_v<S, double> ? 1e-10 : 1e-3;  // relative to p
+  for (const StateMat<S>* P : {&f.P(), &dec.P()}) {
+    for (int i = 0; i < kStates; ++i) {
+      for (int k = 0; k < kStates; ++k) {
+        const double want = i % kJoints == k % kJoints ? P_joint(i / kJoints, k / kJoints) : 0.0;
+        EXPECT_NEAR(double((*P)(i, k)), want, tol * p) << i << ", " << k;
+      }
+    }
+  }
+  EXPECT_TRUE(f.x().isZero(0));
+  for (int i = 0; i < kMeasurements; ++i) {
+    EXPECT_NEAR(double(f.r_diag()(i)), rho, tol * r);
+    EXPECT_NEAR(double(dec.r_diag()(i)), rho, tol * r);
+  }
 }
 
 TYPED_TEST(EstimatorTest, CholeskyMatchesEigenAndRejectsPivotsOutsideTheNormalRange) {

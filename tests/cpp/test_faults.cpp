@@ -169,8 +169,11 @@ TYPED_TEST(FaultTest, NumericalFailureMarksTheEstimatorFailedAndTheLoopGoesOn) {
   ControlLoopConfig<S> c;
   c.compensation = Compensation::kAkf;
   c.fade_samples = 10;
-  c.akf.n_r = c.akf.n_q = S(100);  // eq. 14 drives R(k) indefinite (docs/estimators.md)
-  ASSERT_GE(c.akf.short_window(), 0);
+  // ζ̂₁(0) so large that joint 1's θ̇ innovation grows by (T/Ī) ζ̂₁(0) per sample until
+  // (e − ē)(e − ē)ᵀ of eq. 14 overflows, a few samples in (docs/realtime.md, "Faults"). The
+  // torque limit keeps the compensation of that ζ̂ from cancelling it in the AKF's own input.
+  c.akf.x0(2 * kJoints) = std::sqrt(std::numeric_limits<S>::max()) / S(2.1);
+  c.torque_limit = V3::Constant(S(5));
   ControlLoop<S> loop(this->robot, this->kT, c);
   // The same filter alone tells at which sample it first fails.
   Akf<S> alone(c.akf, this->robot.nominal_inertia(), this->kT);
@@ -193,7 +196,7 @@ TYPED_TEST(FaultTest, NumericalFailureMarksTheEstimatorFailedAndTheLoopGoesOn) {
       EXPECT_EQ(loop.compensation_weight(), S(0)) << k;  // PD alone from here on
     }
   }
-  ASSERT_GE(first_failure, 0) << "the short window must make the filter fail";
+  ASSERT_GT(first_failure, 0) << "the overflowing innovation must make the filter fail";
   EXPECT_EQ(loop.failure(Estimator::kAkf), Status::kNumericalFailure);
   EXPECT_EQ(loop.failed_at(Estimator::kAkf), first_failure);
   EXPECT_EQ(loop.failed_at(Estimator::kLfdm), -1);
@@ -335,13 +338,14 @@ TEST(FaultSimulation, FailingAkfIsRecordedAndTheRunFinishes) {
   SimulationConfig<double> c;
   c.duration = 0.5;
   c.plant.substeps = 4;
-  c.control.akf.n_r = c.control.akf.n_q = 100;
+  c.control.akf.x0(2 * kJoints) = 4e153;  // the innovation's square overflows (eq. 14)
   const SimulationResult r = simulate(c);  // today's abort is gone
   ASSERT_EQ(r.t.size(), 500);
   const auto& f = r.failures[0];
   ASSERT_GE(f.sample, 0);
   EXPECT_EQ(f.status, Status::kNumericalFailure);
-  EXPECT_NE(f.reason.find("N_R = 100 is below p0[0]/r0[0] = 1000"), std::string::npos) << f.reason;
+  EXPECT_GT(f.sample, 0);
+  EXPECT_EQ(f.reason, to_string(Status::kNumericalFailure)) << f.reason;
   for (Eigen::Index k = 0; k < r.t.size(); ++k) {
     EXPECT_EQ(r.health(k, 0), std::int8_t(k < f.sample ? Health::kFresh : Health::kFailed)) << k;
   }

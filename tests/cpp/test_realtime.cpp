@@ -767,7 +767,7 @@ TYPED_TEST(Realtime, ControlLoopStepAllocatesNothing) {
 TYPED_TEST(Realtime, ControlLoopStepThroughFaultsAllocatesNothing) {
   // The faulty path: the injector's dropped samples, NaN channels, accelerometer dropouts and a
   // stuck encoder on the recorded measurements, a torque limit, and (second pass) an AKF whose
-  // short window makes it fail numerically early on, so that the held, predicted, failed and
+  // huge ζ̂₁(0) makes its innovation overflow early on, so that the held, predicted, failed and
   // fading branches all run inside the checked calls.
   using S = TypeParam;
   for (const bool failing : {false, true}) {
@@ -776,7 +776,7 @@ TYPED_TEST(Realtime, ControlLoopStepThroughFaultsAllocatesNothing) {
     ControlLoopConfig<S> config = akf_compensation<S>(false);
     config.torque_limit = Vec3<S>::Constant(S(2));
     config.fade_samples = 5;
-    if (failing) config.akf.n_r = config.akf.n_q = S(100);
+    if (failing) config.akf.x0(2 * kJoints) = std::sqrt(std::numeric_limits<S>::max()) / S(2.1);
     ControlLoop<S> loop(this->robot, kDt<S>, config);
     FaultConfig<S> faults;
     faults.dropout_prob = S(0.05);

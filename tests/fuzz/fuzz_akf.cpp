@@ -15,28 +15,23 @@ void run(Input& in) {
 #endif
   Filter filter = configured_from<Filter>(
       std::tuple{in.akf_config<Scalar>(), in.inertia<Scalar>(), in.dt<Scalar>()});
-  // Whether every accepted sample so far had a positive definite R(k), so that P must be
-  // positive semi-definite (once an indefinite R(k) has made P indefinite, it may stay so).
-  bool definite = true;
   for (int calls = 0; calls < 256 && !in.exhausted(); ++calls) {
     const bool predict = in.byte() % 4 == 0;
     MeasVec<Scalar> z;
     z.template head<kJoints>() = in.vec3<Scalar>(0.5, 2.0);
     z.template tail<kJoints>() = in.vec3<Scalar>(0.0, 20.0);
     const Vec3<Scalar> u = in.vec3<Scalar>(0.0, 5.0);
-#if defined(DELTAEST_FUZZ_AKF_DECOUPLED)
-    constexpr bool decoupled = true;
-#else
-    constexpr bool decoupled = false;
-#endif
     const double scale = rounding_scale(filter);
-    const bool r_pd =
-        definite && (predict || r_update_positive_definite(filter, z, u, decoupled));
-    const Status s = checked(
+    const std::int64_t guarded = filter.guarded_samples();
+    checked(
         u.allFinite() && (predict || z.allFinite()),
         [&] { return predict ? filter.predict(u) : filter.step(z, u); },
-        [&] { return akf_state_ok(filter, scale, r_pd); }, filter);
-    if (s == Status::kOk) definite = r_pd;
+        [&] {
+          // The guard counts accepted steps only, at most one per step.
+          const std::int64_t added = filter.guarded_samples() - guarded;
+          return akf_state_ok(filter, scale) && added >= 0 && added <= (predict ? 0 : 1);
+        },
+        filter);
   }
 }
 

@@ -139,10 +139,8 @@ void run(Input& in) {
       FUZZ_CHECK(akf_unchanged());
     } else {
       FUZZ_CHECK(loop.akf_estimate().allFinite());
-      // With adaptation, P's definiteness is left to fuzz_akf, which knows each sample's R(k).
-      const bool r_pd = !loop.config().akf.adaptive;
-      FUZZ_CHECK(decoupled ? akf_state_ok(loop.akf_decoupled(), akf_scale, r_pd)
-                           : akf_state_ok(loop.akf(), akf_scale, r_pd));
+      FUZZ_CHECK(decoupled ? akf_state_ok(loop.akf_decoupled(), akf_scale)
+                           : akf_state_ok(loop.akf(), akf_scale));
     }
     if (loop.health(Estimator::kLfdm) == Health::kFresh) {
       FUZZ_CHECK(loop.lfdm_estimate().allFinite());

@@ -6,8 +6,8 @@
 // The contract checked by every harness, per call (checked()): no crash and no sanitizer report
 // (the build adds AddressSanitizer and UndefinedBehaviorSanitizer); the status is one a
 // per-sample function may return; a call that returns Status::kOk leaves finite results (and,
-// for the AKFs, P exactly symmetric and, unless eq. 14 made R(k) indefinite, positive
-// semi-definite up to rounding); a call that
+// for the AKFs, P exactly symmetric and positive semi-definite up to rounding, with adaptation
+// too: the safeguard of Akf::step keeps R(k) positive definite); a call that
 // returns any other status leaves the object and its output arguments exactly as they were
 // (memcmp against a copy of their bytes taken before the call); and kNonFiniteInput is returned
 // exactly when an input holds NaN or ±inf. Configurations are built through the noexcept
@@ -313,38 +313,6 @@ double rounding_scale(const Filter& f) {
   return (prior + f.q_diag().template cast<double>().asDiagonal().toDenseMatrix()).norm();
 }
 
-/// Whether the R(k) that eq. 14 gives for the sample (z, u) from the state of `f` is positive
-/// definite (in double; for AkfDecoupled, which keeps only the per-joint 2×2 blocks, those).
-/// Always true without adaptation, where R(k) = R(0).
-template <typename Filter, typename Scalar>
-bool r_update_positive_definite(const Filter& f, const MeasVec<Scalar>& z, const Vec3<Scalar>& u,
-                                bool decoupled) {
-  if (!f.config().adaptive) return true;
-  using MM = Eigen::Matrix<double, kMeasurements, kMeasurements>;
-  const double n_r = double(f.config().n_r), b = double(f.dt()) / double(f.inertia());
-  const Eigen::Matrix<double, kStates, kStates> a = transition(f);
-  Eigen::Matrix<double, kStates, 1> x_prior = a * f.x().template cast<double>();
-  x_prior.template segment<kJoints>(kJoints) += b * u.template cast<double>();
-  const MM p_prior = (a * f.P().template cast<double>() * a.transpose() +
-                      f.q_diag().template cast<double>().asDiagonal().toDenseMatrix())
-                         .template topLeftCorner<kMeasurements, kMeasurements>();
-  const MeasVec<double> e = z.template cast<double>() - x_prior.template head<kMeasurements>();
-  const MeasVec<double> e_bar = (n_r - 1) / n_r * f.e_bar().template cast<double>() + e / n_r;
-  const MeasVec<double> d = e - e_bar;
-  MM r = (n_r - 1) / n_r * f.r_diag().template cast<double>().asDiagonal().toDenseMatrix() +
-         d * d.transpose() / (n_r - 1) - p_prior / n_r;
-  if (decoupled) {  // the per-joint blocks [θ_j, θ̇_j] only
-    MM mask = MM::Zero();
-    for (int j = 0; j < kJoints; ++j) {
-      for (const int i : {j, kJoints + j}) {
-        mask(i, j) = mask(i, kJoints + j) = 1;
-      }
-    }
-    r = r.cwiseProduct(mask);
-  }
-  return r.allFinite() && Eigen::LLT<MM>(r).info() == Eigen::Success;
-}
-
 /// P symmetric bit for bit and its smallest eigenvalue ≥ −64·9·ε·max(largest |eigenvalue|,
 /// `scale`), ε of Scalar: positive semi-definite up to the rounding of a call whose rounding
 /// scale (rounding_scale() of the state before it) is `scale`. Prints the eigenvalues when not.
@@ -365,22 +333,20 @@ bool symmetric_psd(const StateMat<Scalar>& P, double scale) {
 }
 
 /// The state of an Akf or AkfDecoupled after a kOk call: x̂, P, diag Q, diag R, ē, ω̄ finite,
-/// diag Q and diag R non-negative (eqs. 23, 25), P exactly symmetric and, when `r_pd` (the
-/// call's R(k) and those of every accepted call before it were positive definite:
-/// r_update_positive_definite(), true for predict() and without adaptation), positive
-/// semi-definite up to the rounding of a call of rounding scale `scale` (symmetric_psd). Where eq. 14 makes R(k) indefinite, S can stay positive definite and
-/// the paper's correction (18) leaves an indefinite P: the filters follow the paper there
-/// (docs/estimators.md, Numerics; the fuzzer finds it at once, e.g. T = 1 s, Ī = 0.01,
-/// P(0) = 10⁶, R(0) = 10³, N_R = 10^6.5: variances of −2163). True, or a failed check naming
-/// what is wrong.
+/// diag Q and diag R non-negative (eqs. 23, 25), P exactly symmetric and positive
+/// semi-definite up to the rounding of a call of rounding scale `scale` (symmetric_psd), with
+/// or without adaptation: where eq. 14 makes R(k) indefinite (the fuzzer found that at once,
+/// e.g. T = 1 s, Ī = 0.01, P(0) = 10⁶, R(0) = 10³, N_R = 10^6.5: variances of −2163 after the
+/// paper's correction), the safeguard of Akf::step replaces it (docs/estimators.md, Numerics).
+/// True, or a failed check naming what is wrong.
 template <typename Filter>
-bool akf_state_ok(const Filter& f, double scale, bool r_pd) {
+bool akf_state_ok(const Filter& f, double scale) {
   FUZZ_CHECK(f.x().allFinite() && f.P().allFinite());
   FUZZ_CHECK(f.q_diag().allFinite() && f.r_diag().allFinite());
   FUZZ_CHECK(f.e_bar().allFinite() && f.omega_bar().allFinite());
   FUZZ_CHECK((f.q_diag().array() >= 0).all() && (f.r_diag().array() >= 0).all());
   FUZZ_CHECK(f.P() == f.P().transpose());
-  if (r_pd) FUZZ_CHECK(symmetric_psd(f.P(), scale));
+  FUZZ_CHECK(symmetric_psd(f.P(), scale));
   return true;
 }
 

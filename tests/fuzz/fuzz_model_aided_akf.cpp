@@ -1,8 +1,8 @@
 // fuzz_model_aided_akf.cpp — ModelAidedAkf::configure with a fuzzed AKF tuning, robot, T and
 // (one input in two) friction model, then ModelAidedAkf::step on arbitrary measurements and
 // torques, which reach the model's singular and unreachable poses too (tests/fuzz/fuzz_input.hpp:
-// the contract; akf_state_ok: what a kOk call leaves in the inner AKF, P's definiteness checked
-// without adaptation: the inner filter's input is the model's, which fuzz_akf covers as any u).
+// the contract; akf_state_ok: what a kOk call leaves in the inner AKF, P positive semi-definite
+// with or without adaptation).
 #include "fuzz_input.hpp"
 
 namespace deltaest::fuzz {
@@ -32,7 +32,7 @@ void run(Input& in) {
         z.allFinite() && u.allFinite(), [&] { return filter.step(z, u); },
         [&] {
           const auto s = filter.state();
-          return akf_state_ok(filter.akf(), scale, !config.adaptive) && s.w.allFinite() && s.n.allFinite() &&
+          return akf_state_ok(filter.akf(), scale) && s.w.allFinite() && s.n.allFinite() &&
                  s.model_part.allFinite() && s.estimate.allFinite() &&
                  s.estimate == filter.estimate();
         },

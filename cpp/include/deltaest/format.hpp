@@ -43,20 +43,6 @@ class ConfigException : public std::invalid_argument {
   ConfigError error_;
 };
 
-/// Empty unless the AKF configuration `akf` (an AkfConfig) has so short an R window that eq. 14
-/// drives R(k) indefinite within the first samples (AkfConfig::short_window()); then why, and
-/// what to choose instead. Explains a Status::kNumericalFailure of the filter.
-template <typename AkfConfigT>
-std::string short_window_warning(const AkfConfigT& akf) {
-  const int j = akf.short_window();
-  if (j < 0) return {};
-  const std::string p = "p0[" + std::to_string(j) + "]", r = "r0[" + std::to_string(j) + "]";
-  return "N_R = " + format_number(double(akf.n_r)) + " is below " + p + "/" + r + " = " +
-         format_number(double(akf.p0(j) / akf.r0(j))) +
-         ": eq. 14 then drives R(k) indefinite within the first samples; choose N_R well "
-         "above P(0)/R(0) (docs/estimators.md, Numerics)";
-}
-
 #if defined(__cpp_exceptions)
 namespace detail {
 

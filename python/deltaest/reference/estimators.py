@@ -83,6 +83,7 @@ class AkfState(NamedTuple):
     r: Array  # measurement noise covariance R (diagonal matrix)
     e_bar: Array  # mean innovation ē
     omega_bar: Array  # mean state correction ω̄
+    guarded: bool = False  # the last step replaced an indefinite R_full (see akf_step)
 
 
 def akf_predict(a_d: Array, b_d: Array, s: AkfState, u: Array) -> AkfState:
@@ -111,6 +112,10 @@ def akf_step(
     ``q_outer_mask`` (0/1 matrices, default all ones) multiply the outer products of eqs. (14)
     and (21) element-wise; they exist only to show that the decoupled filter is the full filter
     with the cross-joint blocks of those outer products dropped.
+    Where eq. (15)'s R_full is not positive definite (its smallest eigenvalue is not positive),
+    the sample drops the −H P⁻ Hᵀ/N_R term of eq. (14) and uses α₁R + (e − ē)(e − ē)ᵀ/(N_R − 1)
+    (the Sage–Husa safeguard, a departure from the paper; docs/estimators.md, Numerics); the
+    returned state's ``guarded`` says whether it did.
     Raises ``ValueError`` if the innovation covariance S is not positive definite.
     """
     # (9), (10): prediction with the current (diagonal) Q.
@@ -129,9 +134,13 @@ def akf_step(
             outer_r = outer_r * r_outer_mask
         delta_r = outer_r / (n_r - 1.0) - (h @ p_prior @ h.T) / n_r
         r_full = alpha1 * s.r + delta_r
+        guarded = not np.linalg.eigvalsh(r_full)[0] > 0.0
+        if guarded:
+            r_full = alpha1 * s.r + outer_r / (n_r - 1.0)
     else:
         e_bar = s.e_bar
         r_full = s.r
+        guarded = False
     # (16): gain K = P⁻ Hᵀ S⁻¹ with S = H P⁻ Hᵀ + R; S symmetric, so Kᵀ = S⁻¹ H P⁻.
     s_mat = h @ p_prior @ h.T + r_full
     gain = cholesky_solve(s_mat, h @ p_prior.T).T
@@ -154,7 +163,7 @@ def akf_step(
         omega_bar = s.omega_bar
         q_new = s.q
         r_new = s.r
-    return AkfState(x_post, p_post, q_new, r_new, e_bar, omega_bar)
+    return AkfState(x_post, p_post, q_new, r_new, e_bar, omega_bar, guarded)
 
 
 class Akf:
@@ -169,7 +178,8 @@ class Akf:
         adaptive: False freezes Q and R (the filter is then a standard Kalman filter).
 
     Attributes ``x`` (9), ``P`` (9×9), ``Q`` (9×9, diagonal), ``R`` (6×6, diagonal),
-    ``e_bar`` (6), ``omega_bar`` (9) hold the current values.
+    ``e_bar`` (6), ``omega_bar`` (9) hold the current values; ``guarded_samples`` counts the
+    steps in which eq. (14)'s R_full was not positive definite (see :func:`akf_step`).
     """
 
     def __init__(
@@ -200,6 +210,7 @@ class Akf:
             e_bar=np.zeros(6) if e_bar0 is None else as_vector(e_bar0, 6, "e_bar0"),
             omega_bar=np.zeros(9) if omega_bar0 is None else as_vector(omega_bar0, 9, "omega_bar0"),
         )
+        self.guarded_samples = 0
 
     @property
     def x(self) -> Array:
@@ -239,6 +250,7 @@ class Akf:
         z = as_vector(z, 6, "z")
         u = as_vector(u, 3, "u")
         self._s = akf_step(self.A, self.B, self.H, self._s, z, u, self.n_r, self.n_q, self.adaptive)
+        self.guarded_samples += int(self._s.guarded)
         return self.zeta_hat
 
     def predict(self, u: ArrayLike) -> Array:
@@ -269,7 +281,9 @@ class AkfDecoupled:
     A_j = [[1, T, 0], [0, 1, −T/Ī], [0, 0, 1]]; each runs eqs. (9)–(23), (23R) with its own 2×2 R_j and
     3×3 Q_j. This equals :class:`Akf` with the cross-joint blocks of the outer products in
     eqs. (14) and (21) dropped. Same arguments as :class:`Akf`; ``x``, ``P``, ``Q``, ``R``,
-    ``e_bar``, ``omega_bar`` are assembled in the full filter's ordering [θ, θ̇, ζ].
+    ``e_bar``, ``omega_bar`` are assembled in the full filter's ordering [θ, θ̇, ζ]. Each joint's
+    R_j has the safeguard of :func:`akf_step` of its own; ``guarded_samples`` counts the steps in
+    which it acted on some joint.
     """
 
     def __init__(
@@ -311,6 +325,7 @@ class AkfDecoupled:
                     omega_bar=omega_bar0[si].copy(),
                 )
             )
+        self.guarded_samples = 0
 
     def _assemble_vector(self, name: str, n: int) -> Array:
         out = np.zeros(n)
@@ -376,6 +391,7 @@ class AkfDecoupled:
                 )
             )
         self._joints = new  # only after all three succeeded: state unchanged on failure
+        self.guarded_samples += int(any(s.guarded for s in new))
         return self.zeta_hat
 
     def predict(self, u: ArrayLike) -> Array:

@@ -215,7 +215,8 @@ class ModelAidedAkf:
         u_model = u if self._posterior is None else self.inertia * self._model_accel(
             self._posterior, u
         )
-        saved = self.akf._s  # restored if the model cannot be evaluated at the new posterior
+        # restored if the model cannot be evaluated at the new posterior
+        saved = (self.akf._s, self.akf.guarded_samples)
         if z is None:
             self.akf.predict(u_model)
         else:
@@ -224,9 +225,14 @@ class ModelAidedAkf:
         try:
             model_part = u - self.inertia * self._model_accel(posterior, u)
         except ValueError:
-            self.akf._s = saved
+            self.akf._s, self.akf.guarded_samples = saved
             raise
         self._posterior = posterior
         self.model_part = model_part
         self.zeta_hat = model_part + self.akf.zeta_hat
         return self.zeta_hat.copy()
+
+    @property
+    def guarded_samples(self) -> int:
+        """The inner AKF's count of steps whose R_full needed the safeguard."""
+        return self.akf.guarded_samples

@@ -367,10 +367,12 @@ class Faults:
 
 def _attempt(estimator: Any, call: Any) -> tuple[bool, Array | None]:
     """(True, ``call()``), or (False, None) with ``estimator`` put back as it was when the call
-    raises or leaves anything of the estimator's state non-finite (it has failed)."""
+    raises or leaves anything of the estimator's state non-finite (it has failed). An overflow
+    inside the call is no warning: its inf or NaN in the state is the failure."""
     saved = copy.deepcopy(estimator.__dict__)
     try:
-        out = call()
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = call()
         ok = bool(np.all(np.isfinite(out))) and all(
             np.all(np.isfinite(np.asarray(v, dtype=np.float64)))
             for v in _numbers(estimator.__dict__)

@@ -2,12 +2,15 @@
 // x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H.
 //
 // Invariant: the configuration passed validation (constructor or configure()) and P stays exactly symmetric
-// (its lower triangle is computed and mirrored at every update). After construction every member
+// (its lower triangle is computed and mirrored at every update) and positive semi-definite up to
+// rounding (the R(k) that enters each correction is positive definite, by the safeguard of
+// step() where eq. 14 alone would not be). After construction every member
 // function is noexcept, allocation-free and bounded in time, and a call that returns anything but
 // Status::kOk leaves the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <utility>
 
@@ -121,22 +124,6 @@ struct AkfConfig {
         detail::check_finite("omega_bar0", omega_bar0));
   }
 
-  /// -1 unless N_R is so short that eq. 14 makes R(k) indefinite in the first samples, so that
-  /// the filter soon reports Status::kNumericalFailure: diag R(1) ≈ r0 − p0/N_R (first m entries
-  /// of p0) is negative for some measurement, i.e. N_R < p0_j / r0_j; then the j of the largest
-  /// ratio. A valid configuration (the paper's equations allow it); short_window_warning()
-  /// (format.hpp) explains a failure when it comes (docs/estimators.md, Numerics).
-  int short_window() const noexcept {
-    Scalar worst = 0;
-    int j_worst = 0;
-    for (int j = 0; j < kMeasurements; ++j) {
-      if (p0(j) / r0(j) > worst) {
-        worst = p0(j) / r0(j);
-        j_worst = j;
-      }
-    }
-    return adaptive && n_r < worst ? j_worst : -1;
-  }
 };
 
 /// The running state of an AKF (Akf and AkfDecoupled): everything step() and predict() change.
@@ -226,7 +213,12 @@ class Akf {
   }
 
   /// One sample: prediction (eqs. 9–10), innovation (11), R update (12–15, if adaptive), gain
-  /// (16), correction (17–18), Q update (19–22, if adaptive) and |diag| (23, 25).
+  /// (16), correction (17–18), Q update (19–22, if adaptive) and |diag| (23, 25). Where eq. 15's
+  /// R_full(k) is not positive definite (its Cholesky factorisation fails; e.g. in the first
+  /// samples when N_R < P(0)/R(0)), the sample drops the −H P⁻ Hᵀ/N_R term of eq. 14 and uses
+  /// α₁R(k−1) + (e − ē)(e − ē)ᵀ/(N_R − 1) instead (the Sage–Husa safeguard, a departure from
+  /// the paper; counted by guarded_samples()), so that every accepted P is positive
+  /// semi-definite up to rounding.
   /// `z` = [θ; θ̇] measured at t_k [rad, rad/s]; `u` = τ held over [t_{k−1}, t_k] [N·m].
   /// Returns kNonFiniteInput for NaN/inf inputs, kNumericalFailure when S is not positive
   /// definite or a result is not finite; the state is then unchanged.
@@ -245,6 +237,7 @@ class Akf {
     r_ = config_.r0;
     e_bar_ = config_.e_bar0;
     omega_bar_ = config_.omega_bar0;
+    guarded_ = 0;
   }
 
   const StateVec<Scalar>& x() const noexcept { return x_; }  ///< x̂ = [θ̂; θ̂̇; ζ̂]
@@ -257,6 +250,10 @@ class Akf {
   const Config& config() const noexcept { return config_; }
   Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
   Scalar dt() const noexcept { return k_.t; }            ///< T [s]
+  /// The number of accepted steps since construction or reset() in which eq. 14's R(k) was not
+  /// positive definite, so that the step used the safeguard's biased estimate instead (see
+  /// step()). A diagnostic, not part of State: restore() leaves it as it is.
+  std::int64_t guarded_samples() const noexcept { return guarded_; }
 
   using State = AkfState<Scalar>;
   /// The running state, for checkpoints and for moving a running filter to another process.
@@ -321,6 +318,7 @@ class Akf {
   MeasVec<Scalar> r_;
   MeasVec<Scalar> e_bar_;
   StateVec<Scalar> omega_bar_;
+  std::int64_t guarded_ = 0;
 };
 
 template <typename Scalar>
@@ -353,18 +351,33 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   MeasVec<Scalar> e_bar = e_bar_;
   MeasVec<Scalar> r_new = r_;  // diag R(k), |·| of eq. 23R when adaptive
   MeasMat<Scalar> L;           // S on the lower triangle, then its Cholesky factor, in place
+  bool guarded = false;        // eq. 14's R(k) was not positive definite (see below)
   if (config_.adaptive) {
     e_bar = k_.alpha1 * e_bar_ + e * k_.inv_nr;
     const MeasVec<Scalar> d = e - e_bar;
+    MeasMat<Scalar> R;  // R_full(k) of eq. 15 on the lower triangle
     DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
       DELTAEST_UNROLL for (int i = j; i < m; ++i) {
-        Scalar r_ij = d(i) * d(j) * k_.inv_nr1 - Pm(i, j) * k_.inv_nr;
-        if (i == j) {
-          r_ij += k_.alpha1 * r_(j);
-          r_new(j) = std::abs(r_ij);
-        }
-        L(i, j) = Pm(i, j) + r_ij;
+        R(i, j) = d(i) * d(j) * k_.inv_nr1 - Pm(i, j) * k_.inv_nr;
       }
+      R(j, j) += k_.alpha1 * r_(j);
+    }
+    // The Sage–Husa safeguard (docs/estimators.md, Numerics): where eq. 14's R(k) is not
+    // positive definite (its Cholesky factorisation fails), this sample drops its
+    // −H P⁻ Hᵀ/N_R term and uses the biased estimate α₁R(k−1) + (e − ē)(e − ē)ᵀ/(N_R − 1),
+    // positive definite whenever R(k−1) is, so that P of eq. 18 stays positive semi-definite.
+    MeasMat<Scalar> R_factor = R;
+    MeasVec<Scalar> unused;
+    guarded = !detail::cholesky_in_place(R_factor, unused);
+    if (guarded) {
+      DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
+        DELTAEST_UNROLL for (int i = j; i < m; ++i) R(i, j) = d(i) * d(j) * k_.inv_nr1;
+        R(j, j) += k_.alpha1 * r_(j);
+      }
+    }
+    DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
+      r_new(j) = std::abs(R(j, j));
+      DELTAEST_UNROLL for (int i = j; i < m; ++i) L(i, j) = Pm(i, j) + R(i, j);
     }
   } else {
     L = Pm.template topLeftCorner<m, m>();
@@ -420,6 +433,7 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   r_ = r_new;
   e_bar_ = e_bar;
   omega_bar_ = omega_bar;
+  guarded_ += guarded ? 1 : 0;
   return Status::kOk;
 }
 

@@ -2,12 +2,15 @@
 // filters, one per joint, with the state [θ_j, θ̇_j, ζ_j] and the measurements [θ_j, θ̇_j].
 //
 // Invariant: the configuration passed validation; the per-joint covariances are symmetric by
-// construction (only their six distinct entries are stored) and positive definite; the P() view
+// construction (only their six distinct entries are stored) and positive semi-definite up to
+// rounding (each joint's R_j that enters the correction is positive definite, by the safeguard
+// of Akf::step applied per joint); the P() view
 // always equals them. A call that returns anything but Status::kOk leaves the filter exactly as
 // it was.
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "deltaest/estimation/akf.hpp"
 
@@ -86,6 +89,7 @@ class AkfDecoupled {
     cov_ = c;
     P_.setZero();
     scatter();
+    guarded_ = 0;
   }
 
   const StateVec<Scalar>& x() const noexcept { return x_; }
@@ -98,6 +102,9 @@ class AkfDecoupled {
   const Config& config() const noexcept { return config_; }
   Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
   Scalar dt() const noexcept { return k_.t; }            ///< T [s]
+  /// As Akf::guarded_samples(): the accepted steps since construction or reset() in which some
+  /// joint's 2×2 R_j of eq. 14 was not positive definite (that joint used the biased estimate).
+  std::int64_t guarded_samples() const noexcept { return guarded_; }
 
   using State = AkfState<Scalar>;
   /// The running state, as Akf::state(); P holds only the per-joint blocks' diagonals.
@@ -190,6 +197,7 @@ class AkfDecoupled {
   MeasVec<Scalar> r_;
   MeasVec<Scalar> e_bar_;
   StateVec<Scalar> omega_bar_;
+  std::int64_t guarded_ = 0;
 };
 
 template <typename Scalar>
@@ -207,13 +215,26 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
   A3 eb0 = e_bar_.template segment<n>(0).array(), eb1 = e_bar_.template segment<n>(n).array();
   const A3 r0 = r_.template segment<n>(0).array(), r1 = r_.template segment<n>(n).array();
   A3 r00 = r0, r01 = A3::Zero(), r11 = r1;
+  bool guarded = false;  // some joint's R_j of eq. 14 was not positive definite (below)
   if (config_.adaptive) {
     eb0 = k_.alpha1 * eb0 + e0 * k_.inv_nr;
     eb1 = k_.alpha1 * eb1 + e1 * k_.inv_nr;
     const A3 d0 = e0 - eb0, d1 = e1 - eb1;
-    r00 = (d0 * d0 * k_.inv_nr1 + k_.alpha1 * r0) - m.p00 * k_.inv_nr;
-    r01 = d0 * d1 * k_.inv_nr1 - m.p01 * k_.inv_nr;
-    r11 = (d1 * d1 * k_.inv_nr1 + k_.alpha1 * r1) - m.p11 * k_.inv_nr;
+    // The biased estimate α₁R(k−1) + d dᵀ/(N_R − 1), then eq. 14's −H P⁻ Hᵀ/N_R term.
+    const A3 b00 = d0 * d0 * k_.inv_nr1 + k_.alpha1 * r0, b01 = d0 * d1 * k_.inv_nr1,
+             b11 = d1 * d1 * k_.inv_nr1 + k_.alpha1 * r1;
+    r00 = b00 - m.p00 * k_.inv_nr;
+    r01 = b01 - m.p01 * k_.inv_nr;
+    r11 = b11 - m.p11 * k_.inv_nr;
+    // The safeguard of Akf::step per joint: a 2×2 R_j is positive definite exactly when its
+    // first pivot r00 and its determinant are positive; where not, the biased estimate.
+    const auto definite = (r00 > Scalar(0)) && (r00 * r11 - r01 * r01 > Scalar(0));
+    if (!definite.all()) {
+      guarded = true;
+      r00 = definite.select(r00, b00);
+      r01 = definite.select(r01, b01);
+      r11 = definite.select(r11, b11);
+    }
   }
 
   // Eq. 16 as in Akf::step: S = L Lᵀ written out for 2×2, Wᵀ = P⁻Hᵀ L⁻ᵀ (columns w0, w1).
@@ -267,6 +288,7 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
   r_ = r_new;
   e_bar_ = e_bar;
   omega_bar_ = omega_bar;
+  guarded_ += guarded ? 1 : 0;
   scatter();
   return Status::kOk;
 }
