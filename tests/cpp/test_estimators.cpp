@@ -607,7 +607,9 @@ TYPED_TEST(EstimatorTest, IndefiniteRUpdateIsGuarded) {
       ASSERT_EQ(naive.step(data.z[k], data.u[k]), Status::kOk) << k;
       // The first sample is the indefinite one (R(0) − P(0)/N_R < 0); on these noisy data
       // the short window's R(k) later turns indefinite now and then as well.
-      if (k == 0) ASSERT_EQ(f.guarded_samples(), before + 1);
+      if (k == 0) {
+        ASSERT_EQ(f.guarded_samples(), before + 1);
+      }
       ASSERT_GE(min_eigen_ratio<S>(f.P()), -64 * eps) << "sample " << k;
       ASSERT_GE(min_eigen_ratio<S>(dec.P()), -64 * eps) << "sample " << k;
       worst_diff = std::max(worst_diff, double((f.x() - naive.x()).cwiseAbs().maxCoeff()));
