@@ -169,8 +169,9 @@ def test_reproduce_evidence_structure(reproduced: tuple[Path, str, str]) -> None
             if "mse" in point:
                 for value in point["mse"].values():
                     per_joint(value)
-    # N_R = N_Q = 100 makes the filter fail; that is reported, not hidden or fatal.
-    assert "error" in ev["akf_window"]["points"][-1]
+    # N_R = N_Q = 100 runs: the R safeguard acts where eq. (14) is indefinite
+    # (docs/estimators.md, Numerics); it failed at the second sample without it.
+    assert "mse" in ev["akf_window"]["points"][-1]
     # The coarser integration of the evidence runs must not move the MSE.
     assert ev["substeps_check"]["max_relative_mse_difference"] < 1e-3
     assert ev["amb_noise_fit"]["c1"] > 0.0

@@ -143,8 +143,9 @@ def test_two_worker_local_cluster_equals_the_serial_run(tmp_path: Path) -> None:
 
 
 def test_rerun_skips_done_points_and_a_failure_does_not_stop_the_sweep(tmp_path: Path) -> None:
-    # n_r = 1e3 is too short a window for the 9-state AKF: that run fails at once.
-    spec = {"scenario": BASE, "grid": {"akf.n_r": [1e4, 1e3, 1e5]}}
+    # Q(0) = 1e308: the AKF's first prediction P⁻ = A_d P A_dᵀ + Q overflows, so that run's AKF
+    # fails at once (a short window no longer fails: docs/estimators.md, Numerics).
+    spec = {"scenario": BASE, "grid": {"akf.q0": [1e-3, 1e308, 1e-2]}}
     first = sw.sweep(spec, tmp_path, serial=True, figure=False)
     assert [bool(r["error"]) for r in first.rows] == [False, True, False]
     assert "AKF" in first.rows[1]["error"]
