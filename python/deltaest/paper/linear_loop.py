@@ -45,11 +45,18 @@ class Pole:
         return self.largest < 1.0
 
 
-def akf_gain(inertia: float, dt: float, q: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """The steady-state gain K (3×2) of one joint's AKF, A = [[1, T, 0], [0, 1, −T/Ī], [0, 0, 1]],
-    H = [[1, 0, 0], [0, 1, 0]], Q = diag(q), R = diag(r): from the discrete algebraic Riccati
-    equation of the prior covariance."""
+def akf_model(inertia: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """One joint's AKF model (eqs. 6–7): A = [[1, T, 0], [0, 1, −T/Ī], [0, 0, 1]] and
+    B = [0, T/Ī, 0] for the state [θ, θ̇, ζ]."""
     a = np.array([[1.0, dt, 0.0], [0.0, 1.0, -dt / inertia], [0.0, 0.0, 1.0]])
+    return a, np.array([0.0, dt / inertia, 0.0])
+
+
+def akf_gain(inertia: float, dt: float, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The steady-state gain K (3×2) of one joint's AKF (:func:`akf_model`, H = [[1, 0, 0],
+    [0, 1, 0]], Q = diag(q), R = diag(r)): from the discrete algebraic Riccati equation of the
+    prior covariance."""
+    a, _ = akf_model(inertia, dt)
     h = np.eye(2, 3)
     p = scipy.linalg.solve_discrete_are(a.T, h.T, np.diag(q), np.diag(r))
     return p @ h.T @ np.linalg.inv(h @ p @ h.T + np.diag(r))
@@ -90,8 +97,7 @@ def transition(
     size = len(STATE)
     unit = np.eye(size)
     th, w, xh, d_prev, e_prev, tau_prev = unit[0], unit[1], unit[2:5], unit[5], unit[6], unit[7]
-    a = np.array([[1.0, dt, 0.0], [0.0, 1.0, -dt / ibar], [0.0, 0.0, 1.0]])
-    b = np.array([0.0, dt / ibar, 0.0])
+    a, b = akf_model(ibar, dt)
     # The AKF's step at sample k: x⁻ = A x̂ + B τ_{k−1}, x̂_k = x⁻ + K (z_k − H x⁻).
     x_prior = a @ xh + np.outer(b, tau_prev)
     x_post = x_prior + gain @ (np.vstack([th, w]) - x_prior[:2])
