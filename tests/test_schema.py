@@ -302,9 +302,10 @@ def test_a_run_too_large_for_memory_fails_at_once_in_one_line() -> None:
         de.simulate({"duration": 1e12})
     message = str(info.value)
     assert info.value.field == "duration" and "\n" not in message
-    # 1e15 samples of (2·43 + 18) float64 each (t and 14 channels of 3, held twice, and the
-    # desired motion): 8.32e17 bytes.
-    assert "1e+15 samples" in message and "832 PB" in message, message
+    # 1e15 samples of 52 float64 (t, 14 channels and 3 baselines of 3) and 6 health bytes each:
+    # 4.22e17 bytes; the message says how to record fewer.
+    assert "1e+15 samples" in message and "422 PB" in message, message
+    assert "record_every" in message, message
 
 
 def test_duration_shorter_than_one_sample_is_refused() -> None:

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 #include "config_class.hpp"
 #include "convert.hpp"
@@ -98,42 +100,60 @@ unsigned observer_bits(const py::handle& v) {
 /// SimulationConfig::validate (which requires at least one sample).
 void validate_simulation(const Sim& c) { raise_if_invalid(c.validate()); }
 
-py::array_t<double> channel(const SimulationResult::Channel& c) {
-  py::array_t<double> out({static_cast<py::ssize_t>(c.rows()), py::ssize_t(3)});
-  std::copy(c.data(), c.data() + c.size(), out.mutable_data());
-  return out;
+/// A NumPy array that takes over `m` (row-major, or a vector): no copy, so a long run's record is
+/// never held twice. A vector becomes 1-D, a matrix (rows × cols).
+template <typename M>
+py::array owned(M&& m) {
+  using Matrix = std::decay_t<M>;
+  auto* held = new Matrix(std::move(m));
+  py::capsule owner(held, [](void* p) { delete static_cast<Matrix*>(p); });
+  using T = typename Matrix::Scalar;
+  if constexpr (Matrix::ColsAtCompileTime == 1) {
+    return py::array_t<T>({static_cast<py::ssize_t>(held->size())}, held->data(), owner);
+  } else {
+    return py::array_t<T>({static_cast<py::ssize_t>(held->rows()),
+                           static_cast<py::ssize_t>(held->cols())},
+                          held->data(), owner);
+  }
 }
 
-py::dict record(const SimulationResult& r) {
+py::dict record(SimulationResult&& r) {
   py::dict out;
-  py::array_t<double> t(static_cast<py::ssize_t>(r.t.size()));
-  std::copy(r.t.data(), r.t.data() + r.t.size(), t.mutable_data());
-  out["t"] = t;
-  out["theta"] = channel(r.theta);
-  out["theta_d"] = channel(r.theta_d);
-  out["dtheta"] = channel(r.dtheta);
-  out["tau"] = channel(r.tau);
-  out["zeta"] = channel(r.zeta);
-  out["zeta_hat_akf"] = channel(r.zeta_hat_akf);
-  out["zeta_hat_lfdm"] = channel(r.zeta_hat_lfdm);
-  out["zeta_hat_amb"] = channel(r.zeta_hat_amb);
+  out["samples"] = r.samples;
+  out["record_every"] = r.record_every;
+  out["t"] = owned(std::move(r.t));
+  out["theta"] = owned(std::move(r.theta));
+  out["theta_d"] = owned(std::move(r.theta_d));
+  out["dtheta"] = owned(std::move(r.dtheta));
+  out["tau"] = owned(std::move(r.tau));
+  out["zeta"] = owned(std::move(r.zeta));
+  out["zeta_hat_akf"] = owned(std::move(r.zeta_hat_akf));
+  out["zeta_hat_lfdm"] = owned(std::move(r.zeta_hat_lfdm));
+  out["zeta_hat_amb"] = owned(std::move(r.zeta_hat_amb));
   // The baselines' estimates, for those the loop ran only.
-  if (r.zeta_hat_momentum.rows() > 0) out["zeta_hat_momentum"] = channel(r.zeta_hat_momentum);
-  if (r.zeta_hat_eso.rows() > 0) out["zeta_hat_eso"] = channel(r.zeta_hat_eso);
-  if (r.zeta_hat_akf_model.rows() > 0) out["zeta_hat_akf_model"] = channel(r.zeta_hat_akf_model);
-  out["lam"] = channel(r.lam);
-  out["p"] = channel(r.p);
-  out["p_d"] = channel(r.p_d);
+  if (r.zeta_hat_momentum.rows() > 0) out["zeta_hat_momentum"] = owned(std::move(r.zeta_hat_momentum));
+  if (r.zeta_hat_eso.rows() > 0) out["zeta_hat_eso"] = owned(std::move(r.zeta_hat_eso));
+  if (r.zeta_hat_akf_model.rows() > 0) {
+    out["zeta_hat_akf_model"] = owned(std::move(r.zeta_hat_akf_model));
+  }
+  out["lam"] = owned(std::move(r.lam));
+  out["p"] = owned(std::move(r.p));
+  out["p_d"] = owned(std::move(r.p_d));
   out["plant_evaluations"] = r.plant_stats.evaluations;
   out["plant_steps"] = r.plant_stats.accepted;
   out["plant_rejected"] = r.plant_stats.rejected;
-  out["theta_m"] = channel(r.theta_m);
-  out["dtheta_m"] = channel(r.dtheta_m);
-  out["accel_m"] = channel(r.accel_m);
-  py::array_t<std::int8_t> health({static_cast<py::ssize_t>(r.health.rows()),
-                                   py::ssize_t(kEstimators)});
-  std::copy(r.health.data(), r.health.data() + r.health.size(), health.mutable_data());
-  out["health"] = health;
+  out["theta_m"] = owned(std::move(r.theta_m));
+  out["dtheta_m"] = owned(std::move(r.dtheta_m));
+  out["accel_m"] = owned(std::move(r.accel_m));
+  out["health"] = owned(std::move(r.health));
+  py::list counts;  // by Estimator: the samples of each Health (fresh, held, failed, off)
+  for (const auto& c : r.health_counts) counts.append(py::make_tuple(c[0], c[1], c[2], c[3]));
+  out["health_counts"] = counts;
+  if (r.record_every > 1) {
+    out["block_sq_error"] = owned(std::move(r.block_sq_error));
+    out["block_sq_tracking"] = owned(std::move(r.block_sq_tracking));
+    out["block_lam_min"] = owned(std::move(r.block_lam_min));
+  }
   py::dict failures;
   for (int i = 0; i < kEstimators; ++i) {
     const SimulationResult::Failure& f = r.failures[std::size_t(i)];
@@ -221,7 +241,7 @@ py::dict run_with(const Run& simulate_it) {
   } catch (const std::runtime_error& e) {
     raise_error(e.what(), "", Status::kNumericalFailure);
   }
-  return record(r);
+  return record(std::move(r));
 }
 
 py::dict run(const Sim& c) {
@@ -431,6 +451,8 @@ void bind_configs(py::module_& m) {
           },
           "RK4 steps per sample: plant.substeps, a top-level key of a scenario.")
       .integer("seed", &Sim::seed, "Seed of the sensor noise and (offset) of the fault draws.")
+      .integer("record_every", &Sim::record_every,
+               "Record every m-th sample (1: all); the metrics still take every sample.")
       .choice(
           "compensate", compensate,
           [](const Sim& c) { return c.compensate_true ? 4 : int(c.control.compensation); },

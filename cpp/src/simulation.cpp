@@ -92,11 +92,13 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
 
   const auto n = static_cast<Eigen::Index>(cfg.samples());  // ≥ 1: validate() checked it
 
-  // The whole desired motion first: an unreachable trajectory is refused before the run.
-  std::vector<TrajectoryPoint<Scalar>> reference(static_cast<std::size_t>(n));
+  // The whole desired motion is checked first, so that an unreachable trajectory is refused
+  // before the run; the loop evaluates it again at each sample (the same pure function of t), so
+  // that no memory grows with the run's length but the record.
+  TrajectoryPoint<Scalar> ref;
   for (Eigen::Index k = 0; k < n; ++k) {
     const Scalar t = Scalar(k) * cfg.dt;
-    if (const Status s = trajectory.evaluate(t, reference[std::size_t(k)]); s != Status::kOk) {
+    if (const Status s = trajectory.evaluate(t, ref); s != Status::kOk) {
       V3 p, dp, ddp;
       trajectory.task(t, p, dp, ddp);
       throw std::invalid_argument("trajectory leaves the workspace at t = " +
@@ -113,18 +115,27 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
   }
 
   SimulationResult r;
-  r.t = Eigen::VectorXd::LinSpaced(n, 0.0, double(n - 1)) * double(cfg.dt);
+  const Eigen::Index every = static_cast<Eigen::Index>(cfg.record_every);  // ≥ 1: validated
+  const auto rows = static_cast<Eigen::Index>(cfg.recorded_samples());
+  r.samples = n;
+  r.record_every = every;
+  r.t = Eigen::VectorXd::LinSpaced(rows, 0.0, double(rows - 1)) * double(every);
+  r.t *= double(cfg.dt);
   for (auto* c : {&r.theta, &r.theta_d, &r.dtheta, &r.tau, &r.zeta, &r.zeta_hat_akf,
                   &r.zeta_hat_lfdm, &r.zeta_hat_amb, &r.lam, &r.p, &r.p_d, &r.theta_m,
                   &r.dtheta_m, &r.accel_m}) {
-    c->setZero(n, 3);
+    c->setZero(rows, 3);
   }
   SimulationResult::Channel* baselines[] = {&r.zeta_hat_momentum, &r.zeta_hat_eso,
                                             &r.zeta_hat_akf_model};
   for (int i = kPaperEstimators; i < kEstimators; ++i) {
-    baselines[i - kPaperEstimators]->setZero(control.runs(Estimator(i)) ? n : 0, 3);
+    baselines[i - kPaperEstimators]->setZero(control.runs(Estimator(i)) ? rows : 0, 3);
   }
-  r.health.setZero(n, kEstimators);
+  r.health.setZero(rows, kEstimators);
+  const Eigen::Index blocks = every > 1 ? rows : 0;
+  r.block_sq_error.setZero(blocks, 3 * kEstimators);
+  r.block_sq_tracking.setZero(blocks, 3);
+  r.block_lam_min.setConstant(blocks, 3, std::numeric_limits<double>::infinity());
   FaultInjector<Scalar> faults(cfg.faults, cfg.seed);
 
   Sensors<Scalar> sensors(cfg.sensors, cfg.dt, cfg.seed, plant.theta());
@@ -165,7 +176,9 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
 
     ControlInput<Scalar> in;
     sensors.read(plant.theta(), accelerometer_input(plant, ddtheta, kin), in);
-    const TrajectoryPoint<Scalar>& ref = reference[std::size_t(k)];
+    if (const Status s = trajectory.evaluate(t, ref); s != Status::kOk) {
+      fail("trajectory", s);  // checked before the run: unreachable
+    }
     in.theta_d = ref.theta;
     in.zeta_external = zeta;
     faults.apply(t, in);  // after the sensor chain, whose memory keeps the fault-free reading
@@ -175,31 +188,52 @@ SimulationResult run(const SimulationConfig<Scalar>& cfg, const DeltaRobot<Scala
     }
     for (int i = 0; i < kEstimators; ++i) {
       const Estimator e = Estimator(i);
-      r.health(k, i) = std::int8_t(loop.health(e));
+      ++r.health_counts[std::size_t(i)][std::size_t(loop.health(e))];
       if (loop.failed_at(e) == k) {
         const Status s = loop.failure(e);
         r.failures[std::size_t(i)] = {k, s, to_string(s)};
       }
     }
+    const Eigen::Index row = k / every;
+    const Vec3<double> zeta_d = zeta.template cast<double>();
+    if (blocks > 0) {  // the metrics of every sample, on the recorded (double) values
+      for (int i = 0; i < kEstimators; ++i) {
+        const Estimator e = Estimator(i);
+        if (i >= kPaperEstimators && !control.runs(e)) continue;
+        const Vec3<double> err = zeta_d - loop.estimate(e).template cast<double>();
+        r.block_sq_error.row(row).template segment<3>(3 * i) += err.cwiseAbs2().transpose();
+      }
+      const Vec3<double> e =
+          ref.theta.template cast<double>() - plant.theta().template cast<double>();
+      r.block_sq_tracking.row(row) += e.cwiseAbs2().transpose();
+      r.block_lam_min.row(row) =
+          r.block_lam_min.row(row).cwiseMin(loop.lambda().template cast<double>().transpose());
+    }
+    if (k % every != 0) continue;
 
-    r.theta.row(k) = plant.theta().template cast<double>().transpose();
-    r.theta_d.row(k) = ref.theta.template cast<double>().transpose();
-    r.dtheta.row(k) = plant.dtheta().template cast<double>().transpose();
-    r.tau.row(k) = tau.template cast<double>().transpose();
-    r.zeta.row(k) = zeta.template cast<double>().transpose();
-    r.zeta_hat_akf.row(k) = loop.akf_estimate().template cast<double>().transpose();
-    r.zeta_hat_lfdm.row(k) = loop.lfdm_estimate().template cast<double>().transpose();
-    r.zeta_hat_amb.row(k) = loop.amb_estimate().template cast<double>().transpose();
+    for (int i = 0; i < kEstimators; ++i) {
+      r.health(row, i) = std::int8_t(loop.health(Estimator(i)));
+    }
+    r.theta.row(row) = plant.theta().template cast<double>().transpose();
+    r.theta_d.row(row) = ref.theta.template cast<double>().transpose();
+    r.dtheta.row(row) = plant.dtheta().template cast<double>().transpose();
+    r.tau.row(row) = tau.template cast<double>().transpose();
+    r.zeta.row(row) = zeta_d.transpose();
+    r.zeta_hat_akf.row(row) = loop.akf_estimate().template cast<double>().transpose();
+    r.zeta_hat_lfdm.row(row) = loop.lfdm_estimate().template cast<double>().transpose();
+    r.zeta_hat_amb.row(row) = loop.amb_estimate().template cast<double>().transpose();
     for (int i = kPaperEstimators; i < kEstimators; ++i) {
       SimulationResult::Channel& c = *baselines[i - kPaperEstimators];
-      if (c.rows() > 0) c.row(k) = loop.estimate(Estimator(i)).template cast<double>().transpose();
+      if (c.rows() > 0) {
+        c.row(row) = loop.estimate(Estimator(i)).template cast<double>().transpose();
+      }
     }
-    r.lam.row(k) = loop.lambda().template cast<double>().transpose();
-    r.p.row(k) = kin.p.template cast<double>().transpose();
-    r.p_d.row(k) = ref.p.template cast<double>().transpose();
-    r.theta_m.row(k) = in.theta.template cast<double>().transpose();
-    r.dtheta_m.row(k) = in.dtheta.template cast<double>().transpose();
-    r.accel_m.row(k) = in.accel.template cast<double>().transpose();
+    r.lam.row(row) = loop.lambda().template cast<double>().transpose();
+    r.p.row(row) = kin.p.template cast<double>().transpose();
+    r.p_d.row(row) = ref.p.template cast<double>().transpose();
+    r.theta_m.row(row) = in.theta.template cast<double>().transpose();
+    r.dtheta_m.row(row) = in.dtheta.template cast<double>().transpose();
+    r.accel_m.row(row) = in.accel.template cast<double>().transpose();
   }
   r.plant_stats = plant.stats();
   r.faults = faults.counts();

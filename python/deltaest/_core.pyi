@@ -272,6 +272,7 @@ class SimulationConfig:
     dt: float
     substeps: int
     seed: int
+    record_every: int
     compensate: str
     akf_model_friction: bool
     plant: PlantConfig
@@ -290,6 +291,7 @@ class SimulationConfig:
         dt: float = ...,
         substeps: int = ...,
         seed: int = ...,
+        record_every: int = ...,
         compensate: str = ...,
         akf_model_friction: bool = ...,
         plant: PlantConfig | dict[str, Any] = ...,

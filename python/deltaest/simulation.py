@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -60,7 +61,11 @@ CHANNELS = (
 
 
 class SimulationResult:
-    """The record of one run: ``t`` (n,) and (n, 3) float64 arrays, one row per sample.
+    """The record of one run: ``t`` (r,) and (r, 3) float64 arrays, one row per recorded sample:
+    every sample (r = n, the default) or, with the scenario key ``record_every = m``, samples
+    0, m, 2m, … (r = ceil(n/m)); :attr:`samples` is n. The metrics (:meth:`mse`,
+    :meth:`tracking_rms`, :meth:`lambda_min`, :meth:`health_counts`) take every sample either
+    way (docs/simulation.md, "Long runs").
 
     theta, dtheta: true joint state; theta_d: desired angles; tau: torque applied from t_k;
     zeta: true disturbance τ − Īθ̈ (eq. 2); zeta_hat_akf / _lfdm / _amb: the three estimates,
@@ -80,6 +85,9 @@ class SimulationResult:
     """
 
     t: np.ndarray
+    samples: int
+    record_every: int
+    dt: float
     theta: np.ndarray
     theta_d: np.ndarray
     dtheta: np.ndarray
@@ -108,6 +116,16 @@ class SimulationResult:
     def __init__(self, arrays: Mapping[str, Any], scenario: Scenario) -> None:
         self.scenario = scenario
         self.t = np.asarray(arrays["t"], dtype=np.float64)
+        self.samples = int(arrays.get("samples", self.t.size))
+        self.record_every = int(arrays.get("record_every", 1))
+        self.dt = float(scenario.config.dt)
+        #: With record_every > 1: per recorded row, the sums over the samples it stands for
+        #: (C++ SimulationResult's block statistics).
+        self._blocks = {
+            name: np.asarray(arrays[name], dtype=np.float64)
+            for name in ("block_sq_error", "block_sq_tracking", "block_lam_min")
+            if name in arrays
+        }
         for name in CHANNELS:
             setattr(self, name, np.asarray(arrays[name], dtype=np.float64))
         for name in ("plant_evaluations", "plant_steps", "plant_rejected"):
@@ -121,10 +139,22 @@ class SimulationResult:
         self.health = {
             name: health[:, _COLUMNS.index(name)].copy() for name in self.estimators
         }
+        counts = arrays.get("health_counts")
+        self._health_counts = (
+            {
+                name: {h: int(counts[_COLUMNS.index(name)][i]) for i, h in enumerate(HEALTH)}
+                for name in self.estimators
+            }
+            if counts is not None
+            else {
+                name: {h: int(np.count_nonzero(self.health[name] == i)) for i, h in enumerate(HEALTH)}
+                for name in self.estimators
+            }
+        )
         self.failures = {
             name: {
                 "sample": int(f["sample"]),
-                "t": float(self.t[int(f["sample"])]),
+                "t": float(int(f["sample"]) * self.dt),
                 "status": _core.Status(int(f["status"])),
                 "reason": str(f["reason"]),
             }
@@ -134,15 +164,13 @@ class SimulationResult:
         self.fault_counts = {name: int(counts.get(name, 0)) for name in FAULT_COUNTS}
 
     def health_counts(self) -> dict[str, dict[str, int]]:
-        """Per estimator, how many samples were fresh, held and failed."""
-        return {
-            name: {h: int(np.count_nonzero(self.health[name] == i)) for i, h in enumerate(HEALTH)}
-            for name in self.estimators
-        }
+        """Per estimator, how many samples (of every sample of the run) were fresh, held and
+        failed."""
+        return {name: dict(counts) for name, counts in self._health_counts.items()}
 
     def all_fresh(self, name: str) -> bool:
         """True when estimator ``name`` took every sample's measurements (no fault touched it)."""
-        return bool(np.all(self.health[name] == 0))
+        return self._health_counts[name]["fresh"] == self.samples
 
     def fault_report(self) -> dict[str, Any]:
         """The record of the faults for results.json: the injector's counts, each estimator's
@@ -155,20 +183,53 @@ class SimulationResult:
             },
         }
 
-    def mse(self) -> dict[str, np.ndarray]:
+    def _block_rows(self, start: float, end: float, name: str) -> tuple[slice, int]:
+        """The record's rows whose blocks hold the samples with start ≤ t < end, and how many
+        samples that is. Raises :class:`Error` (field ``name``) when a bound falls inside a block:
+        a decimated run's windows start and end on recorded samples."""
+        m, n = self.record_every, self.samples
+        rows = []
+        for bound in (start, end):
+            i = int(np.searchsorted(self.t, bound, side="left"))  # recorded rows with t < bound
+            if i > 0 and float(min(i * m, n) - 1) * self.dt >= bound:
+                raise Error(
+                    f"{name} = {bound:g} s falls between recorded samples: with record_every = "
+                    f"{m} the metrics' windows start on a recorded sample (every "
+                    f"{m * self.dt:g} s)",
+                    name,
+                )
+            rows.append(i)
+        first, last = rows
+        return slice(first, last), max(min(last * m, n) - first * m, 0)
+
+    def mse(self, start: float = 0.0, end: float = math.inf) -> dict[str, np.ndarray]:
         """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator of the run (eq. 38;
-        the baselines where the loop ran them)."""
+        the baselines where the loop ran them), over every sample with start ≤ t < end."""
+        if self.record_every > 1:
+            rows, count = self._block_rows(start, end, "start" if start > 0 else "end")
+            sums = self._blocks["block_sq_error"][rows].sum(axis=0)
+            return {
+                name: sums[3 * i : 3 * i + 3] / count
+                for i, name in enumerate(_COLUMNS)
+                if name in self.estimators
+            }
+        if start <= 0.0 and end == math.inf:
+            return {
+                name: np.mean((self.zeta - getattr(self, f"zeta_hat_{name}")) ** 2, axis=0)
+                for name in self.estimators
+            }
+        mask = (self.t >= start) & (self.t < end)
         return {
-            name: np.mean((self.zeta - getattr(self, f"zeta_hat_{name}")) ** 2, axis=0)
+            name: np.mean((self.zeta - getattr(self, f"zeta_hat_{name}"))[mask] ** 2, axis=0)
             for name in self.estimators
         }
 
     def tracking_error(self) -> np.ndarray:
-        """e = θ_d − θ (n, 3) [rad]."""
+        """e = θ_d − θ (r, 3) [rad], at the recorded samples."""
         return self.theta_d - self.theta
 
     def tracking_rms(self, after: float = 0.0) -> np.ndarray:
-        """RMS of θ_d − θ per joint over samples with t ≥ ``after`` [rad]. Raises
+        """RMS of θ_d − θ per joint over every sample with t ≥ ``after`` [rad]. Raises
         :class:`Error` when no sample is that late."""
         keep = self.t >= after
         if not keep.any():
@@ -176,8 +237,22 @@ class SimulationResult:
                 f"after = {after:g} s leaves no sample: the run ends at t = {self.t[-1]:g} s",
                 "after",
             )
+        if self.record_every > 1:
+            rows, count = self._block_rows(after, math.inf, "after")
+            return np.sqrt(self._blocks["block_sq_tracking"][rows].sum(axis=0) / count)
         e = self.tracking_error()[keep]
         return np.sqrt(np.mean(e**2, axis=0))
+
+    def lambda_min(self, before: float = math.inf) -> np.ndarray:
+        """The minimum of λ (eq. 35) per joint over every sample with t < ``before``. Raises
+        :class:`Error` when no sample is that early."""
+        keep = self.t < before
+        if not keep.any():
+            raise Error(f"before = {before:g} s leaves no sample: the run starts at t = 0", "before")
+        if self.record_every > 1:
+            rows, _ = self._block_rows(0.0, before, "before")
+            return self._blocks["block_lam_min"][rows].min(axis=0)
+        return self.lam[keep].min(axis=0)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {
@@ -193,11 +268,17 @@ class SimulationResult:
 
     def to_log(self) -> Log:
         """The run as a log of docs/logs.md: θ_m, θ̇_m, a_m, the torque held over the interval
-        before each sample (zero before the first) and the true ζ as ground truth."""
+        before each sample (zero before the first) and the true ζ as ground truth. Raises
+        :class:`Error` for a run recorded with ``record_every`` > 1 (a log holds every sample)."""
+        if self.record_every > 1:
+            raise Error(
+                f"a log holds every sample; this run was recorded with record_every = "
+                f"{self.record_every}: run it with record_every = 1 to write its log",
+                "record_every",
+            )
         tau_held = np.vstack([np.zeros((1, 3)), self.tau[:-1]])
-        dt = float(self.scenario.get("dt", 1e-3))
         return make_log(
-            self.t, self.theta_m, tau_held, self.dtheta_m, self.accel_m, self.zeta, dt=dt,
+            self.t, self.theta_m, tau_held, self.dtheta_m, self.accel_m, self.zeta, dt=self.dt,
             source="<simulation>",
         )
 
@@ -208,10 +289,9 @@ class SimulationResult:
 
     def __repr__(self) -> str:
         return (
-            f"SimulationResult(n={self.t.size}, duration={self.t[-1] + self.t[1] - self.t[0]:.3g} s,"
-            f" compensate={self.scenario.get('compensate', 'none')!r})"
-            if self.t.size > 1
-            else f"SimulationResult(n={self.t.size})"
+            f"SimulationResult(n={self.samples}, duration={self.samples * self.dt:.3g} s,"
+            + (f" record_every={self.record_every}," if self.record_every > 1 else "")
+            + f" compensate={self.scenario.get('compensate', 'none')!r})"
         )
 
 
@@ -226,10 +306,12 @@ def failure_lines(failures: Mapping[str, Mapping[str, Any]], label: str = "") ->
     ]
 
 
-#: Memory one sample takes while a run is recorded: t and the channels of 3 float64 each, held
-#: twice while the record is copied to NumPy, and the 18 float64 of the desired motion computed
-#: before the run.
-BYTES_PER_SAMPLE = (2 * (1 + 3 * len(CHANNELS)) + 18) * 8
+#: Memory one recorded sample takes: t and the channels of 3 float64 each, the three baselines'
+#: estimates and the health of each estimator (the record passes to NumPy without a copy).
+BYTES_PER_SAMPLE = (1 + 3 * (len(CHANNELS) + len(OBSERVERS))) * 8 + len(_COLUMNS)
+#: What each recorded sample adds with record_every > 1: the block statistics (the squared
+#: errors of every estimator, the squared tracking error, λ's minimum).
+BYTES_PER_BLOCK = 3 * (len(_COLUMNS) + 2) * 8
 
 
 def _available_memory() -> float:
@@ -257,13 +339,15 @@ def check_memory(scenario: Scenario) -> None:
     much it would need: one line, before any memory is taken."""
     config = scenario.config
     samples = config.duration / config.dt
-    need = samples * BYTES_PER_SAMPLE
+    every = config.record_every
+    need = math.ceil(samples / every) * (BYTES_PER_SAMPLE + (BYTES_PER_BLOCK if every > 1 else 0))
     available = _available_memory()
     if need > available:
+        recorded = f" recorded every {every} samples" if every > 1 else ""
         raise Error(
             f"duration = {config.duration:g} s at dt = {config.dt:g} s is {samples:.3g} "
-            f"samples; the run would need {_bytes(need)} of memory, {_bytes(available)} "
-            "available",
+            f"samples; the run{recorded} would need {_bytes(need)} of memory, "
+            f"{_bytes(available)} available (record_every = m records every m-th sample)",
             "duration",
         )
 

@@ -288,11 +288,11 @@ def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
         for j in range(3):
             row[f"mse_{name}_{j + 1}"] = float(mse[j])
     rms = result.tracking_rms()
-    steady = result.tracking_rms(after=Windows.for_duration(float(result.t.size) * dt).steady_after)
+    steady = result.tracking_rms(after=Windows.for_duration(float(result.samples) * dt).steady_after)
     for j in range(3):
         row[f"tracking_rms_{j + 1}"] = float(rms[j])
         row[f"tracking_rms_steady_{j + 1}"] = float(steady[j])
-    row["plant_evaluations_per_sample"] = result.plant_evaluations / max(result.t.size - 1, 1)
+    row["plant_evaluations_per_sample"] = result.plant_evaluations / max(result.samples - 1, 1)
     row["error"] = "; ".join(failure_lines(failures))
     row["seconds"] = time.perf_counter() - start
     return row

@@ -164,7 +164,10 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 def simulate_results(result: SimulationResult, seconds: float) -> dict[str, Any]:
     """results.json of ``deltaest simulate``."""
-    duration = float(result.t[-1] + (result.t[1] - result.t[0])) if result.t.size > 1 else 0.0
+    if result.record_every > 1:
+        duration = result.samples * result.dt
+    else:
+        duration = float(result.t[-1] + (result.t[1] - result.t[0])) if result.t.size > 1 else 0.0
     windows = Windows.for_duration(duration)
     metrics = run_metrics(result, windows)
     after = min(0.5, duration / 4)
@@ -175,8 +178,13 @@ def simulate_results(result: SimulationResult, seconds: float) -> dict[str, Any]
         **{key: metrics[key] for key in REPORTED},
         "akf_consistency": (
             simulation_consistency(result, after=after)
-            if result.all_fresh("akf")
-            else {"after": after, "skipped": "the AKF missed samples (faults): no replay"}
+            if result.all_fresh("akf") and result.record_every == 1
+            else {
+                "after": after,
+                "skipped": "the AKF missed samples (faults): no replay"
+                if result.record_every == 1
+                else f"recorded every {result.record_every} samples: no replay",
+            }
         ),
         "faults": result.fault_report(),
         "runtime_s": seconds,

@@ -61,16 +61,12 @@ class Windows:
 
 def mse_between(result: SimulationResult, start: float, end: float) -> dict[str, np.ndarray]:
     """Eq. (38) per joint for each estimator over the samples with start ≤ t < end."""
-    mask = (result.t >= start) & (result.t < end)
-    return {
-        name: np.mean((result.zeta - getattr(result, f"zeta_hat_{name}"))[mask] ** 2, axis=0)
-        for name in result.estimators
-    }
+    return result.mse(start, end)
 
 
 def lambda_start(result: SimulationResult, window: float = LAMBDA_START_WINDOW) -> np.ndarray:
     """min of λ over t < window per joint (the value λ starts from in the transient)."""
-    return result.lam[result.t < window].min(axis=0)
+    return result.lambda_min(before=window)
 
 
 def peak_estimate_error(result: SimulationResult, end: float) -> dict[str, np.ndarray]:
@@ -83,8 +79,11 @@ def peak_estimate_error(result: SimulationResult, end: float) -> dict[str, np.nd
 
 
 def run_metrics(result: SimulationResult, windows: Windows) -> dict[str, Any]:
-    """Every per-run number reported in results.json (lists of three floats per joint)."""
+    """Every per-run number reported in results.json (lists of three floats per joint). A run
+    recorded with ``record_every`` > 1 reports the metrics its block statistics give over every
+    sample (MSE, tracking RMS, λ start, the initial error) and null for the others."""
     error = np.abs(result.tracking_error())
+    every_sample = result.record_every == 1
     return {
         "compensate": result.scenario.get("compensate", "none"),
         "mse": _lists(result.mse()),
@@ -93,11 +92,15 @@ def run_metrics(result: SimulationResult, windows: Windows) -> dict[str, Any]:
         "tracking_rms": result.tracking_rms().tolist(),
         "tracking_rms_steady": result.tracking_rms(after=windows.steady_after).tolist(),
         "lambda_start": lambda_start(result, windows.lambda_start_window).tolist(),
-        "lambda_std_steady": np.std(result.lam[result.t >= windows.steady_after], axis=0).tolist(),
+        "lambda_std_steady": np.std(result.lam[result.t >= windows.steady_after], axis=0).tolist()
+        if every_sample
+        else None,
         "initial_abs_error": error[0].tolist(),
-        "max_abs_error": error.max(axis=0).tolist(),
-        "time_of_max_abs_error": result.t[error.argmax(axis=0)].tolist(),
-        "estimate_peak_error_transient": _lists(peak_estimate_error(result, windows.transient_end)),
+        "max_abs_error": error.max(axis=0).tolist() if every_sample else None,
+        "time_of_max_abs_error": result.t[error.argmax(axis=0)].tolist() if every_sample else None,
+        "estimate_peak_error_transient": _lists(peak_estimate_error(result, windows.transient_end))
+        if every_sample
+        else None,
     }
 
 

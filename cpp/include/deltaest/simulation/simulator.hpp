@@ -43,6 +43,16 @@ struct SimulationConfig {
   PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (RK4, 100 substeps)
   std::uint64_t seed = 1;        ///< of the sensor noise, and (offset) of the fault draws
   FaultConfig<Scalar> faults;    ///< the injected faults (faults.hpp), all off by default
+  /// Record every m-th sample (m ≥ 1; 1, the default: every sample). The run itself and its
+  /// metrics still take every sample: SimulationResult's block statistics cover the samples
+  /// between two recorded ones (docs/simulation.md, "Long runs").
+  std::int64_t record_every = 1;
+
+  /// The rows of the record, ceil(samples()/record_every) (0 for an invalid config).
+  long long recorded_samples() const noexcept {
+    const long long n = samples();
+    return record_every >= 1 ? (n + record_every - 1) / record_every : 0;
+  }
 
   /// The number of samples of the run, round(duration/dt) (≥ 1 for a valid config; 0 when
   /// either is not finite and positive).
@@ -69,6 +79,8 @@ struct SimulationConfig {
         detail::check_positive_scalar("dt", dt),
         duration >= dt ? ConfigError{}
                        : detail::invalid("duration", double(duration), "at least one sample time dt"),
+        record_every >= 1 ? ConfigError{}
+                          : detail::invalid("record_every", double(record_every), "at least 1"),
         in_section(robot.validate(), "robot"),
         in_section(model ? model->validate() : ConfigError{}, "model"),
         in_section(friction.validate(), "friction"), control.validate(),
@@ -85,10 +97,13 @@ struct SimulationConfig {
   }
 };
 
-/// The record of a run: n = round(duration/dt) samples, t_k = k·dt; every (n×3) array row k
-/// holds sample k (see docs/simulation.md for what each channel is).
+/// The record of a run of n = round(duration/dt) samples, t_k = k·dt, recorded every m =
+/// record_every samples: every array row i holds sample k = i·m (see docs/simulation.md for what
+/// each channel is), ceil(n/m) rows.
 struct SimulationResult {
   using Channel = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  std::int64_t samples = 0;       ///< n, the samples the run took
+  std::int64_t record_every = 1;  ///< m
   Eigen::VectorXd t;
   Channel theta, theta_d, dtheta, tau, zeta, zeta_hat_akf, zeta_hat_lfdm, zeta_hat_amb, lam, p, p_d;
   /// The baselines' estimates, n×3 for those the loop runs (ControlLoopConfig::runs), 0×3 for
@@ -109,6 +124,18 @@ struct SimulationResult {
   };
   std::array<Failure, kEstimators> failures;  ///< by Estimator
   FaultCounts faults;                         ///< what the fault injector did
+  /// Over every sample of the run: how many each Estimator had of each Health (by its integer).
+  std::array<std::array<std::int64_t, 4>, kEstimators> health_counts{};
+
+  /// Block statistics, filled when m > 1 (0 rows otherwise): row i covers the samples
+  /// k ∈ [i·m, min((i+1)·m, n)) of recorded row i, so that the metrics of every sample (eq. 38,
+  /// the tracking RMS, λ's minimum) are those of the full record over any window that starts on
+  /// a recorded sample. Sums are taken in order over k, in double, of the recorded (double)
+  /// values.
+  Eigen::Matrix<double, Eigen::Dynamic, 3 * kEstimators, Eigen::RowMajor>
+      block_sq_error;                ///< Σ (ζ − ζ̂)², columns 3·Estimator + joint (0 if it is off)
+  Channel block_sq_tracking;         ///< Σ (θ_d − θ)²
+  Channel block_lam_min;             ///< min λ
 };
 
 /// Runs the experiment. Throws std::invalid_argument for an invalid configuration or a
