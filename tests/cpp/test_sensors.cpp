@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
+#include <string>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -190,6 +193,68 @@ TEST(SimulationConfigTest, DurationOfLessThanOneSampleIsRefused) {
   cfg.duration = 10;
   cfg.dt = 1e-3;
   EXPECT_EQ(cfg.samples(), 10000);
+}
+
+TEST(SimulationConfigTest, RecordEveryOfLessThanOneIsRefused) {
+  SimulationConfig<double> cfg;
+  for (const std::int64_t bad : {std::int64_t(0), std::int64_t(-1)}) {
+    cfg.record_every = bad;
+    const ConfigError e = cfg.validate();
+    EXPECT_STREQ(e.field, "record_every");
+    EXPECT_EQ(describe(e), "record_every must be at least 1, got " + std::to_string(bad));
+    EXPECT_EQ(cfg.recorded_samples(), 0);
+  }
+  cfg.record_every = 3;
+  EXPECT_TRUE(cfg.validate().ok());
+  EXPECT_EQ(cfg.recorded_samples(), 3334);  // ceil(10000 / 3)
+}
+
+// A run recorded every m-th sample is the same run: its rows are the full record's rows 0, m,
+// 2m, …, and its block statistics sum (and take the minimum) over every sample of the full record.
+template <typename S>
+class RecordEveryTest : public ::testing::Test {};
+TYPED_TEST_SUITE(RecordEveryTest, Scalars);
+
+TYPED_TEST(RecordEveryTest, RowsAreEveryMthSampleAndBlocksCoverEverySample) {
+  using S = TypeParam;
+  SimulationConfig<S> c;
+  c.duration = S(0.203);  // 203 samples: the last block of 10 is partial
+  c.plant.substeps = 5;
+  c.control.compensation = Compensation::kAkf;
+  c.faults.dropout_prob = S(0.1);
+  const SimulationResult full = simulate(c);
+  c.record_every = 10;
+  const SimulationResult dec = simulate(c);
+  ASSERT_EQ(full.samples, 203);
+  ASSERT_EQ(dec.samples, 203);
+  ASSERT_EQ(dec.t.size(), 21);
+  EXPECT_EQ(full.block_sq_error.rows(), 0);  // every sample recorded: no blocks
+  ASSERT_EQ(dec.block_sq_error.rows(), 21);
+  for (Eigen::Index i = 0; i < 21; ++i) {
+    const Eigen::Index k = 10 * i;
+    EXPECT_EQ(dec.t(i), full.t(k));
+    EXPECT_TRUE(dec.theta.row(i) == full.theta.row(k));
+    EXPECT_TRUE(dec.zeta_hat_akf.row(i) == full.zeta_hat_akf.row(k));
+    EXPECT_TRUE(dec.lam.row(i) == full.lam.row(k));
+    EXPECT_TRUE(dec.health.row(i) == full.health.row(k));
+    Eigen::RowVector3d sq_akf = Eigen::RowVector3d::Zero(), sq_e = sq_akf;
+    Eigen::RowVector3d lam_min = full.lam.row(k);
+    for (Eigen::Index j = k; j < std::min<Eigen::Index>(k + 10, 203); ++j) {
+      sq_akf += (full.zeta.row(j) - full.zeta_hat_akf.row(j)).cwiseAbs2();
+      sq_e += (full.theta_d.row(j) - full.theta.row(j)).cwiseAbs2();
+      lam_min = lam_min.cwiseMin(full.lam.row(j));
+    }
+    EXPECT_TRUE(dec.block_sq_error.row(i).template segment<3>(0) == sq_akf) << i;
+    EXPECT_TRUE(dec.block_sq_tracking.row(i) == sq_e) << i;
+    EXPECT_TRUE(dec.block_lam_min.row(i) == lam_min) << i;
+  }
+  for (int e = 0; e < kEstimators; ++e) {
+    std::array<std::int64_t, 4> counted{};
+    for (Eigen::Index k = 0; k < 203; ++k) ++counted[std::size_t(full.health(k, e))];
+    EXPECT_EQ(full.health_counts[std::size_t(e)], counted);
+    EXPECT_EQ(dec.health_counts[std::size_t(e)], counted);
+  }
+  EXPECT_GT(full.health_counts[0][1], 0);  // the dropouts held the AKF
 }
 
 }  // namespace
