@@ -284,3 +284,28 @@ def test_log_error_is_a_deltaest_error_that_travels(tmp_path) -> None:
     back = pickle.loads(pickle.dumps(err))
     assert type(back) is LogError and str(back) == str(err)
     assert (back.path, back.row, back.column, back.line) == (err.path, err.row, err.column, err.line)
+
+
+def test_a_csv_is_read_in_chunks_bit_for_bit(tmp_path, monkeypatch) -> None:
+    """CSV logs are parsed CSV_CHUNK lines at a time (bounded memory): the same arrays as one
+    chunk, and a bad cell in a later chunk is named by its row and line in the whole file."""
+    import deltaest.logs as logs
+
+    a = _arrays(n=50)
+    path = tmp_path / "long.csv"
+    save_log(make_log(a["t"], a["theta"], a["tau"], a["dtheta"], a["accel"], a["zeta"],
+                      dt=1e-3), path)
+    whole = load_log(path)
+    monkeypatch.setattr(logs, "CSV_CHUNK", 7)  # 50 rows: 7 full chunks and one of 1
+    chunked = load_log(path)
+    for name in ("t", "theta", "tau", "dtheta", "accel", "zeta"):
+        np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name), name)
+    lines = path.read_text().splitlines()
+    first = next(i for i, ln in enumerate(lines) if ln.startswith("t,"))  # the header's index
+    cells = lines[first + 1 + 30].split(",")
+    cells[2] = "abc"
+    lines[first + 1 + 30] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(LogError, match=rf"row 30 \(line {first + 32}\), column theta2: not a "
+                                       "number: 'abc'"):
+        load_log(path)

@@ -263,53 +263,79 @@ def _file_dt(value: Any, path: Path) -> float:
     return dt
 
 
+#: Lines of a CSV log parsed at a time: the file is read line by line, so that reading holds the
+#: parsed numbers and one chunk of text, never the whole text.
+CSV_CHUNK = 65_536
+
+
 def _read_csv(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    recorded: dict[str, np.ndarray] = {}
+    header: list[str] | None = None
+    use: list[int] = []
+    batch: list[tuple[int, str]] = []  # (line number, text) of the rows not yet parsed
+    parts: list[np.ndarray] = []
+    line_parts: list[np.ndarray] = []
+    parsed = 0  # rows parsed so far
+
+    def parse() -> None:
+        nonlocal parsed
+        assert header is not None
+        data: np.ndarray | None = None
+        try:
+            data = np.loadtxt(
+                io.StringIO("\n".join(r for _, r in batch)), delimiter=",", usecols=use,
+                dtype=np.float64, ndmin=2, comments=None,
+            )
+        except ValueError:
+            data = None
+        if data is None or data.shape != (len(batch), len(wanted)):
+            _locate_csv_error(path, header, batch, use, first_row=parsed)
+            raise LogError("cannot be parsed as comma-separated numbers", path=str(path))
+        parts.append(data)
+        line_parts.append(np.array([ln for ln, _ in batch], dtype=np.int64))
+        parsed += len(batch)
+        batch.clear()
+
     try:
-        text = path.read_text()
+        with path.open() as f:
+            for number, ln in enumerate(f, start=1):
+                ln = ln[:-1] if ln.endswith("\n") else ln
+                if not ln.strip() or ln.lstrip().startswith("#"):
+                    if header is None and ln.strip():  # the comments before the header
+                        key, sep, value = ln.lstrip("# \t").partition("=")
+                        if sep and key.strip() == "dt":
+                            recorded[DT_KEY] = np.array(_file_dt(value.strip(), path))
+                    continue
+                if header is None:
+                    header = [h.strip() for h in next(csv.reader([ln]))]
+                    dupes = sorted({h for h in header if header.count(h) > 1})
+                    if dupes:
+                        raise LogError(f"header names {dupes} more than once", path=str(path),
+                                       row=None)
+                    _require_columns(header, wanted, str(path))
+                    use = [header.index(c) for c in wanted]
+                    continue
+                batch.append((number, ln))
+                if len(batch) == CSV_CHUNK:
+                    parse()
     except (OSError, UnicodeDecodeError) as exc:
         raise LogError(f"cannot read: {exc}", path=str(path)) from exc
-    recorded: dict[str, np.ndarray] = {}
-    for ln in text.splitlines():
-        if not ln.lstrip().startswith("#"):
-            if ln.strip():
-                break
-            continue
-        key, sep, value = ln.lstrip("# \t").partition("=")
-        if sep and key.strip() == "dt":
-            recorded[DT_KEY] = np.array(_file_dt(value.strip(), path))
-    numbered = [
-        (i + 1, ln) for i, ln in enumerate(text.splitlines())
-        if ln.strip() and not ln.lstrip().startswith("#")
-    ]
-    if not numbered:
+    if header is None:
         raise LogError("is empty (no header row)", path=str(path))
-    header = [h.strip() for h in next(csv.reader([numbered[0][1]]))]
-    dupes = sorted({h for h in header if header.count(h) > 1})
-    if dupes:
-        raise LogError(f"header names {dupes} more than once", path=str(path), row=None)
-    _require_columns(header, wanted, str(path))
-    use = [header.index(c) for c in wanted]
-    rows = numbered[1:]
-    lines = np.array([ln for ln, _ in rows], dtype=np.int64)
-    data: np.ndarray | None = None
-    try:
-        data = np.loadtxt(
-            io.StringIO("\n".join(r for _, r in rows)), delimiter=",", usecols=use,
-            dtype=np.float64, ndmin=2, comments=None,
-        )
-    except ValueError:
-        data = None
-    if data is None or data.shape != (len(rows), len(wanted)):
-        _locate_csv_error(path, header, rows, use)
-        raise LogError("cannot be parsed as comma-separated numbers", path=str(path))
+    if batch or not parts:
+        parse()
+    data = parts[0] if len(parts) == 1 else np.concatenate(parts)
+    lines = line_parts[0] if len(line_parts) == 1 else np.concatenate(line_parts)
     return {**recorded, **{c: data[:, i] for i, c in enumerate(wanted)}}, lines
 
 
 def _locate_csv_error(
-    path: Path, header: list[str], rows: list[tuple[int, str]], use: list[int]
+    path: Path, header: list[str], rows: list[tuple[int, str]], use: list[int],
+    first_row: int = 0,
 ) -> None:
-    """Raises the LogError for the first row that np.loadtxt refused."""
-    for row, (line, text) in enumerate(rows):
+    """Raises the LogError for the first row that np.loadtxt refused (``rows`` are the data rows
+    from row ``first_row`` on)."""
+    for row, (line, text) in enumerate(rows, start=first_row):
         cells = next(csv.reader([text]))
         if len(cells) != len(header):
             raise LogError(
