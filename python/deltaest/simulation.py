@@ -147,7 +147,9 @@ class SimulationResult:
             }
             if counts is not None
             else {
-                name: {h: int(np.count_nonzero(self.health[name] == i)) for i, h in enumerate(HEALTH)}
+                name: {
+                    h: int(np.count_nonzero(self.health[name] == i)) for i, h in enumerate(HEALTH)
+                }
                 for name in self.estimators
             }
         )
@@ -248,7 +250,9 @@ class SimulationResult:
         :class:`Error` when no sample is that early."""
         keep = self.t < before
         if not keep.any():
-            raise Error(f"before = {before:g} s leaves no sample: the run starts at t = 0", "before")
+            raise Error(
+                f"before = {before:g} s leaves no sample: the run starts at t = 0", "before"
+            )
         if self.record_every > 1:
             rows, _ = self._block_rows(0.0, before, "before")
             return self._blocks["block_lam_min"][rows].min(axis=0)

@@ -288,7 +288,8 @@ def run_point(config: Mapping[str, Any]) -> dict[str, Any]:
         for j in range(3):
             row[f"mse_{name}_{j + 1}"] = float(mse[j])
     rms = result.tracking_rms()
-    steady = result.tracking_rms(after=Windows.for_duration(float(result.samples) * dt).steady_after)
+    windows = Windows.for_duration(float(result.samples) * dt)
+    steady = result.tracking_rms(after=windows.steady_after)
     for j in range(3):
         row[f"tracking_rms_{j + 1}"] = float(rms[j])
         row[f"tracking_rms_steady_{j + 1}"] = float(steady[j])
