@@ -3,7 +3,7 @@
 # UndefinedBehaviorSanitizer) and runs each for a while (docs/realtime.md, "Sanitizers and
 # fuzzing").
 #
-#   scripts/fuzz.sh [--seconds N] [--smoke] [--no-build] [HARNESS...]
+#   scripts/fuzz.sh [--seconds N] [--smoke] [--no-build] [--jobs N] [HARNESS...]
 #
 # Default: every harness for 300 s, on a corpus kept in fuzz-corpus/<harness>/ (git-ignored,
 # seeded on first use) that grows from run to run; inputs that fail are written to
@@ -11,19 +11,22 @@
 # --smoke: a short run of each (default 5 s) on a fresh copy of the seeds, with a fixed random
 # seed, for the test command.
 # --no-build: run the harnesses already in $FUZZ_BUILD_DIR (default build/fuzz).
+# --jobs N: harnesses run at once, one per core by default (nproc).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=300
 smoke=no
 build_first=yes
+jobs=$(nproc)
 harnesses=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --smoke) smoke=yes; seconds=5; shift ;;
     --no-build) build_first=no; shift ;;
-    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
+    --jobs) jobs=$2; shift 2 ;;
+    -h|--help) sed -n 2,14p "$0"; exit 0 ;;
     *) harnesses+=("$1"); shift ;;
   esac
 done
@@ -79,20 +82,33 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 if [ -z "${ASAN_SYMBOLIZER_PATH:-}" ] && [ -x /usr/lib/llvm-14/bin/llvm-symbolizer ]; then
   export ASAN_SYMBOLIZER_PATH=/usr/lib/llvm-14/bin/llvm-symbolizer
 fi
-printf '%-24s %12s %10s %8s\n' harness executions 'exec/s' corpus
-failed=()
-for h in "${harnesses[@]}"; do
-  corpus=$corpus_root/$h
+# run_one HARNESS: one harness for $seconds; its line of the table goes to $build/HARNESS.result.
+run_one() {
+  local h=$1 corpus=$corpus_root/$1 log=$build/$1.log execs rate
   [ -d "$corpus" ] || write_seeds "$corpus"
-  log=$build/$h.log
   if "$build/tests/fuzz/$h" "$corpus" -max_total_time="$seconds" -max_len=4096 -timeout=10 \
       -rss_limit_mb=2048 "${seed_option[@]}" -print_final_stats=1 -artifact_prefix="$crashes/$h-" > "$log" 2>&1; then
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
-    printf '%-24s %12s %10s %8s\n' "$h" "$execs" "$rate" "$(ls "$corpus" | wc -l)"
+    printf '%-24s %12s %10s %8s\n' "$h" "$execs" "$rate" "$(ls "$corpus" | wc -l)" > "$build/$h.result"
   else
-    printf '%-24s FAILED, log: %s\n' "$h" "$log"
-    tail -n 40 "$log"
+    printf '%-24s FAILED, log: %s\n' "$h" "$log" > "$build/$h.result"
+  fi
+}
+
+# One harness per core at a time (each is one process); the table in the order of the list.
+for h in "${harnesses[@]}"; do
+  rm -f "$build/$h.result"
+  run_one "$h" &
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
+done
+wait
+printf '%-24s %12s %10s %8s\n' harness executions 'exec/s' corpus
+failed=()
+for h in "${harnesses[@]}"; do
+  cat "$build/$h.result"
+  if grep -q FAILED "$build/$h.result"; then
+    tail -n 40 "$build/$h.log"
     failed+=("$h")
   fi
 done

@@ -5,40 +5,33 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/venv.sh
 
-# cpp_tests BUILD_DIR [CMAKE_ARGS...]: configure, build and run the C++ suite.
-cpp_tests() {
-  local dir=$1
-  shift
+# ---- C++, portable Release build --------------------------------------------------------------
+# The build a user installs (no ISA flags), for what needs Release: deltaest_realtime_tests
+# (allocation detectors, noexcept, the recorded closed loop in double and float), record_run
+# (the host float recording the firmware stage compares against) and the library the install test
+# installs (tests/test_install.py). The rest of the C++ suite (deltaest_cpp_tests,
+# deltaest_observer_tests) runs in the ARM64 Release build and under the sanitizers below, and the
+# same core at -O3 on x86-64 through the Python suite; `bash scripts/test_cpp.sh` runs all of it
+# here, and with -DDELTAEST_ARCH_FLAGS=-march=x86-64-v3 (docs/realtime.md, "ISA flags").
+portable_tests() {
+  local dir=build/cpp-tests
+  echo "== C++ tests, portable Release build (deltaest_realtime_tests)"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF "$@" > build-cpp-tests.log \
+    -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF > build-cpp-tests.log \
     || { cat build-cpp-tests.log; exit 1; }
   rm -f build-cpp-tests.log
-  cmake --build "$dir" -j 2
-  ctest --test-dir "$dir" --output-on-failure -j 2
+  cmake --build "$dir" -j 2 --target deltaest_realtime_tests record_run
+  ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_realtime_tests$'
 }
-
-echo "== C++ tests"
-cpp_tests build/cpp-tests
-
-# The opt-in ISA build of docs/realtime.md (DELTAEST_ARCH_FLAGS), where this CPU can run it:
-# AVX2 and FMA change Eigen's code paths and the rounding (fused multiply-adds).
-v3=yes
-for flag in avx2 fma bmi1 bmi2 f16c movbe abm; do  # x86-64-v3 (abm: lzcnt)
-  grep -qw "$flag" /proc/cpuinfo || v3=no
-done
-if [ "$v3" = yes ]; then
-  echo "== C++ tests, -DDELTAEST_ARCH_FLAGS=-march=x86-64-v3"
-  cpp_tests build/cpp-tests-v3 -DDELTAEST_ARCH_FLAGS=-march=x86-64-v3
-else
-  echo "== C++ tests, -march=x86-64-v3: skipped, this CPU lacks part of x86-64-v3"
-fi
+portable_tests
 
 # ---- embedded targets (docs/embedded.md) ----------------------------------------------------
-# aarch64_tests: the C++ suite cross-built for ARM64 Linux, run by ctest under qemu-aarch64:
-# deltaest_cpp_tests (model, estimators, integrator, robustness; double and float) and
-# deltaest_observer_tests, without AkfLongRun (10^6 steps). Left to the x86-64 stages, as minutes per test under emulation
-# (docs/embedded.md): AkfLongRun and deltaest_realtime_tests (each of its test processes first
-# records a 2 s closed loop with 100 RK4 substeps per sample; FloatAgainstDouble is there too).
+# aarch64_tests: the C++ suite cross-built for ARM64 Linux (Release), run by ctest under
+# qemu-aarch64: deltaest_cpp_tests (model, estimators, integrator, sensors, faults, robustness;
+# double and float) and deltaest_observer_tests, without AkfLongRun (10^6 steps, minutes under
+# emulation; it runs in the sanitizer build). deltaest_realtime_tests stays with the x86-64 stage
+# above: each of its test processes first records a 2 s closed loop with 100 RK4 substeps per
+# sample, minutes per test under emulation (docs/embedded.md).
 aarch64_tests() {
   local dir=build/cpp-tests-aarch64
   echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests, deltaest_observer_tests)"
@@ -48,8 +41,8 @@ aarch64_tests() {
     || { cat build-aarch64.log; exit 1; }
   rm -f build-aarch64.log
   cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
-  ctest --test-dir "$dir" --output-on-failure -j 2 \
-    -E '^(Realtime|AllocationProbe|deltaest_realtime_tests|AkfLongRun|FloatAgainstDouble)'
+  ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_(cpp|observer)_tests$' \
+    -E '^AkfLongRun\.'
 }
 aarch64_tests
 
@@ -88,7 +81,7 @@ sanitize_tests() {
   rm -f build-sanitize.log
   cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$dir" --output-on-failure -j 2 -E '^deltaest_realtime_tests$' 
+    ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_(cpp|observer)_tests$'
 }
 sanitize_tests
 # ---- end of sanitizer build -------------------------------------------------------------------

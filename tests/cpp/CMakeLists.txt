@@ -10,7 +10,8 @@ else()
 endif()
 include(GoogleTest)
 
-# Each test file runs its suites for double and float.
+# Each test file runs its suites for double and float. Every test carries its program's name as a
+# ctest label, so that a stage runs one program's tests: ctest -L '^deltaest_realtime_tests$'.
 #   deltaest_cpp_tests       the model, the estimators and the plant integrators (test_model.cpp,
 #                            test_estimators.cpp, test_integrator.cpp), inputs at the edges
 #                            (test_robustness.cpp), the fault policy (test_faults.cpp)
@@ -24,12 +25,20 @@ function(deltaest_add_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE deltaest::sim GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
+  if(DELTAEST_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # The test files only, not the library: GCC's use-after-scope instrumentation together with
+    # UndefinedBehaviorSanitizer makes their Eigen-heavy code 2.5-3x slower to compile
+    # (test_integrator.cpp: 144 s of CPU with it, 58 s without, docs/realtime.md). The library
+    # keeps it, and the libFuzzer build (Clang) keeps it everywhere.
+    target_compile_options(${name} PRIVATE -fno-sanitize-address-use-after-scope)
+  endif()
   if(DELTAEST_SANITIZE AND name STREQUAL "deltaest_realtime_tests")
     # One ctest test for the whole program: each of its processes first records a 2 s closed
     # loop, which takes some 20 s under AddressSanitizer, once per test if each ran alone.
     add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS ${name})
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
   endif()
 endfunction()
 

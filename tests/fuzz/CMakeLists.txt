@@ -6,6 +6,9 @@ set(DELTAEST_FUZZERS
   fuzz_ik fuzz_fk fuzz_jacobian fuzz_jacobian_dot fuzz_forward_dynamics
   fuzz_akf fuzz_akf_decoupled fuzz_lfdm fuzz_amb fuzz_momentum_observer fuzz_eso
   fuzz_model_aided_akf fuzz_pd_controller fuzz_control_loop)
+# What the harnesses share, compiled once (fuzz_input.hpp).
+add_library(deltaest_fuzz_support STATIC fuzz_support.cpp)
+target_link_libraries(deltaest_fuzz_support PUBLIC deltaest::deltaest)
 foreach(name IN LISTS DELTAEST_FUZZERS)
   if(name STREQUAL "fuzz_akf_decoupled")  # the AKF harness, on the other filter
     add_executable(${name} fuzz_akf.cpp)
@@ -13,7 +16,7 @@ foreach(name IN LISTS DELTAEST_FUZZERS)
   else()
     add_executable(${name} ${name}.cpp)
   endif()
-  target_link_libraries(${name} PRIVATE deltaest::deltaest)
+  target_link_libraries(${name} PRIVATE deltaest_fuzz_support)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()

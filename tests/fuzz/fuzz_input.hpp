@@ -16,7 +16,6 @@
 #pragma once
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -316,19 +315,24 @@ double rounding_scale(const Filter& f) {
 /// P symmetric bit for bit and its smallest eigenvalue ≥ −64·9·ε·max(largest |eigenvalue|,
 /// `scale`), ε of Scalar: positive semi-definite up to the rounding of a call whose rounding
 /// scale (rounding_scale() of the state before it) is `scale`. Prints the eigenvalues when not.
+/// The eigenvalues of the symmetric `P` (its lower triangle) into `values`; false when the
+/// solver does not converge. Compiled once, in fuzz_support.cpp, for every harness: the
+/// eigensolver is the costliest template of the harnesses to compile.
+bool eigenvalues(const Eigen::Matrix<double, kStates, kStates>& P,
+                 Eigen::Matrix<double, kStates, 1>& values);
+
 template <typename Scalar>
 bool symmetric_psd(const StateMat<Scalar>& P, double scale) {
   if (!(P == P.transpose())) return false;
   // Eigenvalues in double whatever Scalar is: the check must not add rounding of its own.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kStates, kStates>> eig(
-      P.template cast<double>(), Eigen::EigenvaluesOnly);
-  if (eig.info() != Eigen::Success) return false;
-  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  Eigen::Matrix<double, kStates, 1> values;
+  if (!eigenvalues(P.template cast<double>(), values)) return false;
+  const double largest = values.cwiseAbs().maxCoeff();
   const double tol = 64.0 * kStates * double(std::numeric_limits<Scalar>::epsilon()) *
                      std::max(largest, scale);
-  if (eig.eigenvalues().minCoeff() >= -tol) return true;
+  if (values.minCoeff() >= -tol) return true;
   std::fprintf(stderr, "P: smallest eigenvalue %.17g, largest |eigenvalue| %.17g, scale %.17g\n",
-               eig.eigenvalues().minCoeff(), largest, scale);
+               values.minCoeff(), largest, scale);
   return false;
 }
 
