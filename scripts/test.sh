@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Sets up a fresh machine and runs every test: the C++ suite (ctest) and the Python suite (pytest).
+# Sets up a fresh machine and runs the test command: the C++ suite (ctest) in the portable, ARM64,
+# Cortex-M7 and sanitizer builds, the fuzz harnesses, and the Python suite (pytest). The whole
+# C++ suite on x86-64, with and without -march=x86-64-v3: scripts/test_cpp.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
