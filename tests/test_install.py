@@ -100,7 +100,9 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
             "-DDELTAEST_BUILD_BENCH=OFF",
             "-DDELTAEST_BUILD_EXAMPLES=OFF",
         )
-    _run([CMAKE, "--build", str(build), *jobs])  # a given, built tree: nothing to do
+    # The installed libraries only: a given tree may hold test programs that are not built
+    # (scripts/test.sh builds the real-time tests there, not the whole suite).
+    _run([CMAKE, "--build", str(build), "--target", "deltaest", "deltaest_sim", *jobs])
     # The library directory the tree was configured with (GNUInstallDirs: lib, lib64 or
     # lib/<multiarch>), below whatever prefix it is installed into.
     libdir = _cmake_cache(build).get("CMAKE_INSTALL_LIBDIR", "lib")
