@@ -72,7 +72,12 @@ class AkfNaive {
     if (llt.info() != Eigen::Success) return Status::kNumericalFailure;
     const GainMat<Scalar> K = llt.solve((Pm * H_.transpose()).transpose()).transpose();  // (16)
     const StateVec<Scalar> x_new = xm + K * e;                                  // (17)
-    const StateMat<Scalar> Pu = (StateMat<Scalar>::Identity() - K * H_) * Pm;   // (18)
+    const StateMat<Scalar> IKH = StateMat<Scalar>::Identity() - K * H_;
+    // (18), or its Joseph form where deltaest::Akf uses it (float: detail::kJosephUpdate).
+    const StateMat<Scalar> Pu = detail::kJosephUpdate<Scalar>
+                                    ? StateMat<Scalar>(IKH * Pm * IKH.transpose() +
+                                                       K * Rk * K.transpose())
+                                    : StateMat<Scalar>(IKH * Pm);
     const StateMat<Scalar> P_new = (Pu + Pu.transpose()) / Scalar(2);
     StateMat<Scalar> Q_new = Q_;
     MeasMat<Scalar> R_new = R_;

@@ -3,6 +3,7 @@
 //
 //   BM_AkfStep           Akf<double>::step, the structured full 9-state filter
 //   BM_AkfDecoupledStep  AkfDecoupled<double>::step, three per-joint 3-state filters
+//   BM_AkfStepFloat, BM_AkfDecoupledStepFloat  the same two in float (the recording rounded once)
 //   BM_AkfNaive          bench::AkfNaive<double>::step, the literal dense transcription
 //   BM_LfdmStep          Lfdm<double>::step
 //   BM_AmbStep           Amb<double>::step (kinematics + a 3×3 LU solve)
@@ -41,6 +42,8 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <unistd.h>
@@ -190,12 +193,19 @@ void run_timed(benchmark::State& state, Body&& body, bool percentiles = false) {
 // ---- the benchmarks ------------------------------------------------------------------------
 
 /// One AKF-like filter's step over the recording (the full, the decoupled or the naive AKF).
+/// In float the recording is rounded once, before the timing.
 template <typename Filter>
 void run_akf(benchmark::State& state) {
-  const auto& d = data();
+  using S = typename std::decay_t<decltype(std::declval<Filter>().x())>::Scalar;
+  std::vector<MeasVec<S>> z;
+  std::vector<Vec3<S>> u;
+  for (const auto& s : data()) {
+    z.push_back(s.z.template cast<S>());
+    u.push_back(s.tau_prev.template cast<S>());
+  }
   Filter akf;
   run_timed(state, [&](std::size_t k) {
-    const Status s = akf.step(d[k].z, d[k].tau_prev);
+    const Status s = akf.step(z[k], u[k]);
     benchmark::DoNotOptimize(s);
     benchmark::DoNotOptimize(akf.x().data());
     benchmark::ClobberMemory();
@@ -207,6 +217,12 @@ BENCHMARK(BM_AkfStep)->UseManualTime();
 
 void BM_AkfDecoupledStep(benchmark::State& state) { run_akf<AkfDecoupled<double>>(state); }
 BENCHMARK(BM_AkfDecoupledStep)->UseManualTime();
+
+void BM_AkfStepFloat(benchmark::State& state) { run_akf<Akf<float>>(state); }
+BENCHMARK(BM_AkfStepFloat)->UseManualTime();
+
+void BM_AkfDecoupledStepFloat(benchmark::State& state) { run_akf<AkfDecoupled<float>>(state); }
+BENCHMARK(BM_AkfDecoupledStepFloat)->UseManualTime();
 
 void BM_AkfNaive(benchmark::State& state) { run_akf<bench::AkfNaive<double>>(state); }
 BENCHMARK(BM_AkfNaive)->UseManualTime();

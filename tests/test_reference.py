@@ -397,6 +397,43 @@ def test_akf_adaptive_step_keeps_covariances_valid() -> None:
     assert not np.allclose(akf.Q, 0.001 * np.eye(9))
 
 
+def test_akf_joseph_form_equals_the_standard_form() -> None:
+    # Eq. (18) and its Joseph form (18J), (I − KH) P⁻ (I − KH)ᵀ + K R Kᵀ, are equal in exact
+    # arithmetic for the optimal gain K = P⁻Hᵀ S⁻¹: with adaptation (R_full full, the safeguard
+    # acting in the first samples at N_R = 100) and without, full and decoupled.
+    z, u, _ = inertia_plant_data(800, seed=8, noise=0.03)
+    for cls in (ref.Akf, ref.AkfDecoupled):
+        for kwargs in ({"adaptive": False}, {"n_r": 1e4, "n_q": 1e4}, {"n_r": 100, "n_q": 100}):
+            standard = cls(inertia=IBAR, **kwargs)
+            joseph = cls(inertia=IBAR, joseph=True, **kwargs)
+            for k in range(len(z)):
+                standard.step(z[k], u[k])
+                joseph.step(z[k], u[k])
+                assert np.array_equal(joseph.P, joseph.P.T)
+                assert np.max(np.abs(joseph.P - standard.P)) <= 1e-9 * np.max(np.abs(standard.P))
+                assert np.max(np.abs(joseph.x - standard.x)) <= 1e-9 * np.max(np.abs(standard.x))
+            assert joseph.guarded_samples == standard.guarded_samples
+            np.testing.assert_allclose(joseph.R, standard.R, rtol=1e-9)
+            np.testing.assert_allclose(joseph.Q, standard.Q, rtol=1e-9)
+
+
+def test_akf_joseph_form_is_positive_definite_for_a_wrong_gain() -> None:
+    # What (18J) buys: for any gain K, (I − KH) P⁻ (I − KH)ᵀ + K R Kᵀ is a sum of two
+    # congruences of positive definite matrices, so an error in K (here 1e-3 relative, as
+    # rounding in float makes it when R ≪ H P⁻ Hᵀ) leaves P positive definite, while
+    # (I − K H) P⁻ loses its small eigenvalues.
+    a_d, _, h = est.akf_matrices(1e-3, IBAR)
+    p_prior = a_d @ np.diag(np.full(9, 1e6)) @ a_d.T + 1e-6 * np.eye(9)
+    r = 1e-6 * np.eye(6)
+    gain = np.linalg.solve(h @ p_prior @ h.T + r, h @ p_prior).T
+    wrong = gain * (1.0 + 1e-3 * np.random.default_rng(3).standard_normal(gain.shape))
+    i_kh = np.eye(9) - wrong @ h
+    standard = i_kh @ p_prior
+    joseph = i_kh @ p_prior @ i_kh.T + wrong @ r @ wrong.T
+    assert np.linalg.eigvalsh(0.5 * (standard + standard.T))[0] < 0.0
+    assert np.linalg.eigvalsh(joseph)[0] > 0.0
+
+
 def test_akf_with_huge_windows_approaches_the_fixed_filter() -> None:
     # α → 1 and ΔR, ΔQ → 0 as N_R, N_Q → ∞: the adaptive filter tends to the fixed one.
     z, u, _ = inertia_plant_data(500, seed=6, noise=0.03)

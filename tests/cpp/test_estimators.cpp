@@ -15,7 +15,9 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <limits>
 #include <random>
@@ -411,6 +413,41 @@ TYPED_TEST(EstimatorTest, AkfMatchesNaiveTranscriptionNotAdaptive) {
 TYPED_TEST(EstimatorTest, AkfMatchesNaiveTranscriptionFastAdaptation) {
   using S = TypeParam;
   expect_akf_matches_naive(fast_adaptation<S>(), AkfData<S>(5000, 11));
+}
+
+// The two forms of eq. 18, P⁻ − Wᵀ W and the Joseph form (I − KH) P⁻ (I − KH)ᵀ + K R Kᵀ as a
+// Gram matrix (detail::joseph_update), are equal in exact arithmetic: on the same data the
+// filters that use them agree to rounding, in double and in float, full and decoupled, with and
+// without adaptation. Tolerances: double 1e-10 (observed ≤ 1e-13, printed), float kMatch.
+template <typename S, typename Downdate, typename Joseph>
+void expect_forms_agree(const AkfConfig<S>& c, const AkfData<S>& data) {
+  Downdate a(c, table2_inertia<S>(), kT<S>);
+  Joseph b(c, table2_inertia<S>(), kT<S>);
+  const double tol = std::is_same_v<S, double> ? 1e-10 : Tol<S>::kMatch;
+  double worst = 0;
+  for (std::size_t k = 0; k < data.z.size(); ++k) {
+    ASSERT_EQ(a.step(data.z[k], data.u[k]), Status::kOk);
+    ASSERT_EQ(b.step(data.z[k], data.u[k]), Status::kOk);
+    worst = std::max({worst, max_rel(b.x(), a.x()), max_rel(b.P(), a.P()),
+                      max_rel(b.q_diag(), a.q_diag()), max_rel(b.r_diag(), a.r_diag())});
+    ASSERT_LE(worst, tol) << "step " << k;
+    ASSERT_TRUE(b.P() == b.P().transpose()) << "step " << k;
+  }
+  std::printf("[ measured ] Joseph form against P⁻ − WᵀW: max relative difference %.3g\n", worst);
+}
+
+TYPED_TEST(EstimatorTest, JosephFormEqualsTheDowndateToRounding) {
+  using S = TypeParam;
+  AkfConfig<S> fixed;
+  fixed.adaptive = false;
+  for (const AkfConfig<S>& c : {AkfConfig<S>(), fixed, fast_adaptation<S>()}) {
+    const AkfData<S> data(3000, 5);
+    expect_forms_agree<S, Akf<S, false>, Akf<S, true>>(c, data);
+    expect_forms_agree<S, AkfDecoupled<S, false>, AkfDecoupled<S, true>>(c, data);
+  }
+  // The defaults: the Joseph form in float, P⁻ − Wᵀ W in double.
+  static_assert(detail::kJosephUpdate<float> && !detail::kJosephUpdate<double>);
+  static_assert(std::is_same_v<Akf<S>, Akf<S, detail::kJosephUpdate<S>>>);
 }
 
 // ============================================================================================

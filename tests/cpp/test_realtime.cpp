@@ -1198,12 +1198,12 @@ TEST(FloatAgainstDouble, Amb) {
 
 /// Runs the full (or decoupled) AKF in double and float over the recording; returns the relative
 /// error of ζ̂ and the largest condition number κ(P) of the double run.
-template <template <typename> class Filter>
+template <typename DoubleFilter, typename FloatFilter>
 std::pair<RelativeError, double> akf_float_error() {
   const auto& d = recorded<double>();
   const auto& f = recorded<float>();
-  Filter<double> fd;
-  Filter<float> ff;
+  DoubleFilter fd;
+  FloatFilter ff;
   RelativeError err;
   double kappa = 0;
   for (std::size_t k = 0; k < d.size(); ++k) {
@@ -1224,8 +1224,9 @@ std::pair<RelativeError, double> akf_float_error() {
 // The AKF's float error. A conventional Kalman filter run in floating point with unit roundoff u
 // perturbs P by a relative amount of order κ(P)·u per step (Verhaegen & Van Dooren, IEEE TAC
 // 31(10), 1986: the error is governed by the conditioning of P and of S = HP⁻Hᵀ + R). Here the
-// update P = P⁻ − WᵀW is the Cholesky form of that step and S is well conditioned (R ≥ 0.1·I is
-// added to it), so κ(P) decides. The filter is exponentially stable, so these per-step
+// update is the Cholesky form of that step (P = P⁻ − WᵀW in double, its Joseph form G Gᵀ in
+// float, docs/estimators.md) and S is well conditioned (R ≥ 0.1·I is added to it), so κ(P)
+// decides. The filter is exponentially stable, so these per-step
 // perturbations do not accumulate beyond a constant factor, and the gain K and hence ζ̂ inherit a
 // relative error of at most κ(P)·ε_f. κ(P) is measured along the double run: it starts at 1
 // (P(0) = 100·I) and stays below ~1e3 on this run, where the well-measured θ meets the
@@ -1235,7 +1236,7 @@ std::pair<RelativeError, double> akf_float_error() {
 // has about two orders of margin, and a float formulation that squared κ (for instance forming
 // S⁻¹ or K P⁻ Hᵀ by explicit inverses) would fail it.
 TEST(FloatAgainstDouble, Akf) {
-  const auto [err, kappa] = akf_float_error<Akf>();
+  const auto [err, kappa] = akf_float_error<Akf<double>, Akf<float>>();
   RecordProperty("relative_error", sci(err.value()));
   RecordProperty("max_condition_P", sci(kappa));
   EXPECT_GT(err.max_ref, 0.1);  // the estimate is of order 1 N·m on this run
@@ -1247,7 +1248,7 @@ TEST(FloatAgainstDouble, Akf) {
 TEST(FloatAgainstDouble, AkfDecoupled) {
   // Same argument as the full AKF; its 9×9 P (zero cross-joint blocks) has the same spectrum as
   // the union of the per-joint 3×3 covariances.
-  const auto [err, kappa] = akf_float_error<AkfDecoupled>();
+  const auto [err, kappa] = akf_float_error<AkfDecoupled<double>, AkfDecoupled<float>>();
   RecordProperty("relative_error", sci(err.value()));
   RecordProperty("max_condition_P", sci(kappa));
   EXPECT_GT(err.max_ref, 0.1);

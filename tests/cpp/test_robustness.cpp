@@ -1,7 +1,11 @@
 // test_robustness.cpp — inputs at the edges, for double and float: the cases the fuzzers
-// (tests/fuzz) and the property tests (tests/test_properties.py) found, kept as regressions, and
+// (tests/fuzz) and the property tests (tests/test_properties.py) found, kept as regressions (the
+// float AKFs' covariance among them), and
 // the workspace boundary, where the model must report a singularity instead of a number.
 #include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 
 #include <cmath>
 #include <cstdio>
@@ -114,6 +118,90 @@ TYPED_TEST(Robustness, AmbJustInsideTheBoundaryRecoversTheDisturbance) {
     std::printf("[ measured ] %s, %g m inside, x = %g: |error| = %.3g N m\n",
                 is_double ? "double" : "float", inside, x, err);
   }
+}
+
+// Found by tests/fuzz/fuzz_akf (docs/realtime.md, "Found so far" (3)): in float, the correction
+// P = P⁻ − Wᵀ W loses P's small eigenvalues to cancellation when R ≪ H P⁻ Hᵀ, and the error is
+// carried from sample to sample until P is indefinite (or S is, and the step fails). Here
+// R(0) = 10⁻⁶, P(0) = 10⁶, Q(0) = 10⁻⁶ on smooth measurements: with P⁻ − Wᵀ W
+// (Akf<float, false>) the smallest eigenvalue reaches −1 times the largest and a step fails
+// within the first samples; the Joseph form, the float default (detail::kJosephUpdate), keeps
+// λ_min ≥ −64·9·ε_f·λ_max (the fuzz harnesses' bound) at every sample, every step succeeds, and
+// x̂ stays near the double filter's. Eigenvalues in double.
+double smallest_eigenvalue_ratio(const StateMat<float>& P) {
+  const Eigen::SelfAdjointEigenSolver<StateMat<double>> eig(P.cast<double>(),
+                                                            Eigen::EigenvaluesOnly);
+  return eig.eigenvalues().minCoeff() / eig.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+struct AdversarialRun {
+  double worst_ratio = 1;   // min over the samples of λ_min/max|λ| of P
+  int failed_steps = 0;     // steps that did not return kOk
+  double max_x_error = 0;   // max |x̂ − x̂_double| over the samples where both succeeded
+};
+
+template <typename Filter>
+AdversarialRun run_adversarial(int steps) {
+  using DoubleFilter = Akf<double>;  // the reference run: P⁻ − Wᵀ W is accurate in double
+  AkfConfig<float> c;
+  c.adaptive = false;
+  c.r0.setConstant(1e-6f);
+  c.p0.setConstant(1e6f);
+  c.q0.setConstant(1e-6f);
+  AkfConfig<double> cd;
+  cd.adaptive = false;
+  cd.r0.setConstant(double(c.r0(0)));
+  cd.p0.setConstant(double(c.p0(0)));
+  cd.q0.setConstant(double(c.q0(0)));
+  const float inertia = 0.05f, dt = 1e-3f;
+  Filter f;
+  DoubleFilter d;
+  EXPECT_EQ(f.configure(c, inertia, dt), Status::kOk);
+  EXPECT_EQ(d.configure(cd, double(inertia), double(dt)), Status::kOk);
+  AdversarialRun out;
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * double(dt);
+    MeasVec<float> z;
+    Vec3<float> u;
+    for (int j = 0; j < kJoints; ++j) {
+      z(j) = float(0.3 * std::sin(3 * t + j));
+      z(kJoints + j) = float(0.9 * std::cos(3 * t + j));
+      u(j) = float(std::sin(t + j));
+    }
+    const bool ok = f.step(z, u) == Status::kOk;
+    EXPECT_EQ(d.step(z.cast<double>(), u.cast<double>()), Status::kOk);
+    out.failed_steps += ok ? 0 : 1;
+    out.worst_ratio = std::min(out.worst_ratio, smallest_eigenvalue_ratio(f.P()));
+    if (ok) {
+      out.max_x_error = std::max(
+          out.max_x_error, (f.x().template cast<double>() - d.x()).cwiseAbs().maxCoeff());
+    }
+  }
+  return out;
+}
+
+template <typename Downdate, typename Joseph>
+void expect_joseph_form_stays_psd() {
+  const double tol = 64.0 * kStates * double(std::numeric_limits<float>::epsilon());
+  const AdversarialRun old_form = run_adversarial<Downdate>(3000);
+  const AdversarialRun joseph = run_adversarial<Joseph>(3000);
+  std::printf("[ measured ] P⁻ − WᵀW: min λ_min/λ_max %.3g, %d failed steps; Joseph: %.3g, %d "
+              "failed, max |x − x_double| %.3g\n",
+              old_form.worst_ratio, old_form.failed_steps, joseph.worst_ratio,
+              joseph.failed_steps, joseph.max_x_error);
+  // The input is adversarial: the former update goes indefinite beyond the bound.
+  EXPECT_LT(old_form.worst_ratio, -tol);
+  EXPECT_GE(joseph.worst_ratio, -tol);
+  EXPECT_EQ(joseph.failed_steps, 0);
+  EXPECT_LT(joseph.max_x_error, 1e-2);  // |x| is O(1) here
+}
+
+TEST(FloatCovariance, JosephFormStaysPositiveSemidefiniteWhereTheDowndateDoesNot) {
+  expect_joseph_form_stays_psd<Akf<float, false>, Akf<float>>();
+}
+
+TEST(FloatCovariance, DecoupledJosephFormStaysPositiveSemidefiniteWhereTheDowndateDoesNot) {
+  expect_joseph_form_stays_psd<AkfDecoupled<float, false>, AkfDecoupled<float>>();
 }
 
 }  // namespace

@@ -7,7 +7,8 @@
 // (the build adds AddressSanitizer and UndefinedBehaviorSanitizer); the status is one a
 // per-sample function may return; a call that returns Status::kOk leaves finite results (and,
 // for the AKFs, P exactly symmetric and positive semi-definite up to rounding, with adaptation
-// too: the safeguard of Akf::step keeps R(k) positive definite); a call that
+// too: the safeguard of Akf::step keeps R(k) positive definite, and in float the Joseph form
+// of the correction keeps P so); a call that
 // returns any other status leaves the object and its output arguments exactly as they were
 // (memcmp against a copy of their bytes taken before the call); and kNonFiniteInput is returned
 // exactly when an input holds NaN or ±inf. Configurations are built through the noexcept
@@ -353,14 +354,11 @@ bool akf_state_ok(const Filter& f, double scale) {
   FUZZ_CHECK(f.P() == f.P().transpose());
   // The R(k) of the correction carries the rounding of its own entries, of order ε‖R(k)‖
   // (ε‖d‖²/(N_R − 1) for a large innovation d, in the biased estimate too), which P inherits:
-  // its trace, diag R(k) summed after the call, joins the scale.
-  // In float with adaptation, not yet: an ill-conditioned S amplifies the rounding of
-  // P⁻ − Wᵀ W beyond this bound (docs/realtime.md, "Found so far" (3)).
-  using Scalar = typename std::decay_t<decltype(f.P())>::Scalar;
-  if (std::is_same_v<Scalar, double> || !f.config().adaptive) {
-    FUZZ_CHECK(
-        symmetric_psd(f.P(), std::max(scale, f.r_diag().template cast<double>().sum())));
-  }
+  // its trace, diag R(k) summed after the call, joins the scale. In float, where
+  // P⁻ − Wᵀ W went indefinite beyond this bound (docs/realtime.md, "Found so far" (3)), the
+  // Joseph form of the correction (detail::kJosephUpdate) keeps P within it, with and without
+  // adaptation.
+  FUZZ_CHECK(symmetric_psd(f.P(), std::max(scale, f.r_diag().template cast<double>().sum())));
   return true;
 }
 

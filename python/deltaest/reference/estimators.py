@@ -105,6 +105,7 @@ def akf_step(
     adaptive: bool,
     r_outer_mask: Array | None = None,
     q_outer_mask: Array | None = None,
+    joseph: bool = False,
 ) -> AkfState:
     """One sample of the adaptive Kalman filter, eqs. (9)–(23), (23R) in the paper's order.
 
@@ -116,6 +117,9 @@ def akf_step(
     the sample drops the −H P⁻ Hᵀ/N_R term of eq. (14) and uses α₁R + (e − ē)(e − ē)ᵀ/(N_R − 1)
     (the Sage–Husa safeguard, a departure from the paper; docs/estimators.md, Numerics); the
     returned state's ``guarded`` says whether it did.
+    ``joseph``: eq. (18) in the Joseph form P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ, equal to
+    (I − K H) P⁻ in exact arithmetic and positive semi-definite for any gain K; the C++ filters
+    use it in ``float`` (docs/estimators.md, Numerics).
     Raises ``ValueError`` if the innovation covariance S is not positive definite.
     """
     # (9), (10): prediction with the current (diagonal) Q.
@@ -146,7 +150,11 @@ def akf_step(
     gain = cholesky_solve(s_mat, h @ p_prior.T).T
     # (17), (18): correction; P kept symmetric.
     x_post = x_prior + gain @ e
-    p_post = (np.eye(len(x_post)) - gain @ h) @ p_prior
+    i_kh = np.eye(len(x_post)) - gain @ h
+    if joseph:
+        p_post = i_kh @ p_prior @ i_kh.T + gain @ r_full @ gain.T
+    else:
+        p_post = i_kh @ p_prior
     p_post = 0.5 * (p_post + p_post.T)
     # (19)–(23), (23R): process noise covariance, then both covariances reduced to |diag|.
     if adaptive:
@@ -176,6 +184,7 @@ class Akf:
         x0: initial state (9); e_bar0: ē(0) (6); omega_bar0: ω̄(0) (9).
         n_r, n_q: adaptation windows N_R, N_Q (> 1).
         adaptive: False freezes Q and R (the filter is then a standard Kalman filter).
+        joseph: eq. (18) in the Joseph form (see :func:`akf_step`), as the C++ ``float`` filters.
 
     Attributes ``x`` (9), ``P`` (9×9), ``Q`` (9×9, diagonal), ``R`` (6×6, diagonal),
     ``e_bar`` (6), ``omega_bar`` (9) hold the current values; ``guarded_samples`` counts the
@@ -195,12 +204,14 @@ class Akf:
         n_r: float = 1e6,
         n_q: float = 1e6,
         adaptive: bool = True,
+        joseph: bool = False,
     ) -> None:
         self.dt = _check_positive(dt, "dt")
         self.inertia = _check_positive(inertia, "inertia")
         self.n_r = _check_window(n_r, "n_r")
         self.n_q = _check_window(n_q, "n_q")
         self.adaptive = bool(adaptive)
+        self.joseph = bool(joseph)
         self.A, self.B, self.H = akf_matrices(self.dt, self.inertia)
         self._s = AkfState(
             x=np.zeros(9) if x0 is None else as_vector(x0, 9, "x0"),
@@ -249,7 +260,10 @@ class Akf:
         """
         z = as_vector(z, 6, "z")
         u = as_vector(u, 3, "u")
-        self._s = akf_step(self.A, self.B, self.H, self._s, z, u, self.n_r, self.n_q, self.adaptive)
+        self._s = akf_step(
+            self.A, self.B, self.H, self._s, z, u, self.n_r, self.n_q, self.adaptive,
+            joseph=self.joseph,
+        )
         self.guarded_samples += int(self._s.guarded)
         return self.zeta_hat
 
@@ -283,7 +297,7 @@ class AkfDecoupled:
     eqs. (14) and (21) dropped. Same arguments as :class:`Akf`; ``x``, ``P``, ``Q``, ``R``,
     ``e_bar``, ``omega_bar`` are assembled in the full filter's ordering [θ, θ̇, ζ]. Each joint's
     R_j has the safeguard of :func:`akf_step` of its own; ``guarded_samples`` counts the steps in
-    which it acted on some joint.
+    which it acted on some joint. ``joseph`` as for :class:`Akf`.
     """
 
     def __init__(
@@ -299,12 +313,14 @@ class AkfDecoupled:
         n_r: float = 1e6,
         n_q: float = 1e6,
         adaptive: bool = True,
+        joseph: bool = False,
     ) -> None:
         self.dt = _check_positive(dt, "dt")
         self.inertia = _check_positive(inertia, "inertia")
         self.n_r = _check_window(n_r, "n_r")
         self.n_q = _check_window(n_q, "n_q")
         self.adaptive = bool(adaptive)
+        self.joseph = bool(joseph)
         self.A, self.B, self.H = akf_matrices(self.dt, self.inertia, joints=1)
         r0 = _diagonal(r0, 6, "r0")
         q0 = _diagonal(q0, 9, "q0")
@@ -388,6 +404,7 @@ class AkfDecoupled:
                     self.n_r,
                     self.n_q,
                     self.adaptive,
+                    joseph=self.joseph,
                 )
             )
         self._joints = new  # only after all three succeeded: state unchanged on failure

@@ -4,7 +4,8 @@
 // Invariant: the configuration passed validation (constructor or configure()) and P stays exactly symmetric
 // (its lower triangle is computed and mirrored at every update) and positive semi-definite up to
 // rounding (the R(k) that enters each correction is positive definite, by the safeguard of
-// step() where eq. 14 alone would not be). After construction every member
+// step() where eq. 14 alone would not be; in float the correction is the Joseph form, a Gram
+// matrix, so that cancellation cannot make P indefinite either). After construction every member
 // function is noexcept, allocation-free and bounded in time, and a call that returns anything but
 // Status::kOk leaves the whole filter state (x, P, Q, R, ē, ω̄) bit-for-bit as it was.
 #pragma once
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <utility>
 
 #include "deltaest/config_error.hpp"
@@ -36,23 +38,39 @@ bool all_finite(const Eigen::DenseBase<Derived>&... m) noexcept {
 }
 
 /// Cholesky factorisation S = L Lᵀ in place (lower triangle of `a` becomes L; the strict upper
-/// triangle is not read), for the small fixed sizes of the filters. Returns false, with `a` then
-/// unspecified, when a pivot d = L_ii² is not a normal positive number of at most 1/min, i.e.
-/// outside [min, 1/min] with min = numeric_limits<Scalar>::min() (2.2e-308 and 4.5e307 in
-/// double, 1.2e-38 and 8.5e37 in float): NaN, infinite, ≤ 0, subnormal or too large for 1/d to
-/// be normal. `inv_diag` receives 1/L_ii, computed as √d · (1/d) so that the square root and the
-/// division run in parallel instead of one after the other (the pivots form the longest
-/// dependency chain of the filter step); on that range both factors are normal and finite.
+/// triangle is not read), for the small fixed sizes of the filters. `inv_diag` receives 1/L_ii,
+/// computed as √d · (1/d), d = L_ii², so that the square root and the division run in parallel
+/// instead of one after the other (the pivots form the longest dependency chain of the filter
+/// step). With min = numeric_limits<Scalar>::min() (2.2e-308 and 4.5e307 in double, 1.2e-38 and
+/// 8.5e37 in float):
+/// - kSemidefinite = false: returns false, with `a` then unspecified, when a pivot d is not a
+///   normal positive number of at most 1/min (NaN, infinite, ≤ 0, subnormal, or too large for
+///   1/d to be normal); on that range √d and 1/d are normal and finite.
+/// - kSemidefinite = true (a factor of a matrix that is positive semi-definite up to rounding):
+///   a pivot d below max(min, ε·S_jj) counts as zero, so column j of L and 1/L_jj are set to
+///   0 (the variance left in that direction is at the level of S's rounding, ε of Scalar), and
+///   the call returns true; a NaN or infinite S still gives NaN or infinite entries of L, which
+///   the caller's finiteness check sees.
 /// Real-time safe: no allocation, no exceptions, bounded time.
-template <typename Scalar, int N>
+template <bool kSemidefinite = false, typename Scalar, int N>
 bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
                        Eigen::Matrix<Scalar, N, 1>& inv_diag) noexcept {
   constexpr Scalar kMinPivot = std::numeric_limits<Scalar>::min();
   constexpr Scalar kMaxPivot = Scalar(1) / kMinPivot;
+  constexpr Scalar kRelativeZero = std::numeric_limits<Scalar>::epsilon();
   DELTAEST_UNROLL for (int j = 0; j < N; ++j) {
     Scalar d = a(j, j);
     DELTAEST_UNROLL for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
-    if (!(d >= kMinPivot && d <= kMaxPivot)) return false;  // also false for NaN
+    if constexpr (kSemidefinite) {
+      if (d < kMinPivot || d < kRelativeZero * a(j, j)) {  // false for NaN: it propagates
+        a(j, j) = Scalar(0);
+        inv_diag(j) = Scalar(0);
+        DELTAEST_UNROLL for (int i = j + 1; i < N; ++i) a(i, j) = Scalar(0);
+        continue;
+      }
+    } else {
+      if (!(d >= kMinPivot && d <= kMaxPivot)) return false;  // also false for NaN
+    }
     const Scalar l = std::sqrt(d);
     a(j, j) = l;
     inv_diag(j) = l * (Scalar(1) / d);
@@ -65,19 +83,24 @@ bool cholesky_in_place(Eigen::Matrix<Scalar, N, N>& a,
   return true;
 }
 
-/// Column J of the lower triangle of P − Wᵀ W, rows J..N−1, as M rank-one downdates of one
-/// contiguous segment (row k of the row-major `w` holds W_k·; columns of `w` beyond N are not
-/// read). J is a template parameter so that the segment has a compile-time length and the
-/// downdates vectorise without horizontal sums.
-template <int J, typename Scalar, int M, int N, int C>
-void downdate_lower_column(const Eigen::Matrix<Scalar, N, N>& p,
-                           const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
-                           Eigen::Matrix<Scalar, N, N>& out) noexcept {
+/// Column J of the lower triangle of P − Wᵀ W (kSign = −1) or P + Wᵀ W (kSign = +1), rows
+/// J..N−1, as M rank-one updates of one contiguous segment (row k of the row-major `w` holds
+/// W_k·; columns of `w` beyond N are not read). J is a template parameter so that the segment
+/// has a compile-time length and the updates vectorise without horizontal sums.
+template <int J, int kSign, typename Scalar, int M, int N, int C>
+void update_lower_column(const Eigen::Matrix<Scalar, N, N>& p,
+                         const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
+                         Eigen::Matrix<Scalar, N, N>& out) noexcept {
   static_assert(0 <= J && J < N && C >= N, "column J of an N×N matrix; w has at least N columns");
+  static_assert(kSign == 1 || kSign == -1, "an update or a downdate");
   constexpr int len = N - J;
   Eigen::Matrix<Scalar, len, 1> col = p.col(J).template tail<len>();
   DELTAEST_UNROLL for (int k = 0; k < M; ++k) {
-    col -= w(k, J) * w.row(k).template segment<len>(J).transpose();
+    if constexpr (kSign < 0) {
+      col -= w(k, J) * w.row(k).template segment<len>(J).transpose();
+    } else {
+      col += w(k, J) * w.row(k).template segment<len>(J).transpose();
+    }
   }
   out.col(J).template tail<len>() = col;
 }
@@ -87,7 +110,68 @@ template <typename Scalar, int M, int N, int C, int... J>
 void downdate_lower(const Eigen::Matrix<Scalar, N, N>& p,
                     const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
                     Eigen::Matrix<Scalar, N, N>& out, std::integer_sequence<int, J...>) noexcept {
-  (downdate_lower_column<J>(p, w, out), ...);
+  (update_lower_column<J, -1>(p, w, out), ...);
+}
+
+/// The lower triangle of P + Wᵀ W (the strict upper triangle of `out` is not written).
+template <typename Scalar, int M, int N, int C, int... J>
+void update_lower(const Eigen::Matrix<Scalar, N, N>& p,
+                  const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
+                  Eigen::Matrix<Scalar, N, N>& out, std::integer_sequence<int, J...>) noexcept {
+  (update_lower_column<J, 1>(p, w, out), ...);
+}
+
+/// Whether the AKFs correct P in the Joseph form (joseph_update(); positive semi-definite by
+/// construction) instead of P⁻ − Wᵀ W. In float the latter loses P's small eigenvalues to
+/// cancellation when R(k) ≪ H P⁻ Hᵀ and can go indefinite from sample to sample
+/// (docs/realtime.md, "Found so far" (3)); in double it meets the contract, costs less, and
+/// keeps the numbers of `deltaest reproduce` as they were.
+template <typename Scalar>
+inline constexpr bool kJosephUpdate = !std::is_same_v<Scalar, double>;
+
+/// The Joseph form of eq. 18, P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ, for H = [I_M 0], written as
+/// the Gram matrix P = G Gᵀ of G = [(I − K H) U | K L_R] (N × (N + M)), where P⁻ = U Uᵀ and
+/// R = L_R L_Rᵀ are Cholesky factorisations (semi-definite: pivots at the rounding level count
+/// as zero, cholesky_in_place) and K = P⁻Hᵀ S⁻¹ = Wᵀ L⁻¹. The rounding of G changes P but
+/// cannot make it indefinite: the computed G Gᵀ (lower triangle, mirrored) is positive
+/// semi-definite up to the rounding of that one product, about (N + M)·ε·trace P.
+/// Inputs: `pm` = P⁻ (symmetric, N×N); `l`, `inv_diag` = the Cholesky factor of
+/// S = H P⁻ Hᵀ + R and its inverse diagonal; `w` = W = L⁻¹ H P⁻ in the first N columns of its
+/// M rows; `r` = R on its lower triangle (M×M, positive definite). Non-finite inputs give
+/// non-finite entries of P (no check here). Real-time safe: no allocation, no exceptions,
+/// bounded time.
+template <typename Scalar, int N, int M, int C>
+void joseph_update(const Eigen::Matrix<Scalar, N, N>& pm, const Eigen::Matrix<Scalar, M, M>& l,
+                   const Eigen::Matrix<Scalar, M, 1>& inv_diag,
+                   const Eigen::Matrix<Scalar, M, C, Eigen::RowMajor>& w,
+                   const Eigen::Matrix<Scalar, M, M>& r, Eigen::Matrix<Scalar, N, N>& out) noexcept {
+  static_assert(M <= N && C >= N, "H = [I_M 0] selects the first M of N states");
+  // Kᵀ = L⁻ᵀ W: back substitution on whole rows of W.
+  Eigen::Matrix<Scalar, M, N, Eigen::RowMajor> kt;
+  DELTAEST_UNROLL for (int i = M - 1; i >= 0; --i) {
+    kt.row(i) = w.row(i).template head<N>();
+    DELTAEST_UNROLL for (int k = i + 1; k < M; ++k) kt.row(i) -= l(k, i) * kt.row(k);
+    kt.row(i) *= inv_diag(i);
+  }
+  Eigen::Matrix<Scalar, N, N> u = pm;
+  Eigen::Matrix<Scalar, N, 1> unused_n;
+  cholesky_in_place<true>(u, unused_n);
+  u.template triangularView<Eigen::StrictlyUpper>().setZero();
+  Eigen::Matrix<Scalar, M, M> lr;  // L_R; the strict upper triangle of `r` is not read
+  lr.template triangularView<Eigen::Lower>() = r;
+  lr.template triangularView<Eigen::StrictlyUpper>().setZero();
+  Eigen::Matrix<Scalar, M, 1> unused_m;
+  cholesky_in_place<true>(lr, unused_m);
+  // Gᵀ, row-major (N + M) × N: rows 0..N−1 are Uᵀ − (H U)ᵀ Kᵀ (H U = the top M rows of U, whose
+  // columns beyond M are zero), rows N..N+M−1 are L_Rᵀ Kᵀ.
+  Eigen::Matrix<Scalar, N + M, N, Eigen::RowMajor> gt;
+  gt.template topRows<N>() = u.transpose();
+  gt.template topRows<M>().noalias() -=
+      u.template topLeftCorner<M, M>().transpose() * kt;
+  gt.template bottomRows<M>().noalias() = lr.transpose() * kt;
+  update_lower(Eigen::Matrix<Scalar, N, N>::Zero().eval(), gt, out,
+               std::make_integer_sequence<int, N>());
+  out.template triangularView<Eigen::StrictlyUpper>() = out.transpose();
 }
 
 }  // namespace detail
@@ -173,11 +257,16 @@ struct AkfCoefficients {
 /// diagonals, only diag(P − A_d P A_dᵀ) and the diagonal of the ω̂ outer product are computed.
 /// The full R(k) is formed only inside S = H P⁻ Hᵀ + R(k), on its lower triangle. The gain
 /// K = P⁻Hᵀ S⁻¹ of eq. 16 is applied through a Cholesky factorisation S = L Lᵀ without forming K
-/// or any inverse (see step()); P⁻ − Wᵀ W is formed as rank-one downdates of contiguous column
-/// segments. P⁻ and P are exactly symmetric (lower triangle computed, then mirrored). The small
-/// fixed-size loops are unrolled (DELTAEST_UNROLL). Results equal the plain transcription
-/// bench/akf_naive.hpp to rounding (tests/cpp/test_estimators.cpp).
-template <typename Scalar>
+/// or any inverse (see step()). The corrected P of eq. 18 is, with `kJosephForm` false (the
+/// default in double), P⁻ − Wᵀ W, formed as rank-one downdates of contiguous column segments,
+/// and with `kJosephForm` true (the default in float, detail::kJosephUpdate) the Joseph form
+/// (I − KH) P⁻ (I − KH)ᵀ + K R Kᵀ as a Gram matrix G Gᵀ (detail::joseph_update), positive
+/// semi-definite by construction where P⁻ − Wᵀ W in float loses P's small eigenvalues to
+/// cancellation when R(k) ≪ H P⁻ Hᵀ. The two are equal in exact arithmetic. P⁻ and P are
+/// exactly symmetric (lower triangle computed, then mirrored). The small fixed-size loops are
+/// unrolled (DELTAEST_UNROLL). Results equal the plain transcription bench/akf_naive.hpp (which
+/// uses the same form of eq. 18) to rounding (tests/cpp/test_estimators.cpp).
+template <typename Scalar, bool kJosephForm = detail::kJosephUpdate<Scalar>>
 class Akf {
  public:
   using Config = AkfConfig<Scalar>;
@@ -321,8 +410,8 @@ class Akf {
   std::int64_t guarded_ = 0;
 };
 
-template <typename Scalar>
-Status Akf<Scalar>::predict(const V3& u) noexcept {
+template <typename Scalar, bool kJosephForm>
+Status Akf<Scalar, kJosephForm>::predict(const V3& u) noexcept {
   if (!u.allFinite()) return Status::kNonFiniteInput;
   StateVec<Scalar> xm;
   propagate_state(u, xm);
@@ -334,8 +423,8 @@ Status Akf<Scalar>::predict(const V3& u) noexcept {
   return Status::kOk;
 }
 
-template <typename Scalar>
-Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
+template <typename Scalar, bool kJosephForm>
+Status Akf<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   constexpr int n = kJoints, m = kMeasurements;
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
 
@@ -351,11 +440,12 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   MeasVec<Scalar> e_bar = e_bar_;
   MeasVec<Scalar> r_new = r_;  // diag R(k), |·| of eq. 23R when adaptive
   MeasMat<Scalar> L;           // S on the lower triangle, then its Cholesky factor, in place
+  MeasMat<Scalar> R;           // R(k) of the correction, on the lower triangle
   bool guarded = false;        // eq. 14's R(k) was not positive definite (see below)
   if (config_.adaptive) {
     e_bar = k_.alpha1 * e_bar_ + e * k_.inv_nr;
     const MeasVec<Scalar> d = e - e_bar;
-    MeasMat<Scalar> R;  // R_full(k) of eq. 15 on the lower triangle
+    // R_full(k) of eq. 15 on the lower triangle
     DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
       DELTAEST_UNROLL for (int i = j; i < m; ++i) {
         R(i, j) = d(i) * d(j) * k_.inv_nr1 - Pm(i, j) * k_.inv_nr;
@@ -380,15 +470,18 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
       DELTAEST_UNROLL for (int i = j; i < m; ++i) L(i, j) = Pm(i, j) + R(i, j);
     }
   } else {
+    R.setZero();
+    R.diagonal() = r_;
     L = Pm.template topLeftCorner<m, m>();
     L.diagonal() += r_;
   }
 
-  // Gain and correction, eqs. 16–18, without forming K or any inverse: with S = L Lᵀ
-  // (Cholesky, in place) and W = L⁻¹ H P⁻ (H P⁻ = the top m rows of P⁻), K = Wᵀ L⁻¹, so
+  // Gain and correction, eqs. 16–18, without any inverse: with S = L Lᵀ (Cholesky, in place)
+  // and W = L⁻¹ H P⁻ (H P⁻ = the top m rows of P⁻), K = Wᵀ L⁻¹, so
   //   x = x⁻ + K e = x⁻ + Wᵀ (L⁻¹ e),   P = (I − K H) P⁻ = P⁻ − Wᵀ W,
-  // the latter formed on the lower triangle and mirrored, so P is exactly symmetric. L⁻¹ e is
-  // solved together with W, as a tenth column of the same rows.
+  // the latter formed on the lower triangle and mirrored, so P is exactly symmetric; or, in the
+  // Joseph form, P = G Gᵀ (detail::joseph_update, which forms K from W). L⁻¹ e is solved
+  // together with W, as a tenth column of the same rows.
   MeasVec<Scalar> inv_diag;
   if (!detail::cholesky_in_place(L, inv_diag)) return Status::kNumericalFailure;
   // [W | L⁻¹ e] by forward substitution on whole rows of [H P⁻ | e], each contiguous (row i of
@@ -403,8 +496,13 @@ Status Akf<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   const auto W = Wv.template leftCols<kStates>();
   const StateVec<Scalar> x_new = xm + W.transpose() * Wv.col(kStates);
   StateMat<Scalar> P_new;
-  detail::downdate_lower(Pm, Wv, P_new, std::make_integer_sequence<int, kStates>());
-  P_new.template triangularView<Eigen::StrictlyUpper>() = P_new.transpose();
+  if constexpr (kJosephForm) {
+    // The Joseph form, positive semi-definite by construction (float: detail::kJosephUpdate).
+    detail::joseph_update(Pm, L, inv_diag, Wv, R, P_new);
+  } else {
+    detail::downdate_lower(Pm, Wv, P_new, std::make_integer_sequence<int, kStates>());
+    P_new.template triangularView<Eigen::StrictlyUpper>() = P_new.transpose();
+  }
 
   // Q update, eqs. 19–23, diagonal only. With c = −T/Ī, diag(P − A_d P A_dᵀ) is
   // −T(2 P_θθ̇ + T P_θ̇θ̇) for θ, −c(2 P_θ̇ζ + c P_ζζ) for θ̇ and 0 for ζ.

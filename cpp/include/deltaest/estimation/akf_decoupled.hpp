@@ -4,13 +4,15 @@
 // Invariant: the configuration passed validation; the per-joint covariances are symmetric by
 // construction (only their six distinct entries are stored) and positive semi-definite up to
 // rounding (each joint's R_j that enters the correction is positive definite, by the safeguard
-// of Akf::step applied per joint); the P() view
+// of Akf::step applied per joint, and in float the correction is the Joseph form, a Gram
+// matrix, as in Akf); the P() view
 // always equals them. A call that returns anything but Status::kOk leaves the filter exactly as
 // it was.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 
 #include "deltaest/estimation/akf.hpp"
 
@@ -32,7 +34,7 @@ namespace deltaest {
 /// Layout: the three 3×3 per-joint covariances are stored "structure of arrays" — entry (a, b)
 /// of every joint's covariance in one 3-vector over the joints — so that each equation below runs
 /// for the three joints at once, element-wise, with the 2×2 Cholesky factorisation written out.
-template <typename Scalar>
+template <typename Scalar, bool kJosephForm = detail::kJosephUpdate<Scalar>>
 class AkfDecoupled {
  public:
   using Config = AkfConfig<Scalar>;
@@ -174,6 +176,57 @@ class AkfDecoupled {
     return out;
   }
 
+  /// √d where d is a pivot of a semi-definite Cholesky factorisation and `inv` = 1/√d, both 0
+  /// where d < max(min, ε·`diag`) (`diag` the factored matrix's diagonal entry): the per-joint
+  /// form of detail::cholesky_in_place<true>. NaN propagates.
+  static A3 semidefinite_root(const A3& d, const A3& diag, A3& inv) noexcept {
+    constexpr Scalar kMinPivot = std::numeric_limits<Scalar>::min();
+    constexpr Scalar kRelativeZero = std::numeric_limits<Scalar>::epsilon();
+    const auto zero = (d < kMinPivot) || (d < kRelativeZero * diag);
+    const A3 l = zero.select(Scalar(0), d.sqrt());
+    inv = zero.select(Scalar(0), l / d);
+    return l;
+  }
+
+  /// Eq. 18 in the Joseph form for every joint, as detail::joseph_update does for the full
+  /// filter: P = G Gᵀ with G = [(I − K H) U | K L_R], P⁻ = U Uᵀ and R_j = L_R L_Rᵀ
+  /// (semi-definite Cholesky factors, semidefinite_root), K = Wᵀ L⁻¹ from the factor
+  /// L = [[l00, 0], [l10, l11]] of S (given as l10, 1/l00, 1/l11) and the rows w0, w1 of W.
+  /// Positive semi-definite by construction, up to the rounding of the final products.
+  static void joseph_update(const Cov& m, const A3& l10, const A3& inv_l00, const A3& inv_l11,
+                            const A3 (&w0)[3], const A3 (&w1)[3], const A3& r00, const A3& r01,
+                            const A3& r11, Cov& p) noexcept {
+    // Kᵀ = L⁻ᵀ W: row 1 (k1a = K(a, 1)), then row 0 (k0a = K(a, 0)).
+    const A3 k10 = w1[0] * inv_l11, k11 = w1[1] * inv_l11, k12 = w1[2] * inv_l11;
+    const A3 k00 = (w0[0] - l10 * k10) * inv_l00, k01 = (w0[1] - l10 * k11) * inv_l00,
+             k02 = (w0[2] - l10 * k12) * inv_l00;
+    // U, lower triangular, with P⁻ = U Uᵀ.
+    A3 iu00, iu11, unused;
+    const A3 u00 = semidefinite_root(m.p00, m.p00, iu00);
+    const A3 u10 = m.p01 * iu00, u20 = m.p02 * iu00;
+    const A3 u11 = semidefinite_root(m.p11 - u10 * u10, m.p11, iu11);
+    const A3 u21 = (m.p12 - u20 * u10) * iu11;
+    const A3 u22 = semidefinite_root(m.p22 - u20 * u20 - u21 * u21, m.p22, unused);
+    // (I − K H) U, with H U = [[u00, 0, 0], [u10, u11, 0]]: rows (ga0, ga1, ga2).
+    const A3 g00 = u00 - k00 * u00 - k10 * u10, g01 = -(k10 * u11);
+    const A3 g10 = u10 - k01 * u00 - k11 * u10, g11 = u11 - k11 * u11;
+    const A3 g20 = u20 - k02 * u00 - k12 * u10, g21 = u21 - k12 * u11, g22 = u22;
+    // K L_R, L_R = [[lr00, 0], [lr10, lr11]]: rows (ha0, ha1).
+    A3 ilr00;
+    const A3 lr00 = semidefinite_root(r00, r00, ilr00);
+    const A3 lr10 = r01 * ilr00;
+    const A3 lr11 = semidefinite_root(r11 - lr10 * lr10, r11, unused);
+    const A3 h00 = k00 * lr00 + k10 * lr10, h01 = k10 * lr11;
+    const A3 h10 = k01 * lr00 + k11 * lr10, h11 = k11 * lr11;
+    const A3 h20 = k02 * lr00 + k12 * lr10, h21 = k12 * lr11;
+    p.p00 = (g00 * g00 + g01 * g01) + (h00 * h00 + h01 * h01);
+    p.p01 = (g00 * g10 + g01 * g11) + (h00 * h10 + h01 * h11);
+    p.p02 = (g00 * g20 + g01 * g21) + (h00 * h20 + h01 * h21);
+    p.p11 = (g10 * g10 + g11 * g11) + (h10 * h10 + h11 * h11);
+    p.p12 = (g10 * g20 + g11 * g21) + (h10 * h20 + h11 * h21);
+    p.p22 = (g20 * g20 + g21 * g21 + g22 * g22) + (h20 * h20 + h21 * h21);
+  }
+
   /// Writes the per-joint covariances into the full-layout P_ (cross-joint entries stay 0).
   void scatter() noexcept {
     constexpr int n = kJoints;
@@ -200,8 +253,8 @@ class AkfDecoupled {
   std::int64_t guarded_ = 0;
 };
 
-template <typename Scalar>
-Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
+template <typename Scalar, bool kJosephForm>
+Status AkfDecoupled<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
   constexpr int n = kJoints;
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
 
@@ -251,17 +304,22 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
            w12 = (m.p12 - l10 * w02) * inv_l11;
   const A3 v0 = e0 * inv_l00, v1 = (e1 - l10 * v0) * inv_l11;
 
-  // Correction, eqs. 17–18: x = x⁻ + Wᵀ L⁻¹ e, P = P⁻ − Wᵀ W.
+  // Correction, eqs. 17–18: x = x⁻ + Wᵀ L⁻¹ e, P = P⁻ − Wᵀ W, or P in the Joseph form
+  // (kJosephForm, as in Akf).
   const A3 x0 = xm0 + (w00 * v0 + w10 * v1);
   const A3 x1 = xm1 + (w01 * v0 + w11 * v1);
   const A3 x2 = xm2 + (w02 * v0 + w12 * v1);
   Cov p;
-  p.p00 = m.p00 - (w00 * w00 + w10 * w10);
-  p.p01 = m.p01 - (w00 * w01 + w10 * w11);
-  p.p02 = m.p02 - (w00 * w02 + w10 * w12);
-  p.p11 = m.p11 - (w01 * w01 + w11 * w11);
-  p.p12 = m.p12 - (w01 * w02 + w11 * w12);
-  p.p22 = m.p22 - (w02 * w02 + w12 * w12);
+  if constexpr (kJosephForm) {
+    joseph_update(m, l10, inv_l00, inv_l11, {w00, w01, w02}, {w10, w11, w12}, r00, r01, r11, p);
+  } else {
+    p.p00 = m.p00 - (w00 * w00 + w10 * w10);
+    p.p01 = m.p01 - (w00 * w01 + w10 * w11);
+    p.p02 = m.p02 - (w00 * w02 + w10 * w12);
+    p.p11 = m.p11 - (w01 * w01 + w11 * w11);
+    p.p12 = m.p12 - (w01 * w02 + w11 * w12);
+    p.p22 = m.p22 - (w02 * w02 + w12 * w12);
+  }
 
   const StateVec<Scalar> x_new = stack<3>({x0, x1, x2});
   const StateVec<Scalar> xm = stack<3>({xm0, xm1, xm2});
@@ -293,8 +351,8 @@ Status AkfDecoupled<Scalar>::step(const MeasVec<Scalar>& z, const V3& u) noexcep
   return Status::kOk;
 }
 
-template <typename Scalar>
-Status AkfDecoupled<Scalar>::predict(const V3& u) noexcept {
+template <typename Scalar, bool kJosephForm>
+Status AkfDecoupled<Scalar, kJosephForm>::predict(const V3& u) noexcept {
   if (!u.allFinite()) return Status::kNonFiniteInput;
   A3 xm0, xm1, xm2;
   Cov m;
