@@ -16,8 +16,8 @@
 //                        evicted before every replay (other tasks ran since the last sample)
 //   BM_ControlStepEvictionSize/<bytes>  the same for buffers of 16 KiB to 8 MiB (not in
 //                        compare.py's set)
-//   BM_PlantStep         Plant<double>::step: one T = 1 ms with the adaptive Dormand–Prince
-//                        plant (default tolerance), counter evals_per_sample
+//   BM_PlantStep         Plant<double>::step: one T = 1 ms with the default plant (adaptive
+//                        Dormand–Prince, default tolerance), counter evals_per_sample
 //   BM_PlantStepRk4      the same with RK4 at the default 100 substeps (400 model evaluations),
 //                        the baseline
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
@@ -411,9 +411,7 @@ void run_plant(benchmark::State& state, const PlantConfig<double>& config) {
 }
 
 void BM_PlantStep(benchmark::State& state) {
-  PlantConfig<double> config;
-  config.integrator = Integrator::kDormandPrince;
-  run_plant(state, config);
+  run_plant(state, PlantConfig<double>{});  // the default plant
 }
 BENCHMARK(BM_PlantStep)->UseManualTime();
 

@@ -15,6 +15,7 @@ from deltaest.reference.simulation import DormandPrince
 from deltaest.simulation import CHANNELS
 
 DP = {"plant": {"integrator": "dormand_prince"}}
+RK4 = {"plant": {"integrator": "rk4"}}
 
 
 def _oscillator(omega: float, zeta: float, u: float):
@@ -103,12 +104,12 @@ def test_cpp_loop_equals_reference_loop_with_dormand_prince(config) -> None:
 
 @pytest.fixture(scope="module")
 def paper_pd_runs() -> dict[str, de.SimulationResult]:
-    """The 10 s paper run, PD alone: the adaptive plant, RK4 at its default of 100 substeps,
-    and RK4 at 200 substeps (twice the default resolution) as the reference."""
+    """The 10 s paper run, PD alone: the default (adaptive) plant, RK4 at its default of 100
+    substeps, and RK4 at 200 substeps (twice RK4's default resolution) as the reference."""
     return {
-        "dp": de.simulate(DP),
-        "rk4": de.simulate({}),
-        "rk4_fine": de.simulate({"substeps": 200}),
+        "dp": de.simulate({}),
+        "rk4": de.simulate(RK4),
+        "rk4_fine": de.simulate({**RK4, "substeps": 200}),
     }
 
 
@@ -125,6 +126,7 @@ def test_dormand_prince_needs_ten_times_fewer_evaluations(paper_pd_runs) -> None
     assert runs["rk4"].plant_evaluations == 400 * n
     assert runs["rk4_fine"].plant_evaluations == 800 * n
     dp = runs["dp"]
+    assert dp.scenario.resolved()["plant"]["integrator"] == "dormand_prince"  # the default
     assert dp.plant_evaluations <= 40 * n
     assert dp.plant_evaluations == n + 6 * (dp.plant_steps + dp.plant_rejected)
 

@@ -77,6 +77,15 @@ def test_estimator_and_controller_defaults_equal_the_reference() -> None:
         assert _same(getattr(de.SensorConfig(), key), value), key
 
 
+def test_plant_defaults_equal_the_reference() -> None:
+    # The default plant is the adaptive one (docs/simulation.md, "Plant integration") in both.
+    ours = de.PlantConfig()
+    assert set(ref_sim._PLANT_DEFAULTS) == set(ours._fields) - {"substeps"}  # a top-level key
+    for key, value in ref_sim._PLANT_DEFAULTS.items():
+        assert _same(getattr(ours, key), value), key
+    assert ours.integrator == "dormand_prince"
+
+
 @pytest.mark.parametrize("kind", ["paper", "circle", "adept"])
 def test_trajectory_defaults_and_keys_of_each_kind_equal_the_reference(kind: str) -> None:
     cls = ref_traj.TRAJECTORY_KINDS[kind]
@@ -201,7 +210,7 @@ def _changed(cls: type) -> Any:
         de.AdaptiveGainConfig: {"k_t": 0.5},
         de.SensorConfig: {"encoder_counts": 4096, "accel_bias": [0.01, 0.0, -0.02]},
         de.TrajectoryConfig: {"kind": "adept", "dwell": 0.3, "start": "home"},
-        de.PlantConfig: {"integrator": "dormand_prince", "tolerance": 1e-9},
+        de.PlantConfig: {"integrator": "rk4", "tolerance": 1e-9},
         de.ControlLoopConfig: {"akf_decoupled": True, "compensation": "lfdm"},
         de.SimulationConfig: {"seed": 7, "compensate": "true", "model": {"la": 0.19}},
     }[cls]

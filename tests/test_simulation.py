@@ -49,9 +49,11 @@ from deltaest.simulation import CHANNELS
     ],
 )
 def test_cpp_loop_equals_reference_loop(config) -> None:
-    """0.5 s, same seed: every recorded channel agrees to 1e-9 (substeps reduced so that the
-    reference loop stays quick; both sides use the same value)."""
-    cfg = {"duration": 0.5, "substeps": 4, **config}
+    """0.5 s, same seed: every recorded channel agrees to 1e-9 (RK4 at 4 substeps, so that the
+    reference loop stays quick and both sides take the same steps; tests/test_plant.py compares
+    the loops on the adaptive plant, whose step sequence can part where a step's error lies
+    within rounding of the tolerance: docs/simulation.md, "The adaptive plant")."""
+    cfg = {"duration": 0.5, "substeps": 4, "plant": {"integrator": "rk4"}, **config}
     ours = de.simulate(cfg).arrays()
     theirs = ref.simulate(cfg)
     for name in ("t", *CHANNELS):
@@ -105,8 +107,9 @@ def test_integrator_convergence() -> None:
     """docs/simulation.md: halving the internal RK4 step (100 → 200 substeps) changes a 10 s
     closed-loop trajectory by less than 1e-8 rad."""
     for compensate in ("none", "akf"):
-        a = de.simulate({"compensate": compensate, "substeps": 100}).theta
-        b = de.simulate({"compensate": compensate, "substeps": 200}).theta
+        rk4 = {"compensate": compensate, "plant": {"integrator": "rk4"}}
+        a = de.simulate({**rk4, "substeps": 100}).theta
+        b = de.simulate({**rk4, "substeps": 200}).theta
         assert np.max(np.abs(a - b)) < 1e-8
 
 

@@ -21,7 +21,7 @@ from deltaest.cli import main
 
 pytest.importorskip("dask.distributed")
 
-BASE = {"duration": 0.3, "compensate": "akf", "substeps": 10}
+BASE = {"duration": 0.3, "compensate": "akf", "substeps": 10, "plant": {"integrator": "rk4"}}
 SPEC = {
     "scenario": BASE,
     "grid": {"akf.n_r": [1e4, 1e5], "compensate": ["akf", "amb"]},

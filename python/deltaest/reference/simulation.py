@@ -137,7 +137,7 @@ _DRIVE_DEFAULTS: dict[str, Any] = {
 DRIVE_NOISE_STREAM = 0xD1B54A32D192ED03
 _PLANT_DEFAULTS: dict[str, Any] = {
     "kind": "analytic",
-    "integrator": "rk4",
+    "integrator": "dormand_prince",
     "tolerance": 1e-8,
     "max_steps": 1000,
     # The multibody plant's settings: read, and only the analytic plant accepted (the reference
@@ -425,7 +425,8 @@ def simulate(cfg: dict[str, Any] | None = None) -> dict[str, Array]:
     """Run the closed loop of docs/simulation.md and return the record.
 
     ``cfg`` keys (all optional): duration (10 s), dt (1e-3 s), substeps (100: RK4 steps per
-    sample), plant ({integrator="rk4" | "dormand_prince", tolerance=1e-8, max_steps=1000}),
+    sample, RK4 only), plant ({integrator="dormand_prince" | "rk4", tolerance=1e-8,
+    max_steps=1000}),
     seed (1),
     compensate ("none" | "akf" | "lfdm" | "amb" | "true" | "momentum" | "eso" | "akf_model"),
     akf_model_friction (True: the model-aided AKF knows the [friction] model), robot ({DeltaParams fields}: the

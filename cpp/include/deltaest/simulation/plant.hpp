@@ -16,8 +16,8 @@ namespace deltaest {
 
 /// How the plant integrates one sample (docs/simulation.md, "Plant integration").
 enum class Integrator : int {
-  kRk4,            ///< `substeps` equal classical RK4 steps
-  kDormandPrince,  ///< adaptive Dormand–Prince 5(4) with error control
+  kRk4,            ///< `substeps` equal classical RK4 steps (the baseline)
+  kDormandPrince,  ///< adaptive Dormand–Prince 5(4) with error control (the default)
 };
 
 /// Which robot simulate() integrates (docs/simulation.md, "The multibody plant").
@@ -36,7 +36,9 @@ enum class Forearm : int {
 template <typename Scalar>
 struct PlantConfig {
   PlantKind kind = PlantKind::kAnalytic;
-  Integrator integrator = Integrator::kRk4;
+  /// Dormand–Prince: as accurate as RK4 at 100 substeps with 19× fewer model evaluations
+  /// (docs/simulation.md, "The adaptive plant").
+  Integrator integrator = Integrator::kDormandPrince;
   int substeps = 100;  ///< RK4 steps per sample (h = 10 µs at T = 1 ms); RK4 only
   /// Dormand–Prince only: local error bound per step (DormandPrinceConfig::tolerance).
   Scalar tolerance = DormandPrinceConfig<Scalar>().tolerance;
@@ -157,6 +159,7 @@ class Plant {
  private:
   static Config rk4_config(int substeps) {
     Config c;
+    c.integrator = Integrator::kRk4;
     c.substeps = substeps;
     return c;
   }

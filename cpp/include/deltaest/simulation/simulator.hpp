@@ -40,7 +40,7 @@ struct SimulationConfig {
   TrajectoryConfig<Scalar> trajectory;
   Scalar duration = Scalar(10);  ///< [s]
   Scalar dt = Scalar(1e-3);      ///< sample time T [s]
-  PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (RK4, 100 substeps)
+  PlantConfig<Scalar> plant;     ///< how the plant integrates a sample (Dormand–Prince, ε = 1e-8)
   std::uint64_t seed = 1;        ///< of the sensor noise, and (offset) of the fault draws
   FaultConfig<Scalar> faults;    ///< the injected faults (faults.hpp), all off by default
   /// Record every m-th sample (m ≥ 1; 1, the default: every sample). The run itself and its
