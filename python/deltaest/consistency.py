@@ -17,7 +17,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 #: Two-sided probability of the bounds.
 CONFIDENCE = 0.95
@@ -28,6 +27,8 @@ LAGS = 50
 def chi2_bounds(dof: int, samples: int = 1, confidence: float = CONFIDENCE) -> tuple[float, float]:
     """Bounds of the average of ``samples`` independent χ²(dof) values: χ²(dof·samples)/samples
     quantiles at (1 ∓ confidence)/2."""
+    from scipy import stats  # here, not at import: scipy.stats costs ~0.7 s to import
+
     k = dof * samples
     lo, hi = stats.chi2.ppf([(1 - confidence) / 2, (1 + confidence) / 2], k)
     return float(lo) / samples, float(hi) / samples

@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import optimize, signal, stats
 
 from . import _core
 from .estimation import estimate, robot_from
@@ -173,6 +172,8 @@ def _gammas(params: Any, joint: int) -> np.ndarray:
 
 
 def _fit_joint(v: np.ndarray, y: np.ndarray) -> JointFit:
+    from scipy import optimize, stats  # here, not at import: `import deltaest` stays light
+
     def residual(g: np.ndarray) -> np.ndarray:
         return friction_torque(v, g) - y
 
@@ -237,6 +238,7 @@ def identify_friction(
         raise LogError(f"has {log.n} rows, too few to identify friction (at least {4 * window})",
                        path=log.source)
     zeta_hat = estimate(log, model, (estimator,), config).estimates[estimator]
+    from scipy import signal  # here, not at import: `import deltaest` stays light
 
     # θ̇, θ̈ from a Savitzky–Golay fit of θ on the sample grid (dropped samples interpolated).
     grid = np.arange(log.samples)
