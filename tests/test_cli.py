@@ -160,7 +160,8 @@ def test_reproduce_json_keys_and_shapes(reproduced: tuple[Path, str, str]) -> No
 
 
 def test_reproduce_evidence_structure(reproduced: tuple[Path, str, str]) -> None:
-    ev = load(reproduced[0] / "results.json")["evidence"]
+    results = load(reproduced[0] / "results.json")
+    ev = results["evidence"]
     for name in SWEEPS:
         table = ev[name]
         assert table["points"] and {"parameter", "question", "paper_value"} <= set(table)
@@ -172,8 +173,11 @@ def test_reproduce_evidence_structure(reproduced: tuple[Path, str, str]) -> None
     # N_R = N_Q = 100 runs: the R safeguard acts where eq. (14) is indefinite
     # (docs/estimators.md, Numerics); it failed at the second sample without it.
     assert "mse" in ev["akf_window"]["points"][-1]
-    # The coarser integration of the evidence runs must not move the MSE.
-    assert ev["substeps_check"]["max_relative_mse_difference"] < 1e-3
+    # The evidence runs use the main runs' plant: each sweep's base point is the estimation run.
+    for name in SWEEPS:
+        base = [p for p in ev[name]["points"] if p["value"] == ev[name]["paper_value"]]
+        assert base and all(p["mse"] == results["mse"] for p in base), name
+    assert "substeps_check" not in ev
     assert ev["amb_noise_fit"]["c1"] > 0.0
     for key in ("lfdm_lag_only", "amb_torque_one_sample_late", "true_compensation"):
         assert key in ev
@@ -245,6 +249,9 @@ def test_reproduce_prints_summary_and_progress(reproduced: tuple[Path, str, str]
     assert len(lines) == total
     assert lines[-1].startswith(f"[{total}/{total}] ")
     assert any("compensation: akf ..." in line for line in lines)
+    # a run that repeats another exactly is shared, and said to be
+    assert any("evidence: base (the same run as an earlier one) ... 0.0 s" in line
+               for line in lines)
 
 
 def test_reproduce_default_duration(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -279,11 +286,12 @@ def _comparison_run(overrides: dict[str, Any], kind: str = "paper") -> de.Simula
     base = paper.paper_scenario(1.0, 3).to_dict()
     if kind != "paper":
         base["trajectory"] = {"kind": kind}
-    return de.simulate(de.Scenario(base).with_overrides(substeps=comparison.SUBSTEPS, **overrides))
+    return de.simulate(de.Scenario(base).with_overrides(**overrides))
 
 
 def test_reproduce_comparison_record(reproduced: tuple[Path, str, str]) -> None:
-    cmp = load(reproduced[0] / "results.json")["comparison"]
+    results = load(reproduced[0] / "results.json")
+    cmp = results["comparison"]
     assert "not in the paper" in cmp["note"]
     assert cmp["trajectories"] == ["paper", "circle", "adept"]
     assert cmp["estimators"] == [
@@ -315,7 +323,10 @@ def test_reproduce_comparison_record(reproduced: tuple[Path, str, str]) -> None:
         assert len(repeats) == cost["repeats"] and all(v > 0 for v in repeats)
         assert cost["ns_per_step"][name] == sorted(repeats)[len(repeats) // 2]
     assert cost["samples"] == 1000 and "perf_counter" in cost["method"]
-    assert cmp["substeps_check"]["max_relative_difference"] < 1e-2
+    assert cmp["plant"] == "Dormand–Prince 5(4) at tolerance 1e-8"
+    # The paper trajectory's compensation runs of the paper's three are the main runs.
+    for name in ("akf", "lfdm", "amb"):
+        assert cmp["runs"]["paper"][name]["tracking_rms"] == results["tracking_rms"][name]
     for key in comparison.DEFINITIONS:
         assert key in cmp["definitions"]
 

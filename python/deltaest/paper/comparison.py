@@ -11,8 +11,9 @@ errors (the model's la and mp both ±10 %) repeat the paper trajectory's AKF and
 runs (:data:`MODEL_ERRORS`). :func:`step_costs` times each estimator's C++ step on the recorded signals of the paper
 run. A compensation run with the true ζ on each trajectory is the reference of what an exact
 estimate gives, and the model-aided AKF also runs with the rigid-body terms alone
-(``akf_model_friction = false``). Every run uses the evidence runs' substeps; ``substeps_check``
-compares the paper trajectory's numbers of the paper's three with the main runs.
+(``akf_model_friction = false``). Every run uses the main runs' plant, so the paper trajectory's
+compensation runs of the paper's three estimators are the main runs themselves (the runner runs
+them once).
 """
 
 from __future__ import annotations
@@ -38,16 +39,14 @@ from ..estimation import (
 )
 from ..scenario import Scenario
 from ..simulation import OBSERVERS, SimulationResult, display_name
+from .data import plant_label
 from .metrics import Windows, peak_estimate_error
 from .runner import RunSpec
-from .sweeps import EVIDENCE_SUBSTEPS
 
 #: The estimators compared, in the order of the table.
 COMPARED = ("akf", "akf_decoupled", "lfdm", "amb", "momentum", "eso", "akf_model")
 #: The trajectories (docs/simulation.md, "Reference trajectories").
 TRAJECTORIES = ("paper", "circle", "adept")
-#: RK4 substeps of the comparison runs (those of the evidence runs).
-SUBSTEPS = EVIDENCE_SUBSTEPS
 #: The model errors of the model-aided AKF against the AKF: factor on the model's la and mp.
 MODEL_ERRORS = (0.9, 1.1)
 #: "Beats the AKF": a mean over the joints below this fraction of the AKF's.
@@ -108,33 +107,31 @@ def _model_key(factor: float) -> str:
 
 def comparison_specs(scenario: Scenario) -> tuple[list[RunSpec], list[RunSpec]]:
     """(estimation runs, compensation runs) of the comparison around ``scenario``."""
-    common = {"substeps": SUBSTEPS}
     observe = {"compensate": "none", "controller": {"observers": list(OBSERVERS)}}
     rigid = {"akf_model_friction": False}
     estimation, compensation = [], []
     for kind in TRAJECTORIES:
         base = trajectory_scenario(scenario, kind)
         estimation.append(RunSpec(f"{PREFIX}/{kind}/estimation", f"comparison: {kind}, all "
-                                  "observing", {**common, **observe}, base))
+                                  "observing", observe, base))
         for name in (*COMPARED, "true"):
             compensation.append(RunSpec(f"{PREFIX}/{kind}/{name}", f"comparison: {kind}, "
-                                        f"compensate {name}", {**common, **_compensation(name)},
-                                        base))
+                                        f"compensate {name}", _compensation(name), base))
     for factor in (1.0, *MODEL_ERRORS):
         model = {} if factor == 1.0 else _model_error(scenario, factor)
         key = _model_key(factor)
         label = f"comparison: model {'exact' if factor == 1.0 else _label(factor)}"
         if factor != 1.0:  # the exact model's are the paper trajectory's runs
             estimation.append(RunSpec(f"{key}/estimation", label,
-                                      {**common, **observe, **model}))
+                                      {**observe, **model}))
             for name in ("akf", "akf_model"):
                 compensation.append(RunSpec(f"{key}/{name}", f"{label}, compensate {name}",
-                                            {**common, "compensate": name, **model}))
+                                            {"compensate": name, **model}))
         estimation.append(RunSpec(f"{key}/estimation_rigid", f"{label}, no friction model",
-                                  {**common, **observe, **model, **rigid}))
+                                  {**observe, **model, **rigid}))
         compensation.append(RunSpec(f"{key}/akf_model_rigid", f"{label}, compensate akf_model, "
                                     "no friction model",
-                                    {**common, "compensate": "akf_model", **model, **rigid}))
+                                    {"compensate": "akf_model", **model, **rigid}))
     return estimation, compensation
 
 
@@ -224,20 +221,15 @@ def step_costs(result: SimulationResult, repeats: int = COST_REPEATS) -> dict[st
     }
 
 
-def _relative(a: Sequence[float], b: Sequence[float]) -> float:
-    return max(abs(x - y) / abs(y) if y else abs(x - y) for x, y in zip(a, b, strict=True))
-
-
 def build_comparison(
     estimation: Mapping[str, SimulationResult | Exception],
     compensation: Mapping[str, Any],
     windows: Windows,
-    main_metrics: Mapping[str, Mapping[str, Any]],
-    main_substeps: int,
+    scenario: Scenario,
 ) -> dict[str, Any]:
     """The comparison's record: per trajectory and estimator the numbers of :data:`DEFINITIONS`
-    (``compensation`` holds :func:`tracking_metrics` or the ValueError of a failed run), the
-    model-error runs, the step costs and the substeps check against the main runs."""
+    (``compensation`` holds :func:`tracking_metrics` or the ValueError of a failed run) and the
+    model-error runs, around the resolved ``scenario`` (its plant named)."""
     trajectories: dict[str, dict[str, Any]] = {}
     for kind in TRAJECTORIES:
         run = estimation[f"{PREFIX}/{kind}/estimation"]
@@ -269,7 +261,7 @@ def build_comparison(
         model_error["exact" if factor == 1.0 else _label(factor)] = rows
     out: dict[str, Any] = {
         "note": NOTE,
-        "substeps": SUBSTEPS,
+        "plant": plant_label(scenario.to_dict()),
         "trajectories": list(TRAJECTORIES),
         "estimators": list(COMPARED),
         "definitions": {**DEFINITIONS, **windows.__dict__},
@@ -282,20 +274,6 @@ def build_comparison(
             "rows": model_error,
         },
     }
-    paper_rows = trajectories.get("paper", {})
-    if "akf" in paper_rows and "mse" in paper_rows["akf"]:
-        diffs = [_relative(paper_rows[n]["mse"], main_metrics["pd"]["mse"][n])
-                 for n in ("akf", "lfdm", "amb")]
-        diffs += [_relative(paper_rows[m]["tracking_rms_steady"],
-                            main_metrics[m]["tracking_rms_steady"])
-                  for m in ("pd", "akf", "lfdm", "amb") if "tracking_rms_steady" in paper_rows[m]]
-        out["substeps_check"] = {
-            "main_substeps": main_substeps,
-            "comparison_substeps": SUBSTEPS,
-            "max_relative_difference": max(diffs),
-            "what": "MSE of AKF, LFDM, AMB and steady tracking RMS of PD alone and PD + each, "
-            "paper trajectory, against the main runs",
-        }
     return out
 
 

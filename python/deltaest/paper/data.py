@@ -82,6 +82,15 @@ def paper_scenario(duration: float = 10.0, seed: int = 1) -> Scenario:
     return Scenario({"duration": float(duration), "seed": int(seed)}).resolved()
 
 
+def plant_label(scenario: Mapping[str, Any]) -> str:
+    """How a resolved scenario's plant integrates a sample, as the report names it."""
+    plant = scenario["plant"]
+    if plant["integrator"] == "rk4":
+        return f"RK4 at {scenario['substeps']} substeps"
+    tolerance = f"{plant['tolerance']:g}".replace("e-0", "e-")
+    return f"Dormand–Prince 5(4) at tolerance {tolerance}"
+
+
 def scalar(value: Any) -> Any:
     """A per-joint value written out as three equal numbers, as one number; others unchanged."""
     if isinstance(value, (list, tuple)) and value and all(v == value[0] for v in value):

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from ..simulation import ESTIMATORS, SimulationResult
-from .data import PAPER, scalar
+from ..simulation import SimulationResult
+from .data import PAPER, plant_label, scalar
 from .metrics import Windows
-from .sweeps import EVIDENCE_BASE, EVIDENCE_SUBSTEPS, Sweep, sweep_table
+from .sweeps import Sweep, sweep_table
 
 #: The torque of the PD kick used by the one-sample-late AMB variant is compared over this window.
 SPIKE_WINDOW = 0.05
@@ -118,26 +118,9 @@ def amb_noise_fit(table: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def substeps_check(
-    main: Mapping[str, Any], base: Mapping[str, Any] | Exception, main_substeps: int
-) -> dict[str, Any]:
-    """How much the coarser integration of the evidence runs changes the MSE (should be ~0)."""
-    if isinstance(base, Exception):
-        return {"error": str(base)}
-    rel = max(
-        abs(base["mse"][n][j] / main["mse"][n][j] - 1.0) for n in ESTIMATORS for j in range(3)
-    )
-    return {
-        "main_substeps": main_substeps,
-        "evidence_substeps": EVIDENCE_SUBSTEPS,
-        "max_relative_mse_difference": rel,
-        "evidence_base_mse": base["mse"],
-    }
-
-
-def true_compensation(runs: Mapping[str, Any]) -> dict[str, Any]:
-    """Tracking with the true ζ compensating, next to AMB compensation at the same substeps."""
-    out: dict[str, Any] = {"substeps": EVIDENCE_SUBSTEPS}
+def true_compensation(runs: Mapping[str, Any], plant: str) -> dict[str, Any]:
+    """Tracking with the true ζ compensating, next to AMB compensation on the same ``plant``."""
+    out: dict[str, Any] = {"plant": plant}
     for name in ("true", "amb"):
         got = runs[f"compensation/{name}"]
         if isinstance(got, Exception):
@@ -152,17 +135,15 @@ def build_evidence(
     all_sweeps: Sequence[Sweep],
     runs: Mapping[str, Any],
     windows: Windows,
-    main_metrics: Mapping[str, Any],
 ) -> dict[str, Any]:
-    """The sweeps' tables, what the estimation run's arrays show without new runs, the
-    substeps check against the main estimation run and the true-ζ compensation reference."""
+    """The sweeps' tables, what the estimation run's arrays show without new runs and the
+    true-ζ compensation reference."""
     out: dict[str, Any] = {s.name: sweep_table(s, runs) for s in all_sweeps}
     out["lfdm_lag_only"] = lfdm_lag_only(base, windows.transient_end)
     out["amb_torque_one_sample_late"] = amb_torque_one_sample_late(base)
     out["velocity_reversals"] = velocity_reversals(base, windows.transient_end)
     out["amb_noise_fit"] = amb_noise_fit(out["accel_noise"])
-    out["substeps_check"] = substeps_check(
-        main_metrics, runs[EVIDENCE_BASE], int(base.scenario["substeps"])
+    out["true_compensation"] = true_compensation(
+        runs, plant_label(base.scenario.resolved().to_dict())
     )
-    out["true_compensation"] = true_compensation(runs)
     return out

@@ -552,7 +552,7 @@ def comparison(cmp: Mapping[str, Any]) -> Figure:
     ax.set_title("d) cost per step (measured in this run)", fontsize=10)
     fig.suptitle(
         "Beyond the paper (ours, not a paper figure): every estimator on three trajectories, "
-        f"substeps = {cmp['substeps']}"
+        f"{cmp['plant']}"
     )
     return fig
 

@@ -294,7 +294,7 @@ def _compensation(results: Results) -> tuple[bool, str]:
         text += (
             f" Here AMB compensation comes within {100 * abs(amb / true - 1):.1f} % of "
             f"compensating the true disturbance ({1e3 * amb:.3g} vs {1e3 * true:.3g} mrad, "
-            f"both at substeps = {ref['substeps']}), because our AMB estimate is exact up "
+            f"both on {ref['plant']}), because our AMB estimate is exact up "
             "to a small noise (see the AMB MSE)."
         )
     return agrees, text

@@ -13,7 +13,7 @@ from ..simulation import ESTIMATORS, failure_lines
 from ..simulation import display_name
 from .comparison import COMPARED, beats_akf
 from .comparison import mean as joint_mean
-from .data import PAPER
+from .data import PAPER, plant_label
 from .metrics import METHODS
 
 WIDTH = 100
@@ -133,7 +133,7 @@ def _title(results: Mapping[str, Any]) -> str:
     return (
         f"deltaest {results['deltaest_version']}: the experiments of section 6, "
         f"'{sc['trajectory']['kind']}' trajectory from home, {sc['duration']:g} s, "
-        f"T = {sc['dt'] * 1e3:g} ms, substeps {sc['substeps']}, seed {sc['seed']}"
+        f"T = {sc['dt'] * 1e3:g} ms, {plant_label(sc)}, seed {sc['seed']}"
     )
 
 
@@ -160,9 +160,7 @@ def _tracking(results: Mapping[str, Any]) -> list[str]:
         tracking_table(results),
     ]
     if "evidence" in results:
-        out.append(
-            f"* evidence run, substeps = {results['evidence']['true_compensation']['substeps']}"
-        )
+        out.append("* evidence run, on the same plant as the others")
     return out
 
 
@@ -205,15 +203,9 @@ def _derived_table(results: Mapping[str, Any]) -> str:
 
 def _evidence(results: Mapping[str, Any]) -> list[str]:
     ev = results["evidence"]
-    check = ev["substeps_check"]
     out = [
         heading("Evidence: estimation runs varying one cause, MSE mean over joints"),
-        (
-            f"base = the paper's settings; evidence runs use substeps = "
-            f"{check.get('evidence_substeps')}, which changes the base MSE by at most "
-            f"{100 * check.get('max_relative_mse_difference', math.nan):.2g} % "
-            f"against substeps = {check.get('main_substeps')}"
-        ),
+        "base = the paper's settings: the estimation run above (every run on the same plant)",
     ]
     for name in SWEEP_ORDER:
         out += [f"\n{ev[name]['question']}", sweep_table(ev[name])]
@@ -284,7 +276,7 @@ def _comparison(results: Mapping[str, Any]) -> list[str]:
         heading("Beyond the paper (ours, not in the paper): every estimator on three trajectories"),
         textwrap.fill(
             "One estimation run per trajectory (PD alone, every estimator observing) and one "
-            f"compensation run per estimator, substeps = {cmp['substeps']}; every column is the "
+            f"compensation run per estimator, {cmp['plant']}; every column is the "
             "mean over the three joints but the max|·| columns, the largest joint. ns/step: "
             "the estimator's C++ step, " + cmp.get("cost", {}).get("method", "not measured")
             + ".", WIDTH),
@@ -303,12 +295,6 @@ def _comparison(results: Mapping[str, Any]) -> list[str]:
                 notes += ["¹ " + line for line in failure_lines(
                     row["failures"], f"{kind}, PD + {display_name(name)}")]
     out += notes
-    if "substeps_check" in cmp:
-        check = cmp["substeps_check"]
-        out.append(
-            f"On the paper trajectory these runs differ from the main runs (substeps = "
-            f"{check['main_substeps']}) by at most {100 * check['max_relative_difference']:.2g} %."
-        )
     out.append("\nWhere the others beat the paper's AKF (means over the joints):")
     out += [textwrap.fill(line, WIDTH, initial_indent="  ", subsequent_indent="    ")
             for line in beats_akf(cmp)]

@@ -61,9 +61,9 @@ def reproduce(
     """Run the paper's set (and, unless ``evidence=False``, the sensitivity runs; unless
     ``comparison=False``, the comparison of every estimator beyond the paper).
 
-    The four main runs use the default integration (``substeps`` of docs/simulation.md); the
-    evidence runs use fewer substeps, and ``evidence["substeps_check"]`` reports how little
-    that changes the MSE. ``on_main_runs(main)`` is called in this thread as soon as the main
+    Every run uses the default plant (docs/simulation.md, "Plant integration"); a run that
+    another one repeats exactly (the evidence's base run is the estimation run) is run once.
+    ``on_main_runs(main)`` is called in this thread as soon as the main
     runs are done, while the evidence runs go on (e.g. to draw figures meanwhile).
 
     Returns (results, main runs): ``results`` is the JSON-ready dictionary written to
@@ -107,13 +107,11 @@ def reproduce(
     ]
     results["estimator_failures"] = {name: f for name, f in failed if f}
     if evidence:
-        results["evidence"] = build_evidence(main["pd"], all_sweeps, runs, windows, metrics["pd"])
+        results["evidence"] = build_evidence(main["pd"], all_sweeps, runs, windows)
     if comparison:
         cost_started = time.perf_counter()  # every simulation has ended: nothing else runs
         paper_run = cmp_runs["comparison/paper/estimation"]
-        results["comparison"] = build_comparison(
-            cmp_runs, cmp_tracking, windows, metrics, int(scenario["substeps"])
-        )
+        results["comparison"] = build_comparison(cmp_runs, cmp_tracking, windows, scenario)
         if not isinstance(paper_run, Exception):
             results["comparison"]["cost"] = step_costs(paper_run)
         results["comparison"]["cost_runtime_s"] = time.perf_counter() - cost_started

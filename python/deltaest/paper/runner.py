@@ -28,15 +28,22 @@ class RunSpec:
     scenario: Scenario | None = None
 
 
-def _run_one(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[SimulationResult, float]:
+#: Submitted runs: each spec with the future of its simulation (specs describing the same
+#: experiment share one future).
+Submitted = list[tuple[RunSpec, Outcome]]
+
+
+def _run_one(scenario: Scenario) -> tuple[SimulationResult, float]:
     start = time.perf_counter()
-    result = simulate(scenario.with_overrides(**overrides))
+    result = simulate(scenario)
     return result, time.perf_counter() - start
 
 
 class Runner:
     """Runs :class:`RunSpec` s on ``scenario`` in ``jobs`` threads and numbers them as they end.
 
+    A spec that describes the same experiment as one submitted before (equal scenarios: a run
+    is a function of its scenario, bit for bit) shares that run instead of repeating it.
     Use as a context manager; :meth:`submit` starts runs, :meth:`collect` waits for them.
     """
 
@@ -48,6 +55,8 @@ class Runner:
         self._done = 0
         self._total = total
         self._progress = progress
+        self._started: list[tuple[Scenario, Outcome]] = []
+        self._reported: set[Outcome] = set()
 
     def __enter__(self) -> Self:
         return self
@@ -60,31 +69,44 @@ class Runner:
     ) -> None:
         self._pool.shutdown(wait=True, cancel_futures=exc is not None)
 
-    def submit(self, specs: Sequence[RunSpec]) -> dict[Outcome, RunSpec]:
-        return {
-            self._pool.submit(
-                _run_one, self._scenario if s.scenario is None else s.scenario, s.overrides
-            ): s
-            for s in specs
-        }
+    def submit(self, specs: Sequence[RunSpec]) -> Submitted:
+        return [(s, self._future(s)) for s in specs]
+
+    def _future(self, spec: RunSpec) -> Outcome:
+        base = self._scenario if spec.scenario is None else spec.scenario
+        scenario = base.with_overrides(**spec.overrides)
+        for seen, future in self._started:
+            if seen == scenario:
+                return future
+        future = self._pool.submit(_run_one, scenario)
+        self._started.append((scenario, future))
+        return future
 
     def collect(
         self,
-        futures: Mapping[Outcome, RunSpec],
+        submitted: Submitted,
         reduce: Callable[[SimulationResult], Any] | None = None,
     ) -> dict[str, Any]:
-        """Wait for ``futures``; name → result (or ``reduce(result)``), or the ValueError raised."""
+        """Wait for ``submitted``; name → result (or ``reduce(result)``), or the ValueError
+        raised."""
+        specs: dict[Outcome, list[RunSpec]] = {}
+        for spec, future in submitted:
+            specs.setdefault(future, []).append(spec)
         out: dict[str, Any] = {}
-        for future in as_completed(futures):
-            spec = futures[future]
-            try:
-                result, seconds = future.result()
-            except ValueError as exc:
-                out[spec.name] = exc
-                self._report(f"{spec.label} failed: {exc}", 0.0)
-                continue
-            out[spec.name] = result if reduce is None else reduce(result)
-            self._report(spec.label, seconds)
+        for future in as_completed(specs):
+            for spec in specs[future]:
+                try:
+                    result, seconds = future.result()
+                except ValueError as exc:
+                    out[spec.name] = exc
+                    self._report(f"{spec.label} failed: {exc}", 0.0)
+                    continue
+                out[spec.name] = result if reduce is None else reduce(result)
+                if future in self._reported:
+                    self._report(f"{spec.label} (the same run as an earlier one)", 0.0)
+                else:
+                    self._reported.add(future)
+                    self._report(spec.label, seconds)
         return out
 
     def _report(self, label: str, seconds: float) -> None:

@@ -16,10 +16,8 @@ from ..simulation import failure_lines
 from .data import scalar
 from .runner import RunSpec
 
-#: RK4 substeps of the evidence runs: 10x cheaper than the default 100, and docs/simulation.md
-#: shows the estimator comparison insensitive to it; every reproduce run checks that again.
-EVIDENCE_SUBSTEPS = 10
-#: Name of the evidence runs' own base estimation run (at EVIDENCE_SUBSTEPS).
+#: Name of the evidence runs' base estimation run: the paper's settings, the main estimation
+#: run itself (the evidence runs use the main runs' plant, so the runner shares that run).
 EVIDENCE_BASE = "evidence/base"
 
 
@@ -185,17 +183,13 @@ def sweeps(scenario: Scenario) -> tuple[Sweep, ...]:
 
 
 def sweep_specs(all_sweeps: Sequence[Sweep]) -> list[RunSpec]:
-    """The evidence runs: the base estimation run at EVIDENCE_SUBSTEPS, the true-ζ and AMB
-    compensation runs at the same substeps, then each sweep point that is not the base."""
-    common = {"compensate": "none", "substeps": EVIDENCE_SUBSTEPS}
-    specs = [RunSpec(EVIDENCE_BASE, f"evidence: base, substeps={EVIDENCE_SUBSTEPS}", common)]
+    """The evidence runs: the base estimation run, the true-ζ and AMB compensation runs, then
+    each sweep point that is not the base, all on the main runs' plant."""
+    common = {"compensate": "none"}
+    specs = [RunSpec(EVIDENCE_BASE, "evidence: base", common)]
     for name in ("true", "amb"):
         specs.append(
-            RunSpec(
-                f"compensation/{name}",
-                f"evidence: compensation {name}, substeps={EVIDENCE_SUBSTEPS}",
-                {"compensate": name, "substeps": EVIDENCE_SUBSTEPS},
-            )
+            RunSpec(f"compensation/{name}", f"evidence: compensation {name}", {"compensate": name})
         )
     for sweep in all_sweeps:
         for i, point in enumerate(sweep.points):
