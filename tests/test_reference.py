@@ -700,7 +700,7 @@ def test_splitmix64_matches_published_value_and_box_muller() -> None:
 
 # 10 RK4 substeps per sample: these tests check the record, not the integration (the
 # convergence tests below do), and the NumPy plant is slow: at 100 substeps this fixture took tens of seconds.
-SHORT = {"duration": 0.1, "seed": 3, "substeps": 10}
+SHORT = {"duration": 0.1, "seed": 3, "substeps": 10, "plant": {"integrator": "rk4"}}
 
 
 @pytest.fixture(scope="module")
