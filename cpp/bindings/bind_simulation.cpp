@@ -416,7 +416,8 @@ void bind_configs(py::module_& m) {
                               {"dormand_prince", Integrator::kDormandPrince}},
           [](const PlantCfg& c) { return c.integrator; },
           [](PlantCfg& c, Integrator v) { c.integrator = v; },
-          "rk4: substeps equal RK4 steps; dormand_prince: adaptive 5(4) with error control.")
+          "dormand_prince (the default): adaptive 5(4) with error control; rk4: substeps equal "
+          "RK4 steps (the baseline).")
       .integer("substeps", &PlantCfg::substeps, "RK4 steps per sample (RK4 only).")
       .number("tolerance", &PlantCfg::tolerance,
               "Local error bound per step (Dormand-Prince only).")
