@@ -1,5 +1,5 @@
 // estimation.cpp — explicit instantiations of the estimators (AKF, decoupled AKF, LFDM, AMB)
-// for double and float.
+// for double and float; the AKFs for N = 1, 3 (the Delta's) and 6 joints.
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/amb.hpp"
@@ -7,12 +7,24 @@
 
 namespace deltaest {
 
-template struct AkfConfig<double>;
-template struct AkfConfig<float>;
-template class Akf<double>;
-template class Akf<float>;
-template class AkfDecoupled<double>;
-template class AkfDecoupled<float>;
+template struct AkfConfig<double, 1>;
+template struct AkfConfig<double, 3>;
+template struct AkfConfig<double, 6>;
+template struct AkfConfig<float, 1>;
+template struct AkfConfig<float, 3>;
+template struct AkfConfig<float, 6>;
+template class Akf<double, detail::kJosephUpdate<double>, 1>;
+template class Akf<double, detail::kJosephUpdate<double>, 3>;
+template class Akf<double, detail::kJosephUpdate<double>, 6>;
+template class Akf<float, detail::kJosephUpdate<float>, 1>;
+template class Akf<float, detail::kJosephUpdate<float>, 3>;
+template class Akf<float, detail::kJosephUpdate<float>, 6>;
+template class AkfDecoupled<double, detail::kJosephUpdate<double>, 1>;
+template class AkfDecoupled<double, detail::kJosephUpdate<double>, 3>;
+template class AkfDecoupled<double, detail::kJosephUpdate<double>, 6>;
+template class AkfDecoupled<float, detail::kJosephUpdate<float>, 1>;
+template class AkfDecoupled<float, detail::kJosephUpdate<float>, 3>;
+template class AkfDecoupled<float, detail::kJosephUpdate<float>, 6>;
 template struct LfdmConfig<double>;
 template struct LfdmConfig<float>;
 template class Lfdm<double>;

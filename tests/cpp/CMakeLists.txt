@@ -16,6 +16,7 @@ include(GoogleTest)
 #                            test_estimators.cpp, test_integrator.cpp), inputs at the edges
 #                            (test_robustness.cpp), the fault policy (test_faults.cpp)
 #   deltaest_observer_tests  the momentum observer, the ESO, the model-aided AKF (test_observers.cpp)
+#   deltaest_joint_tests     the estimators on N joints (test_joints.cpp), the library's N = 1, 6
 #   deltaest_realtime_tests  test_realtime.cpp alone: it compiles Eigen with the runtime
 #                            allocation check, and the linker keeps one copy of each inline Eigen
 #                            function per program. Linked together with other test files, an
@@ -45,6 +46,7 @@ endfunction()
 deltaest_add_test_executable(deltaest_cpp_tests test_model.cpp test_estimators.cpp test_integrator.cpp
                              test_robustness.cpp test_sensors.cpp test_faults.cpp)
 deltaest_add_test_executable(deltaest_observer_tests test_observers.cpp)
+deltaest_add_test_executable(deltaest_joint_tests test_joints.cpp)
 deltaest_add_test_executable(deltaest_realtime_tests test_realtime.cpp)
 
 # The host half of the bare-metal test (tests/firmware/record_run.cpp), built here as well: a

@@ -24,6 +24,15 @@ inline constexpr int kMeasurements = 2 * kJoints;
 /// Extended AKF state [θ; θ̇; ζ] (paper eq. 6).
 inline constexpr int kStates = 3 * kJoints;
 
+/// The sizes of the estimators that need no Delta kinematics (Akf, AkfDecoupled, Lfdm, Eso), for
+/// a robot of `N` joints: the extended state [θ; θ̇; ζ] has 3N entries, the AKF's measurement
+/// [θ; θ̇] 2N. The three-joint names above are these for N = kJoints.
+template <int N> inline constexpr int kStatesFor = 3 * N;
+template <int N> inline constexpr int kMeasurementsFor = 2 * N;
+
+/// A per-joint vector (angles, torques, nominal inertias) of a robot of `N` joints.
+template <typename Scalar, int N> using JointVec = Eigen::Matrix<Scalar, N, 1>;
+
 template <typename Scalar> using Vec3 = Eigen::Matrix<Scalar, kJoints, 1>;
 template <typename Scalar> using Mat3 = Eigen::Matrix<Scalar, kJoints, kJoints>;
 template <typename Scalar> using MeasVec = Eigen::Matrix<Scalar, kMeasurements, 1>;

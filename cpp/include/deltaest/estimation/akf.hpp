@@ -1,5 +1,5 @@
 // akf.hpp — the adaptive Kalman filter (AKF) of paper eqs. (8)–(23) and (23R) on the extended state
-// x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H.
+// x = [θ; θ̇; ζ] (eq. 6), written to exploit the sparsity of A_d and H, for N joints (3 by default).
 //
 // Invariant: the configuration passed validation (constructor or configure()) and P stays exactly symmetric
 // (its lower triangle is computed and mirrored at every update) and positive semi-definite up to
@@ -176,20 +176,24 @@ void joseph_update(const Eigen::Matrix<Scalar, N, N>& pm, const Eigen::Matrix<Sc
 
 }  // namespace detail
 
-/// Tuning and initial values of the AKF. Defaults: paper Table 4. The plant facts (the sample
+/// Tuning and initial values of the AKF of `N` joints (N = 3, the Delta's, by default).
+/// Defaults: paper Table 4, the same value in every entry for any N. The plant facts (the sample
 /// time T and the nominal inertia Ī) are not tuning: the filter takes them separately.
-/// Layouts follow the state x = [θ1..3, θ̇1..3, ζ1..3] and the measurement z = [θ1..3, θ̇1..3].
-template <typename Scalar>
+/// Layouts follow the state x = [θ1..N, θ̇1..N, ζ1..N] and the measurement z = [θ1..N, θ̇1..N].
+template <typename Scalar, int N = kJoints>
 struct AkfConfig {
-  /// diag R(0): measurement noise variances [rad², rad², rad², (rad/s)², (rad/s)², (rad/s)²].
-  MeasVec<Scalar> r0 = MeasVec<Scalar>::Constant(Scalar(0.1));
-  /// diag Q(0): process noise variances [rad² ×3, (rad/s)² ×3, (N·m)² ×3].
-  StateVec<Scalar> q0 = StateVec<Scalar>::Constant(Scalar(1e-3));
+  static_assert(N >= 1, "at least one joint");
+  using SVec = Eigen::Matrix<Scalar, kStatesFor<N>, 1>;        ///< a state-sized vector (3N)
+  using MVec = Eigen::Matrix<Scalar, kMeasurementsFor<N>, 1>;  ///< a measurement-sized one (2N)
+  /// diag R(0): measurement noise variances [rad² ×N, (rad/s)² ×N].
+  MVec r0 = MVec::Constant(Scalar(0.1));
+  /// diag Q(0): process noise variances [rad² ×N, (rad/s)² ×N, (N·m)² ×N].
+  SVec q0 = SVec::Constant(Scalar(1e-3));
   /// diag P(0): initial estimation error variances, same units as q0.
-  StateVec<Scalar> p0 = StateVec<Scalar>::Constant(Scalar(100));
-  StateVec<Scalar> x0 = StateVec<Scalar>::Zero();          ///< x̂(0) = [θ̂; θ̂̇; ζ̂](0)
-  MeasVec<Scalar> e_bar0 = MeasVec<Scalar>::Zero();        ///< ē(0), mean innovation (eq. 13)
-  StateVec<Scalar> omega_bar0 = StateVec<Scalar>::Zero();  ///< ω̄(0), mean state error (eq. 20)
+  SVec p0 = SVec::Constant(Scalar(100));
+  SVec x0 = SVec::Zero();          ///< x̂(0) = [θ̂; θ̂̇; ζ̂](0)
+  MVec e_bar0 = MVec::Zero();      ///< ē(0), mean innovation (eq. 13)
+  SVec omega_bar0 = SVec::Zero();  ///< ω̄(0), mean state error (eq. 20)
   Scalar n_r = Scalar(1e6);  ///< N_R, memory of the R update (eqs. 12–15), > 1
   Scalar n_q = Scalar(1e6);  ///< N_Q, memory of the Q update (eqs. 12, 20–22), > 1
   bool adaptive = true;      ///< false: Q and R stay at q0, r0 (a plain Kalman filter)
@@ -210,28 +214,33 @@ struct AkfConfig {
 
 };
 
-/// The running state of an AKF (Akf and AkfDecoupled): everything step() and predict() change.
-template <typename Scalar>
+/// The running state of an AKF of `N` joints (Akf and AkfDecoupled): everything step() and
+/// predict() change.
+template <typename Scalar, int N = kJoints>
 struct AkfState {
-  StateVec<Scalar> x;          ///< x̂ = [θ̂; θ̂̇; ζ̂]
-  StateMat<Scalar> P;          ///< estimation error covariance (symmetric)
-  StateVec<Scalar> q;          ///< diag Q(k) (eq. 23)
-  MeasVec<Scalar> r;           ///< diag R(k) (eq. 23R)
-  MeasVec<Scalar> e_bar;       ///< ē(k) (eq. 13)
-  StateVec<Scalar> omega_bar;  ///< ω̄(k) (eq. 20)
+  using SVec = typename AkfConfig<Scalar, N>::SVec;
+  using MVec = typename AkfConfig<Scalar, N>::MVec;
+  SVec x;          ///< x̂ = [θ̂; θ̂̇; ζ̂]
+  Eigen::Matrix<Scalar, kStatesFor<N>, kStatesFor<N>> P;  ///< error covariance (symmetric)
+  SVec q;          ///< diag Q(k) (eq. 23)
+  MVec r;          ///< diag R(k) (eq. 23R)
+  MVec e_bar;      ///< ē(k) (eq. 13)
+  SVec omega_bar;  ///< ω̄(k) (eq. 20)
 };
 
 namespace detail {
 
-/// Constants of the AKF equations derived once from a validated AkfConfig, Ī and T. Divisions by N_R,
-/// N_R − 1, N_Q, N_Q − 1 become multiplications by these reciprocals (a rounding-level change).
-template <typename Scalar>
+/// Constants of the AKF equations derived once from a validated AkfConfig, the per-joint Ī and
+/// T. Divisions by N_R, N_R − 1, N_Q, N_Q − 1 become multiplications by these reciprocals (a
+/// rounding-level change).
+template <typename Scalar, int N = kJoints>
 struct AkfCoefficients {
+  using JVec = JointVec<Scalar, N>;
   AkfCoefficients() = default;
-  AkfCoefficients(const AkfConfig<Scalar>& c, Scalar inertia, Scalar dt)
+  AkfCoefficients(const AkfConfig<Scalar, N>& c, const JVec& inertia, Scalar dt)
       : t(dt),
-        b(dt / inertia),
-        neg_b(-(dt / inertia)),
+        b(JVec::Constant(dt).cwiseQuotient(inertia)),
+        neg_b(-b),
         alpha1((c.n_r - 1) / c.n_r),
         alpha2((c.n_q - 1) / c.n_q),
         inv_nr(Scalar(1) / c.n_r),
@@ -239,8 +248,8 @@ struct AkfCoefficients {
         inv_nq(Scalar(1) / c.n_q),
         inv_nq1(Scalar(1) / (c.n_q - 1)) {}
   Scalar t = 0;                    ///< T [s]
-  Scalar b = 0;                    ///< T/Ī, the input entry of B_d (eq. 8)
-  Scalar neg_b = 0;                ///< −T/Ī, the ζ → θ̇ entry of A_d (eq. 8)
+  JVec b = JVec::Zero();           ///< T/Ī_j, the input entries of B_d (eq. 8)
+  JVec neg_b = JVec::Zero();       ///< −T/Ī_j, the ζ → θ̇ entries of A_d (eq. 8)
   Scalar alpha1 = 0, alpha2 = 0;   ///< eq. 12
   Scalar inv_nr = 0, inv_nr1 = 0;  ///< 1/N_R, 1/(N_R − 1)
   Scalar inv_nq = 0, inv_nq1 = 0;  ///< 1/N_Q, 1/(N_Q − 1)
@@ -248,8 +257,17 @@ struct AkfCoefficients {
 
 }  // namespace detail
 
-/// The AKF of eqs. (8)–(23), (23R), H = [I₆ 0]. Measurements z = [θ; θ̇] in [rad, rad/s], input u = τ
-/// in [N·m]; the estimate is ζ̂ = x̂[6:9] in [N·m].
+/// The AKF of eqs. (8)–(23), (23R), H = [I₂ₙ 0], for a robot of `N` joints (N = 3, the Delta's,
+/// by default). Measurements z = [θ; θ̇] in [rad, rad/s] (2N), input u = τ in [N·m] (N); the
+/// estimate is ζ̂ = x̂[2N:3N] in [N·m] (x̂[6:9] for the Delta).
+///
+/// Any number of joints: the filter needs no kinematics, only each joint's nominal inertia Ī_j
+/// (eq. 2 per joint, τ_j = Ī_j θ̈_j + ζ_j), so the joint count is the last template parameter,
+/// defaulting to 3: `Akf<double>`, `Akf<float>` and `Akf<S, kJosephForm>` are the Delta's filter
+/// as they always were, and `AkfN<S, N>` (= `Akf<S, detail::kJosephUpdate<S>, N>`) the filter of
+/// N joints. The library compiles N = 1, 3 and 6 for double and float (src/estimation.cpp); other
+/// N compile from this header. A scalar Ī gives every joint the same inertia (the Delta's case);
+/// a vector gives one per joint.
 ///
 /// Each step runs eqs. 9–25 in the paper's order, but never forms A_d or H as matrices:
 /// A_d = I + (off-diagonal T and −T/Ī blocks), so A_d P A_dᵀ is six 3×3 block sums on the lower
@@ -266,22 +284,36 @@ struct AkfCoefficients {
 /// exactly symmetric (lower triangle computed, then mirrored). The small fixed-size loops are
 /// unrolled (DELTAEST_UNROLL). Results equal the plain transcription bench/akf_naive.hpp (which
 /// uses the same form of eq. 18) to rounding (tests/cpp/test_estimators.cpp).
-template <typename Scalar, bool kJosephForm = detail::kJosephUpdate<Scalar>>
+template <typename Scalar, bool kJosephForm = detail::kJosephUpdate<Scalar>, int N = kJoints>
 class Akf {
  public:
-  using Config = AkfConfig<Scalar>;
-  using V3 = Vec3<Scalar>;
+  static constexpr int kJointCount = N;                        ///< joints
+  static constexpr int kStateCount = kStatesFor<N>;            ///< 3N states [θ; θ̇; ζ]
+  static constexpr int kMeasurementCount = kMeasurementsFor<N>;  ///< 2N measurements [θ; θ̇]
+  using Config = AkfConfig<Scalar, N>;
+  using JVec = JointVec<Scalar, N>;  ///< a per-joint vector (N)
+  using V3 = JVec;                   ///< the name of the three-joint filter's per-joint vector
+  using SVec = typename Config::SVec;
+  using MVec = typename Config::MVec;
+  using SMat = Eigen::Matrix<Scalar, kStateCount, kStateCount>;
+  using MMat = Eigen::Matrix<Scalar, kMeasurementCount, kMeasurementCount>;
 
-  /// The paper's filter: Table 4 tuning, Ī of the Table 2 robot, T = 1 ms.
+  /// The paper's filter: Table 4 tuning, Ī of the Table 2 robot on every joint, T = 1 ms.
   Akf() noexcept {
-    assign(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime));
+    assign(Config(), JVec::Constant(DeltaRobot<Scalar>().nominal_inertia()),
+           Scalar(kPaperSampleTime));
   }
 
 #if defined(__cpp_exceptions)
-  /// `config` for a robot of nominal inertia `inertia` = Ī [kg·m²] sampled every `dt` = T [s].
-  /// Throws ConfigException naming the bad field when validate() fails (host code; firmware
-  /// uses configure()).
+  /// `config` for a robot of nominal inertia `inertia` = Ī [kg·m²] on every joint, sampled every
+  /// `dt` = T [s]. Throws ConfigException naming the bad field when validate() fails (host code;
+  /// firmware uses configure()).
   Akf(const Config& config, Scalar inertia, Scalar dt) {
+    detail::require(validate(config, inertia, dt));
+    assign(config, JVec::Constant(inertia), dt);
+  }
+  /// As above with one nominal inertia per joint, `inertia`(j) = Ī_j [kg·m²].
+  Akf(const Config& config, const JVec& inertia, Scalar dt) {
     detail::require(validate(config, inertia, dt));
     assign(config, inertia, dt);
   }
@@ -292,10 +324,21 @@ class Akf {
   static ConfigError validate(const Config& config, Scalar inertia, Scalar dt) noexcept {
     return detail::first_error(config.validate(), detail::check_plant_facts(inertia, dt));
   }
+  /// As above with per-joint inertias (a bad one is reported as "inertia"[j]).
+  static ConfigError validate(const Config& config, const JVec& inertia, Scalar dt) noexcept {
+    return detail::first_error(config.validate(), detail::check_positive("inertia", inertia),
+                               detail::check_positive_scalar("dt", dt));
+  }
 
   /// Rebuilds the filter (at the configured initial values, as reset()): kInvalidConfig and the
   /// filter unchanged when validate() fails.
   Status configure(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
+    assign(config, JVec::Constant(inertia), dt);
+    return Status::kOk;
+  }
+  /// As above with per-joint inertias.
+  Status configure(const Config& config, const JVec& inertia, Scalar dt) noexcept {
     if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
     assign(config, inertia, dt);
     return Status::kOk;
@@ -312,11 +355,11 @@ class Akf {
   /// Returns kNonFiniteInput for NaN/inf inputs, kNumericalFailure when S is not positive
   /// definite or a result is not finite; the state is then unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
-  Status step(const MeasVec<Scalar>& z, const V3& u) noexcept;
+  Status step(const MVec& z, const JVec& u) noexcept;
 
   /// A dropped sample: prediction only (eqs. 9–10; P⁻ exactly symmetric). Q, R, ē and ω̄ stay as
   /// they are. Real-time safe: no allocation, no exceptions, bounded time.
-  Status predict(const V3& u) noexcept;
+  Status predict(const JVec& u) noexcept;
 
   /// Back to the configured initial values x0, diag(p0), q0, r0, e_bar0, omega_bar0.
   void reset() noexcept {
@@ -329,22 +372,24 @@ class Akf {
     guarded_ = 0;
   }
 
-  const StateVec<Scalar>& x() const noexcept { return x_; }  ///< x̂ = [θ̂; θ̂̇; ζ̂]
-  V3 estimate() const noexcept { return x_.template tail<kJoints>(); }  ///< ζ̂ [N·m]
-  const StateMat<Scalar>& P() const noexcept { return P_; }  ///< estimation error covariance
-  const StateVec<Scalar>& q_diag() const noexcept { return q_; }  ///< diag Q(k) (eq. 23)
-  const MeasVec<Scalar>& r_diag() const noexcept { return r_; }   ///< diag R(k) (eq. 23R)
-  const MeasVec<Scalar>& e_bar() const noexcept { return e_bar_; }      ///< ē(k) (eq. 13)
-  const StateVec<Scalar>& omega_bar() const noexcept { return omega_bar_; }  ///< ω̄(k) (eq. 20)
+  const SVec& x() const noexcept { return x_; }  ///< x̂ = [θ̂; θ̂̇; ζ̂]
+  JVec estimate() const noexcept { return x_.template tail<N>(); }  ///< ζ̂ [N·m]
+  const SMat& P() const noexcept { return P_; }  ///< estimation error covariance
+  const SVec& q_diag() const noexcept { return q_; }  ///< diag Q(k) (eq. 23)
+  const MVec& r_diag() const noexcept { return r_; }   ///< diag R(k) (eq. 23R)
+  const MVec& e_bar() const noexcept { return e_bar_; }      ///< ē(k) (eq. 13)
+  const SVec& omega_bar() const noexcept { return omega_bar_; }  ///< ω̄(k) (eq. 20)
   const Config& config() const noexcept { return config_; }
-  Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
+  /// Ī [kg·m²] of the first joint: the Ī of a filter built from one inertia (the Delta's).
+  Scalar inertia() const noexcept { return inertia_(0); }
+  const JVec& inertias() const noexcept { return inertia_; }  ///< Ī_j of every joint [kg·m²]
   Scalar dt() const noexcept { return k_.t; }            ///< T [s]
   /// The number of accepted steps since construction or reset() in which eq. 14's R(k) was not
   /// positive definite, so that the step used the safeguard's biased estimate instead (see
   /// step()). A diagnostic, not part of State: restore() leaves it as it is.
   std::int64_t guarded_samples() const noexcept { return guarded_; }
 
-  using State = AkfState<Scalar>;
+  using State = AkfState<Scalar, N>;
   /// The running state, for checkpoints and for moving a running filter to another process.
   State state() const noexcept { return {x_, P_, q_, r_, e_bar_, omega_bar_}; }
   /// Continues from `s` (from state() of a filter with the same configuration, Ī and T);
@@ -363,59 +408,67 @@ class Akf {
   }
 
  private:
-  void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
+  void assign(const Config& config, const JVec& inertia, Scalar dt) noexcept {
     config_ = config;
     inertia_ = inertia;
-    k_ = detail::AkfCoefficients<Scalar>(config, inertia, dt);
+    k_ = detail::AkfCoefficients<Scalar, N>(config, inertia, dt);
     reset();
   }
 
-  /// A_d P A_dᵀ + diag(q) (eq. 10), exactly symmetric. With A_d = I + (T blocks θ ← θ̇, c = −T/Ī
-  /// blocks θ̇ ← ζ), the 3×3 blocks P_ab (a, b = θ, θ̇, ζ) of the lower triangle are
-  ///   (00) P00 + T P01 + T (P10 + T P11)     (10) P10 + T P11 + c (P20 + T P21)
-  ///   (20) P20 + T P21                       (11) P11 + c P12 + c (P21 + c P22)
-  ///   (21) P21 + c P22                       (22) P22
-  /// and the strict upper triangle is their mirror image.
-  void propagate_covariance(StateMat<Scalar>& Pm) const noexcept {
-    constexpr int n = kJoints;
-    const Scalar t = k_.t, c = k_.neg_b;
+  /// A_d P A_dᵀ + diag(q) (eq. 10), exactly symmetric. With A_d = I + (T blocks θ ← θ̇, D blocks
+  /// θ̇ ← ζ), D = diag(c), c_j = −T/Ī_j, the N×N blocks P_ab (a, b = θ, θ̇, ζ) of the lower
+  /// triangle are
+  ///   (00) P00 + T P01 + T (P10 + T P11)     (10) P10 + T P11 + D (P20 + T P21)
+  ///   (20) P20 + T P21                       (11) P11 + P12 D + D (P21 + P22 D)
+  ///   (21) P21 + P22 D                       (22) P22
+  /// and the strict upper triangle is their mirror image. (D scales rows from the left and
+  /// columns from the right; with equal Ī_j every entry is rounded as with the scalar c.)
+  void propagate_covariance(SMat& Pm) const noexcept {
+    constexpr int n = N;
+    const Scalar t = k_.t;
+    const auto c = k_.neg_b.asDiagonal();
     const auto p = [this](int a, int b) { return P_.template block<n, n>(a * n, b * n); };
     Pm.template block<n, n>(0, 0) = (p(0, 0) + t * p(0, 1)) + t * (p(1, 0) + t * p(1, 1));
     Pm.template block<n, n>(n, 0) = (p(1, 0) + t * p(1, 1)) + c * (p(2, 0) + t * p(2, 1));
     Pm.template block<n, n>(2 * n, 0) = p(2, 0) + t * p(2, 1);
-    Pm.template block<n, n>(n, n) = (p(1, 1) + c * p(1, 2)) + c * (p(2, 1) + c * p(2, 2));
-    Pm.template block<n, n>(2 * n, n) = p(2, 1) + c * p(2, 2);
+    Pm.template block<n, n>(n, n) = (p(1, 1) + p(1, 2) * c) + c * (p(2, 1) + p(2, 2) * c);
+    Pm.template block<n, n>(2 * n, n) = p(2, 1) + p(2, 2) * c;
     Pm.template block<n, n>(2 * n, 2 * n) = p(2, 2);
     Pm.diagonal() += q_;
     Pm.template triangularView<Eigen::StrictlyUpper>() = Pm.transpose();
   }
   /// A_d x + B_d u (eq. 9).
-  void propagate_state(const V3& u, StateVec<Scalar>& xm) const noexcept {
-    constexpr int n = kJoints;
+  void propagate_state(const JVec& u, SVec& xm) const noexcept {
+    constexpr int n = N;
     xm.template segment<n>(0) = x_.template segment<n>(0) + k_.t * x_.template segment<n>(n);
     xm.template segment<n>(n) =
-        (x_.template segment<n>(n) + k_.neg_b * x_.template segment<n>(2 * n)) + k_.b * u;
+        (x_.template segment<n>(n) + k_.neg_b.cwiseProduct(x_.template segment<n>(2 * n))) +
+        k_.b.cwiseProduct(u);
     xm.template segment<n>(2 * n) = x_.template segment<n>(2 * n);
   }
 
   Config config_;
-  Scalar inertia_ = 0;
-  detail::AkfCoefficients<Scalar> k_;
-  StateVec<Scalar> x_;
-  StateMat<Scalar> P_;
-  StateVec<Scalar> q_;
-  MeasVec<Scalar> r_;
-  MeasVec<Scalar> e_bar_;
-  StateVec<Scalar> omega_bar_;
+  JVec inertia_ = JVec::Zero();
+  detail::AkfCoefficients<Scalar, N> k_;
+  SVec x_;
+  SMat P_;
+  SVec q_;
+  MVec r_;
+  MVec e_bar_;
+  SVec omega_bar_;
   std::int64_t guarded_ = 0;
 };
 
-template <typename Scalar, bool kJosephForm>
-Status Akf<Scalar, kJosephForm>::predict(const V3& u) noexcept {
+/// The AKF of `N` joints with the default form of eq. 18 for `Scalar` (detail::kJosephUpdate).
+template <typename Scalar, int N>
+using AkfN = Akf<Scalar, detail::kJosephUpdate<Scalar>, N>;
+
+template <typename Scalar, bool kJosephForm, int N>
+Status Akf<Scalar, kJosephForm, N>::predict(const JVec& u) noexcept {
   if (!u.allFinite()) return Status::kNonFiniteInput;
-  StateVec<Scalar> xm;
+  SVec xm;
   propagate_state(u, xm);
-  StateMat<Scalar> Pm;
+  SMat Pm;
   propagate_covariance(Pm);
   if (!detail::all_finite(xm, Pm)) return Status::kNumericalFailure;
   x_ = xm;
@@ -423,28 +476,28 @@ Status Akf<Scalar, kJosephForm>::predict(const V3& u) noexcept {
   return Status::kOk;
 }
 
-template <typename Scalar, bool kJosephForm>
-Status Akf<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
-  constexpr int n = kJoints, m = kMeasurements;
+template <typename Scalar, bool kJosephForm, int N>
+Status Akf<Scalar, kJosephForm, N>::step(const MVec& z, const JVec& u) noexcept {
+  constexpr int n = N, m = kMeasurementCount, ns = kStateCount;
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
 
   // Prediction, eqs. 9–10.
-  StateVec<Scalar> xm;
+  SVec xm;
   propagate_state(u, xm);
-  StateMat<Scalar> Pm;
+  SMat Pm;
   propagate_covariance(Pm);
 
   // Innovation and R update, eqs. 11–15, and S = H P⁻ Hᵀ + R(k) (H P⁻ Hᵀ is the top-left m×m
   // block of P⁻), all on the lower triangle: R(k) and S are symmetric by construction.
-  const MeasVec<Scalar> e = z - xm.template head<m>();
-  MeasVec<Scalar> e_bar = e_bar_;
-  MeasVec<Scalar> r_new = r_;  // diag R(k), |·| of eq. 23R when adaptive
-  MeasMat<Scalar> L;           // S on the lower triangle, then its Cholesky factor, in place
-  MeasMat<Scalar> R;           // R(k) of the correction, on the lower triangle
+  const MVec e = z - xm.template head<m>();
+  MVec e_bar = e_bar_;
+  MVec r_new = r_;  // diag R(k), |·| of eq. 23R when adaptive
+  MMat L;           // S on the lower triangle, then its Cholesky factor, in place
+  MMat R;           // R(k) of the correction, on the lower triangle
   bool guarded = false;        // eq. 14's R(k) was not positive definite (see below)
   if (config_.adaptive) {
     e_bar = k_.alpha1 * e_bar_ + e * k_.inv_nr;
-    const MeasVec<Scalar> d = e - e_bar;
+    const MVec d = e - e_bar;
     // R_full(k) of eq. 15 on the lower triangle
     DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
       DELTAEST_UNROLL for (int i = j; i < m; ++i) {
@@ -456,8 +509,8 @@ Status Akf<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noe
     // positive definite (its Cholesky factorisation fails), this sample drops its
     // −H P⁻ Hᵀ/N_R term and uses the biased estimate α₁R(k−1) + (e − ē)(e − ē)ᵀ/(N_R − 1),
     // positive definite whenever R(k−1) is, so that P of eq. 18 stays positive semi-definite.
-    MeasMat<Scalar> R_factor = R;
-    MeasVec<Scalar> unused;
+    MMat R_factor = R;
+    MVec unused;
     guarded = !detail::cholesky_in_place(R_factor, unused);
     if (guarded) {
       DELTAEST_UNROLL for (int j = 0; j < m; ++j) {
@@ -482,41 +535,41 @@ Status Akf<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noe
   // the latter formed on the lower triangle and mirrored, so P is exactly symmetric; or, in the
   // Joseph form, P = G Gᵀ (detail::joseph_update, which forms K from W). L⁻¹ e is solved
   // together with W, as a tenth column of the same rows.
-  MeasVec<Scalar> inv_diag;
+  MVec inv_diag;
   if (!detail::cholesky_in_place(L, inv_diag)) return Status::kNumericalFailure;
   // [W | L⁻¹ e] by forward substitution on whole rows of [H P⁻ | e], each contiguous (row i of
   // H P⁻ is column i of the symmetric P⁻).
-  Eigen::Matrix<Scalar, m, kStates + 1, Eigen::RowMajor> Wv;
+  Eigen::Matrix<Scalar, m, ns + 1, Eigen::RowMajor> Wv;
   DELTAEST_UNROLL for (int i = 0; i < m; ++i) {
-    Wv.row(i).template head<kStates>() = Pm.col(i).transpose();
-    Wv(i, kStates) = e(i);
+    Wv.row(i).template head<ns>() = Pm.col(i).transpose();
+    Wv(i, ns) = e(i);
     DELTAEST_UNROLL for (int k = 0; k < i; ++k) Wv.row(i) -= L(i, k) * Wv.row(k);
     Wv.row(i) *= inv_diag(i);
   }
-  const auto W = Wv.template leftCols<kStates>();
-  const StateVec<Scalar> x_new = xm + W.transpose() * Wv.col(kStates);
-  StateMat<Scalar> P_new;
+  const auto W = Wv.template leftCols<ns>();
+  const SVec x_new = xm + W.transpose() * Wv.col(ns);
+  SMat P_new;
   if constexpr (kJosephForm) {
     // The Joseph form, positive semi-definite by construction (float: detail::kJosephUpdate).
     detail::joseph_update(Pm, L, inv_diag, Wv, R, P_new);
   } else {
-    detail::downdate_lower(Pm, Wv, P_new, std::make_integer_sequence<int, kStates>());
+    detail::downdate_lower(Pm, Wv, P_new, std::make_integer_sequence<int, ns>());
     P_new.template triangularView<Eigen::StrictlyUpper>() = P_new.transpose();
   }
 
   // Q update, eqs. 19–23, diagonal only. With c = −T/Ī, diag(P − A_d P A_dᵀ) is
   // −T(2 P_θθ̇ + T P_θ̇θ̇) for θ, −c(2 P_θ̇ζ + c P_ζζ) for θ̇ and 0 for ζ.
-  StateVec<Scalar> q_new = q_;
-  StateVec<Scalar> omega_bar = omega_bar_;
+  SVec q_new = q_;
+  SVec omega_bar = omega_bar_;
   if (config_.adaptive) {
-    const StateVec<Scalar> w = x_new - xm;
+    const SVec w = x_new - xm;
     omega_bar = k_.alpha2 * omega_bar_ + w * k_.inv_nq;
-    const StateVec<Scalar> dw = w - omega_bar;
-    StateVec<Scalar> dP;
+    const SVec dw = w - omega_bar;
+    SVec dP;
     DELTAEST_UNROLL for (int j = 0; j < n; ++j) {
       dP(j) = -(k_.t * (2 * P_new(j, n + j) + k_.t * P_new(n + j, n + j)));
-      dP(n + j) = -(k_.neg_b *
-                    (2 * P_new(n + j, 2 * n + j) + k_.neg_b * P_new(2 * n + j, 2 * n + j)));
+      dP(n + j) = -(k_.neg_b(j) *
+                    (2 * P_new(n + j, 2 * n + j) + k_.neg_b(j) * P_new(2 * n + j, 2 * n + j)));
       dP(2 * n + j) = Scalar(0);
     }
     q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();
@@ -535,9 +588,19 @@ Status Akf<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noe
   return Status::kOk;
 }
 
-extern template struct AkfConfig<double>;
-extern template struct AkfConfig<float>;
-extern template class Akf<double>;
-extern template class Akf<float>;
+// Compiled once in src/estimation.cpp: N = 1, 3, 6 joints, double and float, each with the
+// default form of eq. 18 for its Scalar.
+extern template struct AkfConfig<double, 1>;
+extern template struct AkfConfig<double, 3>;
+extern template struct AkfConfig<double, 6>;
+extern template struct AkfConfig<float, 1>;
+extern template struct AkfConfig<float, 3>;
+extern template struct AkfConfig<float, 6>;
+extern template class Akf<double, detail::kJosephUpdate<double>, 1>;
+extern template class Akf<double, detail::kJosephUpdate<double>, 3>;
+extern template class Akf<double, detail::kJosephUpdate<double>, 6>;
+extern template class Akf<float, detail::kJosephUpdate<float>, 1>;
+extern template class Akf<float, detail::kJosephUpdate<float>, 3>;
+extern template class Akf<float, detail::kJosephUpdate<float>, 6>;
 
 }  // namespace deltaest

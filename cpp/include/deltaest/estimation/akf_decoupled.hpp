@@ -1,5 +1,6 @@
-// akf_decoupled.hpp — a fast approximation of the AKF (eqs. 8–25): three independent 3-state
-// filters, one per joint, with the state [θ_j, θ̇_j, ζ_j] and the measurements [θ_j, θ̇_j].
+// akf_decoupled.hpp — a fast approximation of the AKF (eqs. 8–25): N independent 3-state
+// filters, one per joint (N = 3 by default), with the state [θ_j, θ̇_j, ζ_j] and the
+// measurements [θ_j, θ̇_j].
 //
 // Invariant: the configuration passed validation; the per-joint covariances are symmetric by
 // construction (only their six distinct entries are stored) and positive semi-definite up to
@@ -19,8 +20,10 @@
 namespace deltaest {
 
 /// Per-joint AKF, an approximation of deltaest::Akf with the same configuration, interface and
-/// state layout ([θ1..3, θ̇1..3, ζ1..3]; P() is the full 9×9 matrix with zero cross-joint
-/// entries, q_diag() and r_diag() as in Akf).
+/// state layout ([θ1..N, θ̇1..N, ζ1..N]; P() is the full 3N×3N matrix with zero cross-joint
+/// entries, q_diag() and r_diag() as in Akf). The joint count N is the last template parameter,
+/// 3 by default, as in Akf; `AkfDecoupledN<S, N>` is the filter of N joints with the default
+/// form of eq. 18.
 ///
 /// A_d, B_d and H (eq. 8) act joint by joint, so the full filter couples the joints only through
 /// its adaptive R update: the cross-joint entries of (e − ē)(e − ē)ᵀ in eq. 14 enter S (eq. 16),
@@ -31,36 +34,59 @@ namespace deltaest {
 /// identical; with adaptation they differ by a small amount that tests/cpp/test_estimators.cpp
 /// quantifies.
 ///
-/// Layout: the three 3×3 per-joint covariances are stored "structure of arrays" — entry (a, b)
-/// of every joint's covariance in one 3-vector over the joints — so that each equation below runs
-/// for the three joints at once, element-wise, with the 2×2 Cholesky factorisation written out.
-template <typename Scalar, bool kJosephForm = detail::kJosephUpdate<Scalar>>
+/// Layout: the N 3×3 per-joint covariances are stored "structure of arrays" — entry (a, b)
+/// of every joint's covariance in one N-vector over the joints — so that each equation below runs
+/// for all joints at once, element-wise, with the 2×2 Cholesky factorisation written out.
+template <typename Scalar, bool kJosephForm = detail::kJosephUpdate<Scalar>, int N = kJoints>
 class AkfDecoupled {
- public:
-  using Config = AkfConfig<Scalar>;
-  using V3 = Vec3<Scalar>;
+  using Full = Akf<Scalar, kJosephForm, N>;
 
-  /// The paper's tuning (Table 4), Ī of the Table 2 robot, T = 1 ms.
+ public:
+  static constexpr int kJointCount = N;
+  static constexpr int kStateCount = kStatesFor<N>;
+  static constexpr int kMeasurementCount = kMeasurementsFor<N>;
+  using Config = AkfConfig<Scalar, N>;
+  using JVec = JointVec<Scalar, N>;
+  using V3 = JVec;
+  using SVec = typename Full::SVec;
+  using MVec = typename Full::MVec;
+  using SMat = typename Full::SMat;
+
+  /// The paper's tuning (Table 4), Ī of the Table 2 robot on every joint, T = 1 ms.
   AkfDecoupled() noexcept {
-    assign(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime));
+    assign(Config(), JVec::Constant(DeltaRobot<Scalar>().nominal_inertia()),
+           Scalar(kPaperSampleTime));
   }
 
 #if defined(__cpp_exceptions)
   /// As Akf(config, inertia, dt): throws ConfigException naming the bad field.
   AkfDecoupled(const Config& config, Scalar inertia, Scalar dt) {
     detail::require(validate(config, inertia, dt));
+    assign(config, JVec::Constant(inertia), dt);
+  }
+  /// As above with one nominal inertia per joint.
+  AkfDecoupled(const Config& config, const JVec& inertia, Scalar dt) {
+    detail::require(validate(config, inertia, dt));
     assign(config, inertia, dt);
   }
 #endif
 
-  /// The same check as Akf::validate.
+  /// The same checks as Akf::validate.
   static ConfigError validate(const Config& config, Scalar inertia, Scalar dt) noexcept {
-    return Akf<Scalar>::validate(config, inertia, dt);
+    return Full::validate(config, inertia, dt);
+  }
+  static ConfigError validate(const Config& config, const JVec& inertia, Scalar dt) noexcept {
+    return Full::validate(config, inertia, dt);
   }
 
   /// Rebuilds the filter at its initial values; kInvalidConfig and the filter unchanged when
   /// validate() fails.
   Status configure(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
+    assign(config, JVec::Constant(inertia), dt);
+    return Status::kOk;
+  }
+  Status configure(const Config& config, const JVec& inertia, Scalar dt) noexcept {
     if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
     assign(config, inertia, dt);
     return Status::kOk;
@@ -68,11 +94,11 @@ class AkfDecoupled {
 
   /// One sample of eqs. 9–25 for each joint; same contract as Akf::step.
   /// Real-time safe: no allocation, no exceptions, bounded time.
-  Status step(const MeasVec<Scalar>& z, const V3& u) noexcept;
+  Status step(const MVec& z, const JVec& u) noexcept;
 
   /// A dropped sample: eqs. 9–10 only for each joint; Q, R, ē, ω̄ unchanged.
   /// Real-time safe: no allocation, no exceptions, bounded time.
-  Status predict(const V3& u) noexcept;
+  Status predict(const JVec& u) noexcept;
 
   /// Back to the configured initial values.
   void reset() noexcept {
@@ -82,9 +108,9 @@ class AkfDecoupled {
     e_bar_ = config_.e_bar0;
     omega_bar_ = config_.omega_bar0;
     Cov c;
-    c.p00 = config_.p0.template segment<kJoints>(0).array();
-    c.p11 = config_.p0.template segment<kJoints>(kJoints).array();
-    c.p22 = config_.p0.template segment<kJoints>(2 * kJoints).array();
+    c.p00 = config_.p0.template segment<N>(0).array();
+    c.p11 = config_.p0.template segment<N>(N).array();
+    c.p22 = config_.p0.template segment<N>(2 * N).array();
     c.p01.setZero();
     c.p02.setZero();
     c.p12.setZero();
@@ -94,21 +120,23 @@ class AkfDecoupled {
     guarded_ = 0;
   }
 
-  const StateVec<Scalar>& x() const noexcept { return x_; }
-  V3 estimate() const noexcept { return x_.template tail<kJoints>(); }
-  const StateMat<Scalar>& P() const noexcept { return P_; }
-  const StateVec<Scalar>& q_diag() const noexcept { return q_; }
-  const MeasVec<Scalar>& r_diag() const noexcept { return r_; }
-  const MeasVec<Scalar>& e_bar() const noexcept { return e_bar_; }
-  const StateVec<Scalar>& omega_bar() const noexcept { return omega_bar_; }
+  const SVec& x() const noexcept { return x_; }
+  JVec estimate() const noexcept { return x_.template tail<N>(); }
+  const SMat& P() const noexcept { return P_; }
+  const SVec& q_diag() const noexcept { return q_; }
+  const MVec& r_diag() const noexcept { return r_; }
+  const MVec& e_bar() const noexcept { return e_bar_; }
+  const SVec& omega_bar() const noexcept { return omega_bar_; }
   const Config& config() const noexcept { return config_; }
-  Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
+  /// Ī [kg·m²] of the first joint: the Ī of a filter built from one inertia (the Delta's).
+  Scalar inertia() const noexcept { return inertia_(0); }
+  const JVec& inertias() const noexcept { return inertia_; }  ///< Ī_j of every joint [kg·m²]
   Scalar dt() const noexcept { return k_.t; }            ///< T [s]
   /// As Akf::guarded_samples(): the accepted steps since construction or reset() in which some
   /// joint's 2×2 R_j of eq. 14 was not positive definite (that joint used the biased estimate).
   std::int64_t guarded_samples() const noexcept { return guarded_; }
 
-  using State = AkfState<Scalar>;
+  using State = AkfState<Scalar, N>;
   /// The running state, as Akf::state(); P holds only the per-joint blocks' diagonals.
   State state() const noexcept { return {x_, P_, q_, r_, e_bar_, omega_bar_}; }
   /// Continues from `s` (from state() of a filter with the same configuration, Ī and T; only the
@@ -118,7 +146,7 @@ class AkfDecoupled {
     if (!detail::all_finite(s.x, s.P, s.q, s.r, s.e_bar, s.omega_bar)) {
       return Status::kNonFiniteInput;
     }
-    constexpr int n = kJoints;
+    constexpr int n = N;
     const auto entry = [&s](int a, int b) {
       return A3(s.P.template block<n, n>(a * n, b * n).diagonal().array());
     };
@@ -134,29 +162,30 @@ class AkfDecoupled {
   }
 
  private:
-  using A3 = Eigen::Array<Scalar, kJoints, 1>;
+  using A3 = Eigen::Array<Scalar, N, 1>;  ///< one entry per joint
 
   /// The per-joint covariances over [θ_j, θ̇_j, ζ_j]: entry (a, b) of joint j is pab(j).
   struct Cov {
     A3 p00, p01, p02, p11, p12, p22;
   };
 
-  void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
+  void assign(const Config& config, const JVec& inertia, Scalar dt) noexcept {
     config_ = config;
     inertia_ = inertia;
-    k_ = detail::AkfCoefficients<Scalar>(config, inertia, dt);
+    k_ = detail::AkfCoefficients<Scalar, N>(config, inertia, dt);
     reset();
   }
 
-  /// Eqs. 9–10 for the three joints: x⁻ = A_d x + B_d u, P⁻ = A_d P A_dᵀ + diag(q) with
-  /// A_d = [[1, T, 0], [0, 1, c], [0, 0, 1]] per joint, c = −T/Ī.
+  /// Eqs. 9–10 for every joint: x⁻ = A_d x + B_d u, P⁻ = A_d P A_dᵀ + diag(q) with
+  /// A_d = [[1, T, 0], [0, 1, c_j], [0, 0, 1]] per joint, c_j = −T/Ī_j.
   void propagate(const A3& u, A3& xm0, A3& xm1, A3& xm2, Cov& m) const noexcept {
-    constexpr int n = kJoints;
-    const Scalar t = k_.t, c = k_.neg_b;
+    constexpr int n = N;
+    const Scalar t = k_.t;
+    const A3 c = k_.neg_b.array();
     const A3 x0 = x_.template segment<n>(0).array(), x1 = x_.template segment<n>(n).array(),
              x2 = x_.template segment<n>(2 * n).array();
     xm0 = x0 + t * x1;
-    xm1 = (x1 + c * x2) + k_.b * u;
+    xm1 = (x1 + c * x2) + k_.b.array() * u;
     xm2 = x2;
     const Cov& p = cov_;
     m.p00 = (p.p00 + t * p.p01) + t * (p.p01 + t * p.p11) + q_.template segment<n>(0).array();
@@ -169,10 +198,10 @@ class AkfDecoupled {
 
   /// [a; b; c] as one vector (fixed-size segment writes; no comma initialiser, whose
   /// dynamic-size blocks trip GCC's -Warray-bounds for 3-float packets).
-  template <int N>
-  static Eigen::Matrix<Scalar, N * kJoints, 1> stack(const A3 (&parts)[N]) noexcept {
-    Eigen::Matrix<Scalar, N * kJoints, 1> out;
-    for (int i = 0; i < N; ++i) out.template segment<kJoints>(i * kJoints) = parts[i].matrix();
+  template <int K>
+  static Eigen::Matrix<Scalar, K * N, 1> stack(const A3 (&parts)[K]) noexcept {
+    Eigen::Matrix<Scalar, K * N, 1> out;
+    for (int i = 0; i < K; ++i) out.template segment<N>(i * N) = parts[i].matrix();
     return out;
   }
 
@@ -229,7 +258,7 @@ class AkfDecoupled {
 
   /// Writes the per-joint covariances into the full-layout P_ (cross-joint entries stay 0).
   void scatter() noexcept {
-    constexpr int n = kJoints;
+    constexpr int n = N;
     const Cov& c = cov_;
     const A3* entries[3][3] = {{&c.p00, &c.p01, &c.p02}, {&c.p01, &c.p11, &c.p12},
                                {&c.p02, &c.p12, &c.p22}};
@@ -241,21 +270,25 @@ class AkfDecoupled {
   }
 
   Config config_;
-  Scalar inertia_ = 0;
-  detail::AkfCoefficients<Scalar> k_;
+  JVec inertia_ = JVec::Zero();
+  detail::AkfCoefficients<Scalar, N> k_;
   Cov cov_;
-  StateVec<Scalar> x_;
-  StateMat<Scalar> P_;
-  StateVec<Scalar> q_;
-  MeasVec<Scalar> r_;
-  MeasVec<Scalar> e_bar_;
-  StateVec<Scalar> omega_bar_;
+  SVec x_;
+  SMat P_;
+  SVec q_;
+  MVec r_;
+  MVec e_bar_;
+  SVec omega_bar_;
   std::int64_t guarded_ = 0;
 };
 
-template <typename Scalar, bool kJosephForm>
-Status AkfDecoupled<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V3& u) noexcept {
-  constexpr int n = kJoints;
+/// The decoupled AKF of `N` joints with the default form of eq. 18 for `Scalar`.
+template <typename Scalar, int N>
+using AkfDecoupledN = AkfDecoupled<Scalar, detail::kJosephUpdate<Scalar>, N>;
+
+template <typename Scalar, bool kJosephForm, int N>
+Status AkfDecoupled<Scalar, kJosephForm, N>::step(const MVec& z, const JVec& u) noexcept {
+  constexpr int n = N;
   if (!z.allFinite() || !u.allFinite()) return Status::kNonFiniteInput;
 
   A3 xm0, xm1, xm2;  // x⁻ = [θ, θ̇, ζ]⁻ of every joint
@@ -321,16 +354,17 @@ Status AkfDecoupled<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V
     p.p22 = m.p22 - (w02 * w02 + w12 * w12);
   }
 
-  const StateVec<Scalar> x_new = stack<3>({x0, x1, x2});
-  const StateVec<Scalar> xm = stack<3>({xm0, xm1, xm2});
-  StateVec<Scalar> q_new = q_, omega_bar = omega_bar_;
-  MeasVec<Scalar> r_new = r_, e_bar = e_bar_;
+  const SVec x_new = stack<3>({x0, x1, x2});
+  const SVec xm = stack<3>({xm0, xm1, xm2});
+  SVec q_new = q_, omega_bar = omega_bar_;
+  MVec r_new = r_, e_bar = e_bar_;
   if (config_.adaptive) {  // eqs. 19–23, 25, diagonals only
-    const Scalar t = k_.t, c = k_.neg_b;
-    const StateVec<Scalar> w = x_new - xm;
+    const Scalar t = k_.t;
+    const A3 c = k_.neg_b.array();
+    const SVec w = x_new - xm;
     omega_bar = k_.alpha2 * omega_bar_ + w * k_.inv_nq;
-    const StateVec<Scalar> dw = w - omega_bar;
-    const StateVec<Scalar> dP = stack<3>(
+    const SVec dw = w - omega_bar;
+    const SVec dP = stack<3>(
         {A3(-(t * (2 * p.p01 + t * p.p11))), A3(-(c * (2 * p.p12 + c * p.p22))), A3::Zero()});
     q_new = (k_.alpha2 * q_ + dP * k_.inv_nq + dw.cwiseProduct(dw) * k_.inv_nq1).cwiseAbs();
     r_new = stack<2>({A3(r00.abs()), A3(r11.abs())});
@@ -351,13 +385,13 @@ Status AkfDecoupled<Scalar, kJosephForm>::step(const MeasVec<Scalar>& z, const V
   return Status::kOk;
 }
 
-template <typename Scalar, bool kJosephForm>
-Status AkfDecoupled<Scalar, kJosephForm>::predict(const V3& u) noexcept {
+template <typename Scalar, bool kJosephForm, int N>
+Status AkfDecoupled<Scalar, kJosephForm, N>::predict(const JVec& u) noexcept {
   if (!u.allFinite()) return Status::kNonFiniteInput;
   A3 xm0, xm1, xm2;
   Cov m;
   propagate(u.array(), xm0, xm1, xm2, m);
-  const StateVec<Scalar> x_new = stack<3>({xm0, xm1, xm2});
+  const SVec x_new = stack<3>({xm0, xm1, xm2});
   if (!detail::all_finite(x_new, m.p00, m.p01, m.p02, m.p11, m.p12, m.p22)) {
     return Status::kNumericalFailure;
   }
@@ -367,7 +401,11 @@ Status AkfDecoupled<Scalar, kJosephForm>::predict(const V3& u) noexcept {
   return Status::kOk;
 }
 
-extern template class AkfDecoupled<double>;
-extern template class AkfDecoupled<float>;
+extern template class AkfDecoupled<double, detail::kJosephUpdate<double>, 1>;
+extern template class AkfDecoupled<double, detail::kJosephUpdate<double>, 3>;
+extern template class AkfDecoupled<double, detail::kJosephUpdate<double>, 6>;
+extern template class AkfDecoupled<float, detail::kJosephUpdate<float>, 1>;
+extern template class AkfDecoupled<float, detail::kJosephUpdate<float>, 3>;
+extern template class AkfDecoupled<float, detail::kJosephUpdate<float>, 6>;
 
 }  // namespace deltaest
