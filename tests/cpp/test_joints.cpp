@@ -1,5 +1,6 @@
-// test_joints.cpp — the AKF and the decoupled AKF on N joints (N = 1 and 6, double and float;
-// the instantiations the library compiles, src/estimation.cpp), on N independent inertia plants
+// test_joints.cpp — the AKF, the decoupled AKF, the LFDM and the ESO on N joints (N = 1 and 6,
+// double and float; the instantiations the library compiles, src/estimation.cpp and
+// src/observers.cpp), on N independent inertia plants
 // Ī_j θ̈_j = τ_j − ζ_j with known constant disturbances ζ_j and per-joint inertias. Facts that need
 // no reference:
 //   - the plant moves exactly as the filter's model (eq. 8), without noise: the estimation error
@@ -7,7 +8,8 @@
 //   - without adaptation the joints do not interact: the 6-joint filter equals six 1-joint ones,
 //     and the decoupled filter equals the full one;
 //   - a filter built from one inertia equals one built from the same value per joint, bit for bit;
-//   - bad per-joint inertias are named with their entry; failed steps leave the state unchanged.
+//   - bad per-joint inertias are named with their entry; failed steps leave the state unchanged;
+//   - the LFDM gives exactly Z[ζ] = ζ (1 − e^(−σt)); the ESO, on the exact plant, ζ̂ → ζ.
 // (No-allocation and noexcept of these instantiations: test_realtime.cpp, "Joints".)
 //
 // Tolerances: ζ̂ − ζ over the last of 4 s, relative to |ζ|: double 1e-12, float 2e-5 (observed
@@ -26,6 +28,8 @@
 
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/estimation/akf_decoupled.hpp"
+#include "deltaest/estimation/eso.hpp"
+#include "deltaest/estimation/lfdm.hpp"
 
 namespace {
 
@@ -66,9 +70,14 @@ struct InertiaPlants {
     }
     return tau;
   }
-  void advance(const JVec& tau) {
+  /// One sample with τ held: θ̈ = (τ − ζ)/Ī constant over it. `exact`: θ gains its T²θ̈/2 as
+  /// well (the ESO's model, the exact solution); otherwise not (the AKF's model, eq. 8). θ̇ is
+  /// exact, and linear over the sample, either way (the LFDM's first-order hold).
+  void advance(const JVec& tau, bool exact = false) {
+    const JVec acceleration = (tau - zeta).cwiseQuotient(inertia);
     theta += kT * dtheta;
-    dtheta += (JVec::Constant(kT).cwiseQuotient(inertia)).cwiseProduct(tau - zeta);
+    if (exact) theta += (kT * kT / 2) * acceleration;
+    dtheta += kT * acceleration;
   }
   Eigen::Matrix<S, 2 * N, 1> z() const {
     Eigen::Matrix<S, 2 * N, 1> out;
@@ -291,6 +300,72 @@ TYPED_TEST(JointsAcross, ScalarInertiaEqualsTheSamePerJointInertia) {
     ASSERT_EQ(b.step(plants.z(), tau), Status::kOk);
   }
   EXPECT_TRUE(state_is(a, b.state()));
+}
+
+/// The LFDM of N joints: with θ̇ linear over each sample and τ, ζ held, ζ_f is exactly Z[ζ]
+/// (lfdm.hpp), for constant ζ from rest ζ (1 − e^(−σ t)) at t = kT, with σ_j and Ī_j per joint.
+TYPED_TEST(JointsAcross, LfdmFiltersTheDisturbanceExactly) {
+  using S = TypeParam;
+  const auto check = [](auto plants) {
+    constexpr int n = decltype(plants)::JVec::RowsAtCompileTime;
+    LfdmConfig<S, n> c;
+    for (int j = 0; j < n; ++j) c.sigma(j) = S(2 + 3 * j);
+    Lfdm<S, n> lfdm(c, plants.inertia, plants.kT);
+    EXPECT_TRUE(same_bits(lfdm.inertias(), plants.inertia));
+    double worst = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const auto tau = plants.torque(k);
+      plants.advance(tau);
+      ASSERT_EQ(lfdm.step(plants.dtheta, tau), Status::kOk);
+      for (int j = 0; j < n; ++j) {
+        const double want = double(plants.zeta(j)) *
+                            -std::expm1(-double(c.sigma(j)) * double(plants.kT) * (k + 1));
+        worst = std::max(worst, std::abs(double(lfdm.estimate()(j)) - want));
+      }
+    }
+    EXPECT_LE(worst, (std::is_same_v<S, double> ? 1e-11 : 2e-4)) << n << " joints";
+    // A bad per-joint inertia is named and leaves the estimator as it was.
+    auto bad = plants.inertia;
+    bad(n - 1) = S(0);
+    const auto before = lfdm.state();
+    EXPECT_EQ(lfdm.configure(c, bad, plants.kT), Status::kInvalidConfig);
+    EXPECT_EQ((Lfdm<S, n>::validate(c, bad, plants.kT).index), n - 1);
+    EXPECT_TRUE(same_bits(lfdm.state().y_v, before.y_v));
+  };
+  check(InertiaPlants<S, 1>());
+  check(InertiaPlants<S, 6>());
+}
+
+/// The ESO of N joints on the exact plant (its own model): the error obeys e_k = (I − L H) Φ e_{k−1}
+/// with all eigenvalues β = e^(−ω_o T) < 1, so ζ̂ → ζ with zero steady-state error.
+TYPED_TEST(JointsAcross, EsoRecoversAConstantDisturbance) {
+  using S = TypeParam;
+  const auto check = [](auto plants) {
+    constexpr int n = decltype(plants)::JVec::RowsAtCompileTime;
+    Eso<S, n> eso(EsoConfig<S, n>(), plants.inertia, plants.kT);
+    EXPECT_TRUE(same_bits(eso.inertias(), plants.inertia));
+    // Φ of each joint holds its own T/Ī_j.
+    EXPECT_EQ(eso.transition(n - 1)(1, 2), -(plants.kT / plants.inertia(n - 1)));
+    typename Eso<S, n>::JVec worst = Eso<S, n>::JVec::Zero();
+    for (int k = 0; k < 2000; ++k) {
+      const auto tau = plants.torque(k);
+      plants.advance(tau, /*exact=*/true);
+      ASSERT_EQ(eso.step(plants.theta, tau), Status::kOk);
+      if (k >= 1000) worst = worst.cwiseMax((eso.estimate() - plants.zeta).cwiseAbs());
+    }
+    for (int j = 0; j < n; ++j) {
+      EXPECT_LE(double(worst(j)), (std::is_same_v<S, double> ? 1e-9 : 2e-3) *
+                                      std::abs(double(plants.zeta(j))))
+          << n << " joints, joint " << j;
+    }
+    const auto before = eso.state();
+    auto nan = plants.theta;
+    nan(0) = std::numeric_limits<S>::quiet_NaN();
+    EXPECT_EQ(eso.step(nan, plants.torque(0)), Status::kNonFiniteInput);
+    EXPECT_TRUE(same_bits(eso.state().estimate, before.estimate));
+  };
+  check(InertiaPlants<S, 1>());
+  check(InertiaPlants<S, 6>());
 }
 
 }  // namespace

@@ -17,11 +17,12 @@
 
 namespace deltaest {
 
-/// Tuning of the LFDM. Default: σ = 5 rad/s for every joint (Section 6.1). The plant facts (T,
+/// Tuning of the LFDM of `N` joints (3 by default). Default: σ = 5 rad/s for every joint
+/// (Section 6.1). The plant facts (T,
 /// Ī) are not tuning: the estimator takes them separately.
-template <typename Scalar>
+template <typename Scalar, int N = kJoints>
 struct LfdmConfig {
-  Vec3<Scalar> sigma = Vec3<Scalar>::Constant(Scalar(5));  ///< filter constants σ_i, eq. 25 [1/s]
+  JointVec<Scalar, N> sigma = JointVec<Scalar, N>::Constant(Scalar(5));  ///< filter constants σ_i, eq. 25 [1/s]
 
   /// ok() when the configuration is usable, otherwise the first bad entry of sigma.
   ConfigError validate() const noexcept { return detail::check_positive("sigma", sigma); }
@@ -39,21 +40,33 @@ struct LfdmConfig {
 ///
 /// with y_τ = y_v = v_prev = 0 initially (the robot at rest). The result is exactly Z[ζ] when the
 /// plant is Ī θ̈ + ζ = τ with τ and ζ held over each sample.
-template <typename Scalar>
+///
+/// Any number of joints: nothing here is specific to a Delta, so the joint count N is the last
+/// template parameter, 3 by default (`Lfdm<S>` is the Delta's), with one Ī_j per joint (or one
+/// Ī for all, as for the Delta); the library compiles N = 1, 3, 6 (src/estimation.cpp).
+template <typename Scalar, int N = kJoints>
 class Lfdm {
  public:
-  using Config = LfdmConfig<Scalar>;
-  using V3 = Vec3<Scalar>;
+  static constexpr int kJointCount = N;
+  using Config = LfdmConfig<Scalar, N>;
+  using JVec = JointVec<Scalar, N>;  ///< a per-joint vector (N)
+  using V3 = JVec;                   ///< the name of the three-joint estimator's vector
 
   /// The paper's estimator: σ = 5 rad/s, Ī of the Table 2 robot, T = 1 ms.
   Lfdm() noexcept {
-    assign(Config(), DeltaRobot<Scalar>().nominal_inertia(), Scalar(kPaperSampleTime));
+    assign(Config(), JVec::Constant(DeltaRobot<Scalar>().nominal_inertia()),
+           Scalar(kPaperSampleTime));
   }
 
 #if defined(__cpp_exceptions)
   /// `config` for a robot of nominal inertia `inertia` = Ī [kg·m²] sampled every `dt` = T [s].
   /// Throws ConfigException naming the bad field when validate() fails.
   Lfdm(const Config& config, Scalar inertia, Scalar dt) {
+    detail::require(validate(config, inertia, dt));
+    assign(config, JVec::Constant(inertia), dt);
+  }
+  /// As above with one nominal inertia per joint, `inertia`(j) = Ī_j [kg·m²].
+  Lfdm(const Config& config, const JVec& inertia, Scalar dt) {
     detail::require(validate(config, inertia, dt));
     assign(config, inertia, dt);
   }
@@ -64,10 +77,21 @@ class Lfdm {
   static ConfigError validate(const Config& config, Scalar inertia, Scalar dt) noexcept {
     return detail::first_error(config.validate(), detail::check_plant_facts(inertia, dt));
   }
+  /// As above with per-joint inertias (a bad one is reported as "inertia"[j]).
+  static ConfigError validate(const Config& config, const JVec& inertia, Scalar dt) noexcept {
+    return detail::first_error(config.validate(), detail::check_positive("inertia", inertia),
+                               detail::check_positive_scalar("dt", dt));
+  }
 
   /// Rebuilds the estimator, at rest: kInvalidConfig and the estimator unchanged when
   /// validate() fails.
   Status configure(const Config& config, Scalar inertia, Scalar dt) noexcept {
+    if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
+    assign(config, JVec::Constant(inertia), dt);
+    return Status::kOk;
+  }
+  /// As above with per-joint inertias.
+  Status configure(const Config& config, const JVec& inertia, Scalar dt) noexcept {
     if (const ConfigError e = validate(config, inertia, dt); !e.ok()) return e.status;
     assign(config, inertia, dt);
     return Status::kOk;
@@ -88,7 +112,9 @@ class Lfdm {
     estimate_.setZero();
   }
   const Config& config() const noexcept { return config_; }
-  Scalar inertia() const noexcept { return inertia_; }  ///< Ī [kg·m²]
+  /// Ī [kg·m²] of the first joint: the Ī of an estimator built from one inertia (the Delta's).
+  Scalar inertia() const noexcept { return inertia_(0); }
+  const JVec& inertias() const noexcept { return inertia_; }  ///< Ī_j of every joint [kg·m²]
   Scalar dt() const noexcept { return dt_; }            ///< T [s]
 
   /// Everything step() changes: the two filter states, the previous velocity and ζ_f.
@@ -112,11 +138,11 @@ class Lfdm {
 
  private:
   /// Stores a validated configuration and derives the filter coefficients.
-  void assign(const Config& config, Scalar inertia, Scalar dt) noexcept {
+  void assign(const Config& config, const JVec& inertia, Scalar dt) noexcept {
     config_ = config;
     inertia_ = inertia;
     dt_ = dt;
-    for (int i = 0; i < kJoints; ++i) {
+    for (int i = 0; i < N; ++i) {
       // Coefficients in double: 1 − (1 − e^(−h))/h loses digits to cancellation for small h,
       // so it is summed as its series h/2 − h²/6 + h³/24 − … when h < 1.
       const double h = static_cast<double>(config.sigma(i)) * static_cast<double>(dt);
@@ -134,19 +160,20 @@ class Lfdm {
       a_(i) = static_cast<Scalar>(std::exp(-h));
       one_minus_a_(i) = static_cast<Scalar>(one_minus_a);
       foh_(i) = static_cast<Scalar>(foh);
-      sigma_inertia_(i) = config.sigma(i) * inertia;
+      sigma_inertia_(i) = config.sigma(i) * inertia(i);
     }
     reset();
   }
 
   Config config_;
-  Scalar inertia_ = 0, dt_ = 0;
+  JVec inertia_ = JVec::Zero();
+  Scalar dt_ = 0;
   V3 a_, one_minus_a_, foh_, sigma_inertia_;
   V3 y_tau_, y_v_, v_prev_, estimate_;
 };
 
-template <typename Scalar>
-Status Lfdm<Scalar>::step(const V3& dtheta, const V3& tau) noexcept {
+template <typename Scalar, int N>
+Status Lfdm<Scalar, N>::step(const V3& dtheta, const V3& tau) noexcept {
   if (!dtheta.allFinite() || !tau.allFinite()) return Status::kNonFiniteInput;
   const V3 y_tau = (a_.array() * y_tau_.array() + one_minus_a_.array() * tau.array()).matrix();
   const V3 y_v = (a_.array() * y_v_.array() + one_minus_a_.array() * v_prev_.array() +
@@ -165,9 +192,17 @@ Status Lfdm<Scalar>::step(const V3& dtheta, const V3& tau) noexcept {
   return Status::kOk;
 }
 
-extern template struct LfdmConfig<double>;
-extern template struct LfdmConfig<float>;
-extern template class Lfdm<double>;
-extern template class Lfdm<float>;
+extern template struct LfdmConfig<double, 1>;
+extern template struct LfdmConfig<double, 3>;
+extern template struct LfdmConfig<double, 6>;
+extern template struct LfdmConfig<float, 1>;
+extern template struct LfdmConfig<float, 3>;
+extern template struct LfdmConfig<float, 6>;
+extern template class Lfdm<double, 1>;
+extern template class Lfdm<double, 3>;
+extern template class Lfdm<double, 6>;
+extern template class Lfdm<float, 1>;
+extern template class Lfdm<float, 3>;
+extern template class Lfdm<float, 6>;
 
 }  // namespace deltaest
