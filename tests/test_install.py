@@ -170,7 +170,8 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
         "target_link_libraries(core_app PRIVATE deltaest::deltaest)\n"
     )
     # A known disturbance on the inertia-only plant Ī θ̈ + ζ = τ (θ̈ = 0, so ζ = τ): the AKF of
-    # the default loop must find it.
+    # the default loop must find it, and so must the six-joint AKF (one inertia per joint; the
+    # library's compiled AkfN<double, 6>) on six such joints.
     (core_src / "main.cpp").write_text(
         "#include <cstdio>\n"
         "#include <deltaest/deltaest.hpp>\n"
@@ -188,6 +189,17 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
         "  if (akf.configure(bad, 1e-3, 1e-3) != Status::kInvalidConfig) return 1;\n"
         "  std::printf(\"zeta_hat=%.6f %.6f %.6f\\n\", akf.estimate()(0), akf.estimate()(1),"
         " akf.estimate()(2));\n"
+        "  JointVec<double, 6> inertia, tau6;\n"
+        "  inertia << 8e-3, 4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4;\n"
+        "  tau6 << 1.0, -2.0, 0.5, 0.2, -0.1, 0.05;\n"
+        "  AkfN<double, 6> arm;\n"
+        "  if (arm.configure(AkfN<double, 6>::Config(), inertia, 1e-3) != Status::kOk) return 1;\n"
+        "  for (int k = 0; k < 5000; ++k) {\n"
+        "    if (arm.step(AkfN<double, 6>::MVec::Zero(), tau6) != Status::kOk) return 1;\n"
+        "  }\n"
+        "  std::printf(\"zeta6=\");\n"
+        "  for (int j = 0; j < 6; ++j) std::printf(\" %.6f\", arm.estimate()(j));\n"
+        "  std::printf(\"\\n\");\n"
         "  return 0;\n"
         "}\n"
     )
@@ -197,8 +209,11 @@ def test_cpp_consumer_builds_against_the_installed_package(tmp_path: Path) -> No
     if NINJA:  # the link line names the core library alone
         assert "libdeltaest_sim" not in (core_build / "build.ninja").read_text()
     core_out = _run([str(core_build / "core_app")], timeout=60)
-    zeta = [float(v) for v in core_out.split("=")[1].split()]
+    lines = dict(line.split("=", 1) for line in core_out.splitlines() if "=" in line)
+    zeta = [float(v) for v in lines["zeta_hat"].split()]
     assert zeta == pytest.approx([0.5, -0.2, 0.1], abs=1e-2), core_out
+    zeta6 = [float(v) for v in lines["zeta6"].split()]
+    assert zeta6 == pytest.approx([1.0, -2.0, 0.5, 0.2, -0.1, 0.05], abs=1e-2), core_out
 
 
 @pytest.mark.skipif(CMAKE is None, reason="cmake is not installed")

@@ -10,7 +10,9 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -88,15 +90,33 @@ py::ssize_t run_samples(py::ssize_t n, double* out, Status& status, Step step, E
   for (py::ssize_t k = 0; k < n; ++k) {
     status = step(k);
     if (status != Status::kOk) return k;
-    Eigen::Map<Vec3<double>>(out + k * kJoints) = estimate();
+    using Value = std::decay_t<decltype(estimate())>;
+    Eigen::Map<Value>(out + k * Value::RowsAtCompileTime) = estimate();
   }
   return -1;
 }
 
+/// A docstring built at run time, kept alive for the module's lifetime.
+const char* keep_doc(std::string s) {
+  static std::vector<std::unique_ptr<std::string>> kept;
+  kept.push_back(std::make_unique<std::string>(std::move(s)));
+  return kept.back()->c_str();
+}
+
 template <typename Filter>
 void def_akf_run(py::handle cls_handle, const char* name) {
+  // The sizes of this filter's joint count (the Delta's: 3, 9, 6).
+  constexpr int kJoints = Filter::kJointCount, kStates = Filter::kStateCount,
+                kMeasurements = Filter::kMeasurementCount;
+  using JVec = typename Filter::JVec;
+  using SVec = typename Filter::SVec;
+  using SMat = typename Filter::SMat;
+  using MVec = typename Filter::MVec;
+  using MMat = Eigen::Matrix<double, kMeasurements, kMeasurements>;
   auto cls = py::reinterpret_borrow<py::class_<Filter>>(cls_handle);
   const std::string what = std::string(name) + ".run";
+  const std::string J = std::to_string(kJoints), S = std::to_string(kStates),
+                    M = std::to_string(kMeasurements);
   cls.def(
       "run",
       [what](Filter& f, const py::object& z, const py::object& u, const py::object& dropped,
@@ -142,7 +162,7 @@ void def_akf_run(py::handle cls_handle, const char* name) {
         {
           py::gil_scoped_release release;
           for (py::ssize_t k = 0; k < n; ++k) {
-            const Vec3<double> uk = row<kJoints>(up, k);
+            const JVec uk = row<kJoints>(up, k);
             const bool drop = dp != nullptr && dp[k];
             if (innovations) {
               // The innovation and its predicted covariance S = H P⁻ Hᵀ + R(k−1) from the
@@ -153,10 +173,10 @@ void def_akf_run(py::handle cls_handle, const char* name) {
                 for (int i = 0; i < kMeasurements; ++i) ik[i] = kNaN;
                 sp[k] = kNaN;
               } else {
-                const MeasVec<double> e = row<kMeasurements>(zp, k) - pred.x().template head<kMeasurements>();
-                MeasMat<double> S = pred.P().template topLeftCorner<kMeasurements, kMeasurements>();
+                const MVec e = row<kMeasurements>(zp, k) - pred.x().template head<kMeasurements>();
+                MMat S = pred.P().template topLeftCorner<kMeasurements, kMeasurements>();
                 S.diagonal() += f.r_diag();
-                const Eigen::LDLT<MeasMat<double>> ldlt(S);
+                const Eigen::LDLT<MMat> ldlt(S);
                 for (int i = 0; i < kMeasurements; ++i) ik[i] = e(i);
                 sp[k] = ldlt.info() == Eigen::Success ? e.dot(ldlt.solve(e)) : kNaN;
               }
@@ -166,16 +186,16 @@ void def_akf_run(py::handle cls_handle, const char* name) {
               failed = k;
               break;
             }
-            Eigen::Map<Vec3<double>>(out + k * kJoints) = f.estimate();
+            Eigen::Map<JVec>(out + k * kJoints) = f.estimate();
             if (state) {
-              Eigen::Map<StateVec<double>>(xp + k * kStates) = f.x();
-              Eigen::Map<StateVec<double>>(pp + k * kStates) = f.P().diagonal();
+              Eigen::Map<SVec>(xp + k * kStates) = f.x();
+              Eigen::Map<SVec>(pp + k * kStates) = f.P().diagonal();
             }
             if (tp != nullptr) {
               // NEES over the entries of the truth that are known (NaN = unknown): the other
               // rows and columns of P become the identity and their error 0.
-              StateVec<double> dx = StateVec<double>::Zero();
-              StateMat<double> P = f.P();
+              SVec dx = SVec::Zero();
+              SMat P = f.P();
               int dof = 0;
               for (int i = 0; i < kStates; ++i) {
                 const double truth_i = tp[k * kStates + i];
@@ -188,7 +208,7 @@ void def_akf_run(py::handle cls_handle, const char* name) {
                   P(i, i) = 1.0;
                 }
               }
-              const Eigen::LDLT<StateMat<double>> ldlt(P);
+              const Eigen::LDLT<SMat> ldlt(P);
               ep[k] = dof > 0 && ldlt.info() == Eigen::Success ? dx.dot(ldlt.solve(dx)) : kNaN;
             }
           }
@@ -210,15 +230,18 @@ void def_akf_run(py::handle cls_handle, const char* name) {
       },
       py::arg("z"), py::arg("u"), py::arg("dropped") = py::none(), py::kw_only(),
       py::arg("state") = false, py::arg("innovations") = false, py::arg("truth") = py::none(),
-      "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
-      "of step (or of predict where dropped[k] is True). z: (N, 6) [rad, rad/s]; u: (N, 3) "
-      "[N m], the torque held over the interval before each sample. Returns zeta_hat (N, 3), "
-      "or, when any of the options is set, a dict with 'zeta_hat' and: state=True 'x' (N, 9) "
-      "and 'p_diag' (N, 9), the posterior after each sample; innovations=True 'innovation' "
-      "(N, 6), e = z - H x_prior, and 'nis' (N,), e^T S^-1 e with S = H P_prior H^T + R(k-1), "
-      "NaN at dropped samples; truth (N, 9) the true state (NaN where unknown) gives 'nees' "
-      "(N,), the NEES over the known entries. A sample that fails raises ValueError naming its "
-      "index; the filter is then left as after the sample before it.");
+      keep_doc(
+          "N samples in one call, the loop in C++ with the GIL released; bit-identical to N "
+          "calls of step (or of predict where dropped[k] is True). z: (N, " + M +
+          ") [rad, rad/s]; u: (N, " + J + ") [N m], the torque held over the interval before "
+          "each sample. Returns zeta_hat (N, " + J + "), or, when any of the options is set, a "
+          "dict with 'zeta_hat' and: state=True 'x' (N, " + S + ") and 'p_diag' (N, " + S +
+          "), the posterior after each sample; innovations=True 'innovation' (N, " + M +
+          "), e = z - H x_prior, and 'nis' (N,), e^T S^-1 e with S = H P_prior H^T + R(k-1), "
+          "NaN at dropped samples; truth (N, " + S + ") the true state (NaN where unknown) "
+          "gives 'nees' (N,), the NEES over the known entries. A sample that fails raises "
+          "ValueError naming its index; the filter is then left as after the sample before "
+          "it."));
 }
 
 /// run(a, b, ...) for an estimator whose step takes `sizeof...(Cols)` arrays of the given widths
@@ -231,7 +254,8 @@ py::array_t<double> run_arrays(Filter& f, const std::string& what,
   py::ssize_t n = -1;
   const std::array<Array, sizeof...(Cols)> arrays{batch(args[I], names[I], Cols, n)...};
   const std::array<const double*, sizeof...(Cols)> data{arrays[I].data()...};
-  Array zeta = empty(n, kJoints);
+  using Estimate = std::decay_t<decltype(f.estimate())>;
+  Array zeta = empty(n, Estimate::RowsAtCompileTime);
   Status status = Status::kOk;
   const py::ssize_t failed = run_samples(
       n, zeta.mutable_data(), status,
@@ -261,12 +285,24 @@ void def_run(py::handle cls_handle, const char* name, const char* doc, Names... 
 void bind_batch(py::module_& m) {
   def_akf_run<Akf<double>>(m.attr("Akf"), "Akf");
   def_akf_run<AkfDecoupled<double>>(m.attr("AkfDecoupled"), "AkfDecoupled");
+  def_akf_run<AkfN<double, 1>>(m.attr("Akf1"), "Akf1");
+  def_akf_run<AkfN<double, 6>>(m.attr("Akf6"), "Akf6");
+  def_akf_run<AkfDecoupledN<double, 1>>(m.attr("AkfDecoupled1"), "AkfDecoupled1");
+  def_akf_run<AkfDecoupledN<double, 6>>(m.attr("AkfDecoupled6"), "AkfDecoupled6");
 
   def_run<Lfdm<double>, kJoints, kJoints>(
       m.attr("Lfdm"), "Lfdm",
       "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
       "of step. dtheta, tau: (N, 3). Returns zeta_f (N, 3) [N m]. A sample that fails raises "
       "ValueError naming its index; the filter is then left as after the sample before it.",
+      "dtheta", "tau");
+  def_run<Lfdm<double, 1>, 1, 1>(
+      m.attr("Lfdm1"), "Lfdm1",
+      "N samples in one call, as Lfdm.run: dtheta, tau (N, 1); returns zeta_f (N, 1) [N m].",
+      "dtheta", "tau");
+  def_run<Lfdm<double, 6>, 6, 6>(
+      m.attr("Lfdm6"), "Lfdm6",
+      "N samples in one call, as Lfdm.run: dtheta, tau (N, 6); returns zeta_f (N, 6) [N m].",
       "dtheta", "tau");
   def_run<Amb<double>, kJoints, kJoints, kJoints, kJoints>(
       m.attr("Amb"), "Amb",
@@ -289,6 +325,14 @@ void bind_batch(py::module_& m) {
       "of step. theta, tau: (N, 3). Returns zeta_hat (N, 3) [N m]. A sample that fails raises "
       "deltaest.Error naming its index; the observer is then left as after the sample before "
       "it.",
+      "theta", "tau");
+  def_run<Eso<double, 1>, 1, 1>(
+      m.attr("Eso1"), "Eso1",
+      "N samples in one call, as Eso.run: theta, tau (N, 1); returns zeta_hat (N, 1) [N m].",
+      "theta", "tau");
+  def_run<Eso<double, 6>, 6, 6>(
+      m.attr("Eso6"), "Eso6",
+      "N samples in one call, as Eso.run: theta, tau (N, 6); returns zeta_hat (N, 6) [N m].",
       "theta", "tau");
   def_run<ModelAidedAkf<double>, kMeasurements, kJoints>(
       m.attr("ModelAidedAkf"), "ModelAidedAkf",

@@ -5,7 +5,10 @@
 // as it was. Each estimator pickles and copies with its whole state (state()/restore()).
 #include <pybind11/pybind11.h>
 
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "config_class.hpp"
 #include "convert.hpp"
@@ -21,7 +24,6 @@ namespace deltaest::python {
 namespace {
 
 using AkfCfg = AkfConfig<double>;
-using LfdmCfg = LfdmConfig<double>;
 using Robot = DeltaRobot<double>;
 
 template <typename Filter>
@@ -31,79 +33,131 @@ py::tuple akf_state(const Filter& f) {
 
 template <typename Filter>
 void akf_restore(Filter& f, const py::tuple& t) {
-  check(f.restore(akf_state_from(t)), "restoring the filter state");
+  check(f.restore(akf_state_from<Filter::kJointCount>(t)), "restoring the filter state");
+}
+
+/// `config` as the AkfConfig of `Filter`'s joint count (None: the defaults), or deltaest.Error
+/// naming "config".
+template <typename Filter>
+typename Filter::Config akf_config_of(const py::object& config) {
+  using Cfg = typename Filter::Config;
+  if (config.is_none()) return Cfg();
+  if (!py::isinstance<Cfg>(config)) {
+    raise_error("config must be an AkfConfig(joints=" + std::to_string(Filter::kJointCount) +
+                    "), got " + repr_of(config),
+                "config");
+  }
+  return config.cast<Cfg>();
+}
+
+/// "inertia=0.004" when every joint has the same Ī, else "inertia=[...]".
+template <typename Filter>
+std::string inertia_repr(const Filter& f) {
+  return "inertia=" + vector_repr(f.inertias());
 }
 
 template <typename Filter>
 void bind_akf_like(py::module_& m, const char* name, const char* doc) {
-  const std::string step_what = std::string(name) + ".step";
-  const std::string predict_what = std::string(name) + ".predict";
-  py::class_<Filter> cls(m, name, doc);
-  cls.def(py::init([](const AkfCfg& config, const py::object& robot, const py::object& inertia,
-                      const py::object& dt) {
-            const double i = inertia_of(robot, inertia), t = to_number(dt, "dt");
-            raise_if_invalid(Filter::validate(config, i, t));
-            return Filter(config, i, t);
-          }),
-          py::arg("config") = AkfCfg(), py::kw_only(), py::arg("robot") = py::none(),
-          py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
-          "Builds the filter at the configuration's initial values. The nominal inertia I comes "
-          "from robot= (a DeltaRobot), or inertia= for a robot that is not a Delta, else from "
-          "the Table 2 robot; dt is the sample time T [s]. Raises deltaest.Error naming a bad "
-          "field.")
-      .def(
-          "step",
-          [step_what](Filter& f, const py::object& z, const py::object& u) {
-            const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");
-            const Vec3<double> uv = to_vec3(u, "u");
-            check(f.step(zv, uv), step_what);
-            return to_numpy(f.estimate());
-          },
-          py::arg("z"), py::arg("u"),
-          "One sample, eqs. (9)-(23), (23R). z = [theta, dtheta] measured at t_k, shape (6,) "
-          "[rad, rad/s]; u = the torque held over [t_(k-1), t_k], shape (3,) [N m]. Returns the "
-          "disturbance estimate zeta_hat, shape (3,) [N m]. Raises deltaest.Error (state "
-          "unchanged) for a wrong shape, a non-finite input, or a failed factorisation of S.")
+  constexpr int n = Filter::kJointCount, ns = Filter::kStateCount,
+                nm = Filter::kMeasurementCount;
+  constexpr bool delta = n == kJoints;
+  const std::string py_name = class_name(name, n);
+  const std::string step_what = py_name + ".step";
+  const std::string predict_what = py_name + ".predict";
+  const std::string N = std::to_string(n), S = std::to_string(ns), M = std::to_string(nm);
+  const std::string d = delta ? std::string(doc)
+                              : std::string(doc) + " This class is for " + N +
+                                    " joints: deltaest." + name + "(joints=" + N + ", ...) builds it.";
+  py::class_<Filter> cls(m, keep(py_name), keep(d));
+  const char* init_doc =
+      delta ? "Builds the filter at the configuration's initial values. The nominal inertia I comes "
+              "from robot= (a DeltaRobot), or inertia= for a robot that is not a Delta, else "
+              "from the Table 2 robot; dt is the sample time T "
+              "[s]; joints= (3 here; 1 or 6 give the filter of that many joints). Raises "
+              "deltaest.Error naming a bad field."
+            : keep("Builds the filter of " + N + " joints at the configuration's initial values "
+                   "(config: an AkfConfig(joints=" + N + "), Table 4 by default). inertia= is the "
+                   "nominal inertia I_j [kg m^2], one number for every joint or " + N + " numbers "
+                   "(default: the Table 2 robot's on every joint); dt is the sample time T [s]. "
+                   "Raises deltaest.Error naming a bad field.");
+  if constexpr (delta) {
+    cls.def(py::init([py_name](const AkfCfg& config, const py::object& robot,
+                               const py::object& inertia, const py::object& dt,
+                               const py::object& joints) {
+              check_joints(joints, n, py_name);
+              return build_estimator<Filter>(config, robot, inertia, to_number(dt, "dt"));
+            }),
+            py::arg("config") = AkfCfg(), py::kw_only(), py::arg("robot") = py::none(),
+            py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
+            py::arg("joints") = py::none(), init_doc);
+  } else {
+    cls.def(py::init([py_name](const py::object& config, const py::object& robot,
+                               const py::object& inertia, const py::object& dt,
+                               const py::object& joints) {
+              check_joints(joints, n, py_name);
+              return build_estimator<Filter>(akf_config_of<Filter>(config), robot, inertia,
+                                             to_number(dt, "dt"));
+            }),
+            py::arg("config") = py::none(), py::kw_only(), py::arg("robot") = py::none(),
+            py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
+            py::arg("joints") = n, init_doc);
+  }
+  cls.def(
+         "step",
+         [step_what](Filter& f, const py::object& z, const py::object& u) {
+           const typename Filter::MVec zv = to_vector<nm>(z, "z");
+           const typename Filter::JVec uv = to_vector<n>(u, "u");
+           check(f.step(zv, uv), step_what);
+           return to_numpy(f.estimate());
+         },
+         py::arg("z"), py::arg("u"),
+         keep("One sample, eqs. (9)-(23), (23R). z = [theta, dtheta] measured at t_k, shape (" + M +
+              ",) [rad, rad/s]; u = the torque held over [t_(k-1), t_k], shape (" + N +
+              ",) [N m]. Returns the disturbance estimate zeta_hat, shape (" + N +
+              ",) [N m]. Raises deltaest.Error (state unchanged) for a wrong shape, a "
+              "non-finite input, or a failed factorisation of S."))
       .def(
           "predict",
           [predict_what](Filter& f, const py::object& u) {
-            check(f.predict(to_vec3(u, "u")), predict_what, "u");
+            check(f.predict(to_vector<n>(u, "u")), predict_what, "u");
             return to_numpy(f.estimate());
           },
           py::arg("u"),
-          "A dropped sample: prediction only, eqs. (9)-(10); Q, R and the running means are "
-          "unchanged. u = the torque held over the last interval, shape (3,) [N m]. Returns "
-          "zeta_hat, shape (3,) [N m].")
+          keep("A dropped sample: prediction only, eqs. (9)-(10); Q, R and the running means are "
+               "unchanged. u = the torque held over the last interval, shape (" + N +
+               ",) [N m]. Returns zeta_hat, shape (" + N + ",) [N m]."))
       .def("reset", &Filter::reset, "Back to the configuration's initial values.")
       .def_property_readonly(
           "x", [](const Filter& f) { return to_numpy(f.x()); },
-          "State estimate [theta (rad), dtheta (rad/s), zeta (N m)], shape (9,).")
+          keep("State estimate [theta (rad), dtheta (rad/s), zeta (N m)], shape (" + S + ",)."))
       .def_property_readonly(
           "P", [](const Filter& f) { return to_numpy(f.P()); },
-          "Estimation error covariance, shape (9, 9), symmetric.")
+          keep("Estimation error covariance, shape (" + S + ", " + S + "), symmetric."))
       .def_property_readonly(
           "Q",
-          [](const Filter& f) { return to_numpy(StateMat<double>(f.q_diag().asDiagonal())); },
-          "Process noise covariance carried to the next sample, |diag Q(k)| of eq. (23), as a "
-          "diagonal matrix, shape (9, 9).")
+          [](const Filter& f) { return to_numpy(typename Filter::SMat(f.q_diag().asDiagonal())); },
+          keep("Process noise covariance carried to the next sample, |diag Q(k)| of eq. (23), as "
+               "a diagonal matrix, shape (" + S + ", " + S + ")."))
       .def_property_readonly(
           "R",
-          [](const Filter& f) { return to_numpy(MeasMat<double>(f.r_diag().asDiagonal())); },
-          "Measurement noise covariance carried to the next sample, |diag R(k)| of eq. (23R), as "
-          "a diagonal matrix, shape (6, 6).")
+          [](const Filter& f) {
+            return to_numpy(Eigen::Matrix<double, nm, nm>(f.r_diag().asDiagonal()));
+          },
+          keep("Measurement noise covariance carried to the next sample, |diag R(k)| of eq. "
+               "(23R), as a diagonal matrix, shape (" + M + ", " + M + ")."))
       .def_property_readonly(
           "e_bar", [](const Filter& f) { return to_numpy(f.e_bar()); },
-          "Running mean innovation e_bar(k) of eq. (13), shape (6,).")
+          keep("Running mean innovation e_bar(k) of eq. (13), shape (" + M + ",)."))
       .def_property_readonly(
           "omega_bar", [](const Filter& f) { return to_numpy(f.omega_bar()); },
-          "Running mean state error omega_bar(k) of eq. (20), shape (9,).")
+          keep("Running mean state error omega_bar(k) of eq. (20), shape (" + S + ",)."))
       .def_property_readonly(
           "estimate", [](const Filter& f) { return to_numpy(f.estimate()); },
-          "Current disturbance estimate zeta_hat = x[6:9], shape (3,) [N m].")
+          keep("Current disturbance estimate zeta_hat = x[" + std::to_string(2 * n) + ":" + S +
+               "], shape (" + N + ",) [N m]."))
       .def_property_readonly(
           "config", [](const Filter& f) { return f.config(); },
           "A copy of the configuration the filter was built with.")
-      .def_property_readonly("inertia", &Filter::inertia, "Nominal inertia I [kg m^2].")
       .def_property_readonly("dt", &Filter::dt, "Sample time T [s].")
       .def_property_readonly(
           "guarded_samples", &Filter::guarded_samples,
@@ -113,47 +167,158 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
           "Numerics). A diagnostic, not part of the state: a copy or an unpickled filter "
           "counts from 0.")
       .def("__repr__", [name](const Filter& f) {
-        return std::string(name) + "(" + repr_of(py::cast(f.config())) +
-               ", inertia=" + float_repr(f.inertia()) + ", dt=" + float_repr(f.dt()) + ")";
+        const std::string joints = delta ? "" : "joints=" + std::to_string(n) + ", ";
+        return std::string(name) + "(" + repr_of(py::cast(f.config())) + ", " + joints +
+               inertia_repr(f) + ", dt=" + float_repr(f.dt()) + ")";
       });
+  def_joint_properties(cls);
   def_copy_and_pickle(
       cls,
       [](const Filter& f) {
-        return py::make_tuple(f.config(), f.inertia(), f.dt(), akf_state(f));
+        return py::make_tuple(f.config(), to_numpy(f.inertias()), f.dt(), akf_state(f));
       },
       [](const py::tuple& t) {
-        Filter f(t[0].cast<AkfCfg>(), t[1].cast<double>(), t[2].cast<double>());
+        // The inertia: one number in the pickles of earlier versions, one per joint now.
+        Filter f(t[0].cast<typename Filter::Config>(), per_entry<n>(t[1], "inertia"),
+                 t[2].cast<double>());
         akf_restore(f, t[3].cast<py::tuple>());
         return f;
       });
 }
 
-void bind_configs(py::module_& m) {
-  ConfigClass<AkfCfg>(
-      m, "AkfConfig",
-      "Tuning and initial values of the AKF (defaults: paper Table 4). r0, q0, p0 are the "
-      "diagonals of R(0), Q(0), P(0); every vector may be given as one number, used for all its "
-      "entries. The nominal inertia and the sample time are the filter's, not the tuning's.")
-      .vector<kMeasurements>("r0", &AkfCfg::r0,
-                             "diag R(0), shape (6,) [rad^2 x3, (rad/s)^2 x3]; > 0.")
-      .vector<kStates>("q0", &AkfCfg::q0,
-                       "diag Q(0), shape (9,) [rad^2, (rad/s)^2, (N m)^2, 3 each]; > 0.")
-      .vector<kStates>("p0", &AkfCfg::p0, "diag P(0), shape (9,), units as q0; > 0.")
-      .vector<kStates>("x0", &AkfCfg::x0, "Initial state [theta, dtheta, zeta], shape (9,).")
-      .vector<kMeasurements>("e_bar0", &AkfCfg::e_bar0,
-                             "Initial mean innovation e_bar(0) of eq. (13), shape (6,).")
-      .vector<kStates>("omega_bar0", &AkfCfg::omega_bar0,
-                       "Initial mean state error omega_bar(0) of eq. (20), shape (9,).")
-      .number("n_r", &AkfCfg::n_r, "N_R, memory of the R update, eqs. (12)-(15); > 1.")
-      .number("n_q", &AkfCfg::n_q, "N_Q, memory of the Q update, eqs. (12), (20)-(22); > 1.")
-      .flag("adaptive", &AkfCfg::adaptive,
+/// AkfConfig for `n` joints: the class "AkfConfig" for three, "AkfConfig<n>" otherwise.
+template <int n>
+void bind_akf_config(py::module_& m) {
+  using Cfg = AkfConfig<double, n>;
+  const std::string N = std::to_string(n), S = std::to_string(3 * n), M = std::to_string(2 * n);
+  const std::string doc =
+      "Tuning and initial values of the AKF (defaults: paper Table 4, in every entry). r0, q0, "
+      "p0 are the diagonals of R(0), Q(0), P(0); every vector may be given as one number, used "
+      "for all its entries. The nominal inertia and the sample time are the filter's, not the "
+      "tuning's. joints= gives the sizes for that many joints (" +
+      std::string(kCompiledJoints) + "; 3 by default, the Delta's)" +
+      (n == kJoints ? std::string(".") : "; this class is for " + N + ".");
+  ConfigClass<Cfg>(m, keep(class_name("AkfConfig", n)), keep(doc))
+      .template vector<2 * n>("r0", &Cfg::r0,
+                              keep("diag R(0), shape (" + M + ",) [rad^2 x" + N +
+                                   ", (rad/s)^2 x" + N + "]; > 0."))
+      .template vector<3 * n>("q0", &Cfg::q0,
+                              keep("diag Q(0), shape (" + S + ",) [rad^2, (rad/s)^2, (N m)^2, " +
+                                   N + " each]; > 0."))
+      .template vector<3 * n>("p0", &Cfg::p0,
+                              keep("diag P(0), shape (" + S + ",), units as q0; > 0."))
+      .template vector<3 * n>("x0", &Cfg::x0,
+                              keep("Initial state [theta, dtheta, zeta], shape (" + S + ",)."))
+      .template vector<2 * n>("e_bar0", &Cfg::e_bar0,
+                              keep("Initial mean innovation e_bar(0) of eq. (13), shape (" + M +
+                                   ",)."))
+      .template vector<3 * n>("omega_bar0", &Cfg::omega_bar0,
+                              keep("Initial mean state error omega_bar(0) of eq. (20), shape (" +
+                                   S + ",)."))
+      .number("n_r", &Cfg::n_r, "N_R, memory of the R update, eqs. (12)-(15); > 1.")
+      .number("n_q", &Cfg::n_q, "N_Q, memory of the Q update, eqs. (12), (20)-(22); > 1.")
+      .flag("adaptive", &Cfg::adaptive,
             "Adapt Q and R (eqs. 12-25); False gives a plain Kalman filter.")
+      .joints(n, "AkfConfig")
       .finish();
+}
 
-  ConfigClass<LfdmCfg>(m, "LfdmConfig", "Tuning of the LFDM (default: section 6.1).")
-      .vector<kJoints>("sigma", &LfdmCfg::sigma,
-                       "Filter constants sigma of eq. (25) [1/s], one number or shape (3,).")
+void bind_configs(py::module_& m) {
+  bind_akf_config<1>(m);
+  bind_akf_config<kJoints>(m);
+  bind_akf_config<6>(m);
+  dispatch_on_joints(m.attr("AkfConfig"), joint_classes(m, "AkfConfig"));
+}
+
+/// The LFDM of `n` joints as the class "Lfdm" (three) or "Lfdm<n>", and its configuration.
+template <int n>
+void bind_lfdm(py::module_& m) {
+  using Cfg = LfdmConfig<double, n>;
+  using LfdmD = Lfdm<double, n>;
+  using JVec = typename LfdmD::JVec;
+  constexpr bool delta = n == kJoints;
+  const std::string N = std::to_string(n), py_name = class_name("Lfdm", n);
+  ConfigClass<Cfg>(m, keep(class_name("LfdmConfig", n)),
+                   keep("Tuning of the LFDM (default: section 6.1). joints= gives the size for "
+                        "that many joints (" + std::string(kCompiledJoints) +
+                        "; 3 by default, the Delta's)."))
+      .template vector<n>("sigma", &Cfg::sigma,
+                          keep("Filter constants sigma of eq. (25) [1/s], one number or shape (" +
+                               N + ",)."))
+      .joints(n, "LfdmConfig")
       .finish();
+  py::class_<LfdmD> lfdm(
+      m, keep(py_name),
+      keep("Low-pass filtered dynamic model, eqs. (24)-(31): the filtered disturbance zeta_f = "
+           "Z[tau] - sigma I dtheta + sigma I Z[dtheta], Z(s) = sigma/(s + sigma), discretised "
+           "exactly (zero-order hold for tau, first-order hold for dtheta). Needs no "
+           "acceleration." +
+           (delta ? std::string()
+                  : " This class is for " + N + " joints: deltaest.Lfdm(joints=" + N +
+                        ", ...) builds it.")));
+  lfdm.def(py::init([py_name](const py::object& sigma, const py::object& robot,
+                              const py::object& inertia, const py::object& dt,
+                              const py::object& joints) {
+             check_joints(joints, n, py_name);
+             Cfg c;
+             c.sigma = per_entry<n>(sigma, "sigma");
+             return build_estimator<LfdmD>(c, robot, inertia, to_number(dt, "dt"));
+           }),
+           py::arg("sigma") = Cfg().sigma(0), py::kw_only(), py::arg("robot") = py::none(),
+           py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
+           py::arg("joints") = py::none(),
+           keep("sigma: filter constant(s) [1/s], one number or shape (" + N + ",); the nominal "
+                "inertia I from robot= (a DeltaRobot, three joints only), or inertia= (one "
+                "number; for joints != 3 also one per joint) for a robot that is not a Delta, "
+                "else from the Table 2 robot; dt: sample time T [s]; joints: the number of "
+                "joints (" +
+                std::string(kCompiledJoints) + "). Raises deltaest.Error naming a bad value."))
+      .def(
+          "step",
+          [py_name](LfdmD& f, const py::object& dtheta, const py::object& tau) {
+            const JVec v = to_vector<n>(dtheta, "dtheta");
+            const JVec t = to_vector<n>(tau, "tau");
+            check(f.step(v, t), py_name + ".step");
+            return to_numpy(f.estimate());
+          },
+          py::arg("dtheta"), py::arg("tau"),
+          keep("One sample: dtheta = joint velocity at t_k, shape (" + N + ",) [rad/s]; tau = "
+               "the torque held over [t_(k-1), t_k], shape (" + N + ",) [N m]. Returns zeta_f "
+               "= Z[zeta], shape (" + N + ",) [N m]."))
+      .def("reset", &LfdmD::reset, "Back to rest: filter states and previous velocity zero.")
+      .def_property_readonly(
+          "estimate", [](const LfdmD& f) { return to_numpy(f.estimate()); },
+          keep("Filtered disturbance after the last step, shape (" + N + ",) [N m]."))
+      .def_property_readonly(
+          "sigma", [](const LfdmD& f) { return to_numpy(f.config().sigma); },
+          keep("Filter constants sigma, shape (" + N + ",) [1/s]."))
+      .def_property_readonly(
+          "config", [](const LfdmD& f) { return f.config(); }, "A copy of the configuration.")
+      .def_property_readonly("dt", &LfdmD::dt, "Sample time T [s].")
+      .def("__repr__", [](const LfdmD& f) {
+        return "Lfdm(sigma=" + vector_repr(f.config().sigma) +
+               (delta ? std::string() : ", joints=" + std::to_string(n)) +
+               ", inertia=" + vector_repr(f.inertias()) + ", dt=" + float_repr(f.dt()) + ")";
+      });
+  def_joint_properties(lfdm);
+  def_copy_and_pickle(
+      lfdm,
+      [](const LfdmD& f) {
+        const auto s = f.state();
+        return py::make_tuple(f.config(), to_numpy(f.inertias()), f.dt(), to_numpy(s.y_tau),
+                              to_numpy(s.y_v), to_numpy(s.v_prev), to_numpy(s.estimate));
+      },
+      [](const py::tuple& t) {
+        // The inertia: one number in the pickles of earlier versions, one per joint now.
+        LfdmD f(t[0].cast<Cfg>(), JVec(per_entry<n>(t[1], "inertia")), t[2].cast<double>());
+        typename LfdmD::State s;
+        s.y_tau = from_numpy<JVec>(t[3], "y_tau");
+        s.y_v = from_numpy<JVec>(t[4], "y_v");
+        s.v_prev = from_numpy<JVec>(t[5], "v_prev");
+        s.estimate = from_numpy<JVec>(t[6], "estimate");
+        check(f.restore(s), "restoring the LFDM state");
+        return f;
+      });
 }
 
 }  // namespace
@@ -161,80 +326,28 @@ void bind_configs(py::module_& m) {
 void bind_estimation(py::module_& m) {
   bind_configs(m);
 
-  bind_akf_like<Akf<double>>(
-      m, "Akf",
+  const char* akf_doc =
       "Adaptive Kalman filter of eqs. (6)-(23), (23R) on the extended state [theta, dtheta, zeta]; "
-      "measurements z = [theta, dtheta], input u = tau.");
-  bind_akf_like<AkfDecoupled<double>>(
-      m, "AkfDecoupled",
-      "Per-joint AKF: three independent 3-state filters with the same configuration, interface "
-      "and state layout as Akf. An approximation: it drops the cross-joint entries of the "
-      "innovation outer product of eq. (14), the only terms that couple the joints in Akf; with "
-      "adaptive=False the two filters agree to rounding.");
+      "measurements z = [theta, dtheta], input u = tau.";
+  bind_akf_like<AkfN<double, 1>>(m, "Akf", akf_doc);
+  bind_akf_like<Akf<double>>(m, "Akf", akf_doc);
+  bind_akf_like<AkfN<double, 6>>(m, "Akf", akf_doc);
+  dispatch_on_joints(m.attr("Akf"), joint_classes(m, "Akf"));
+  const char* decoupled_doc =
+      "Per-joint AKF: independent 3-state filters, one per joint, with the same configuration, "
+      "interface and state layout as Akf. An approximation: it drops the cross-joint entries of "
+      "the innovation outer product of eq. (14), the only terms that couple the joints in Akf; "
+      "with adaptive=False the two filters agree to rounding.";
+  bind_akf_like<AkfDecoupledN<double, 1>>(m, "AkfDecoupled", decoupled_doc);
+  bind_akf_like<AkfDecoupled<double>>(m, "AkfDecoupled", decoupled_doc);
+  bind_akf_like<AkfDecoupledN<double, 6>>(m, "AkfDecoupled", decoupled_doc);
+  dispatch_on_joints(m.attr("AkfDecoupled"), joint_classes(m, "AkfDecoupled"));
 
-  // ---- Lfdm ---------------------------------------------------------------------------------
-  using LfdmD = Lfdm<double>;
-  py::class_<LfdmD> lfdm(m, "Lfdm",
-                         "Low-pass filtered dynamic model, eqs. (24)-(31): the filtered "
-                         "disturbance zeta_f = Z[tau] - sigma I dtheta + sigma I Z[dtheta], "
-                         "Z(s) = sigma/(s + sigma), discretised exactly (zero-order hold for tau, "
-                         "first-order hold for dtheta). Needs no acceleration.");
-  lfdm.def(py::init([](const py::object& sigma, const py::object& robot,
-                       const py::object& inertia, const py::object& dt) {
-             LfdmCfg c;
-             c.sigma = per_entry<kJoints>(sigma, "sigma");
-             const double i = inertia_of(robot, inertia), t = to_number(dt, "dt");
-             raise_if_invalid(LfdmD::validate(c, i, t));
-             return LfdmD(c, i, t);
-           }),
-           py::arg("sigma") = LfdmCfg().sigma(0), py::kw_only(), py::arg("robot") = py::none(),
-           py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
-           "sigma: filter constant(s) [1/s], one number or shape (3,); the nominal inertia I "
-           "from robot= (a DeltaRobot), or inertia= for a robot that is not a Delta, else from "
-           "the Table 2 robot; dt: sample time T [s]. Raises deltaest.Error naming a bad value.")
-      .def(
-          "step",
-          [](LfdmD& f, const py::object& dtheta, const py::object& tau) {
-            const Vec3<double> v = to_vec3(dtheta, "dtheta");
-            const Vec3<double> t = to_vec3(tau, "tau");
-            check(f.step(v, t), "Lfdm.step");
-            return to_numpy(f.estimate());
-          },
-          py::arg("dtheta"), py::arg("tau"),
-          "One sample: dtheta = joint velocity at t_k, shape (3,) [rad/s]; tau = the torque held "
-          "over [t_(k-1), t_k], shape (3,) [N m]. Returns zeta_f = Z[zeta], shape (3,) [N m].")
-      .def("reset", &LfdmD::reset, "Back to rest: filter states and previous velocity zero.")
-      .def_property_readonly(
-          "estimate", [](const LfdmD& f) { return to_numpy(f.estimate()); },
-          "Filtered disturbance after the last step, shape (3,) [N m].")
-      .def_property_readonly(
-          "sigma", [](const LfdmD& f) { return to_numpy(f.config().sigma); },
-          "Filter constants sigma, shape (3,) [1/s].")
-      .def_property_readonly(
-          "config", [](const LfdmD& f) { return f.config(); }, "A copy of the configuration.")
-      .def_property_readonly("dt", &LfdmD::dt, "Sample time T [s].")
-      .def_property_readonly("inertia", &LfdmD::inertia, "Nominal inertia I [kg m^2].")
-      .def("__repr__", [](const LfdmD& f) {
-        return "Lfdm(sigma=" + vector_repr(f.config().sigma) + ", inertia=" +
-               float_repr(f.inertia()) + ", dt=" + float_repr(f.dt()) + ")";
-      });
-  def_copy_and_pickle(
-      lfdm,
-      [](const LfdmD& f) {
-        const auto s = f.state();
-        return py::make_tuple(f.config(), f.inertia(), f.dt(), to_numpy(s.y_tau),
-                              to_numpy(s.y_v), to_numpy(s.v_prev), to_numpy(s.estimate));
-      },
-      [](const py::tuple& t) {
-        LfdmD f(t[0].cast<LfdmCfg>(), t[1].cast<double>(), t[2].cast<double>());
-        typename LfdmD::State s;
-        s.y_tau = from_numpy<Vec3<double>>(t[3], "y_tau");
-        s.y_v = from_numpy<Vec3<double>>(t[4], "y_v");
-        s.v_prev = from_numpy<Vec3<double>>(t[5], "v_prev");
-        s.estimate = from_numpy<Vec3<double>>(t[6], "estimate");
-        check(f.restore(s), "restoring the LFDM state");
-        return f;
-      });
+  bind_lfdm<1>(m);
+  bind_lfdm<kJoints>(m);
+  bind_lfdm<6>(m);
+  dispatch_on_joints(m.attr("LfdmConfig"), joint_classes(m, "LfdmConfig"));
+  dispatch_on_joints(m.attr("Lfdm"), joint_classes(m, "Lfdm"));
 
   // ---- Amb ----------------------------------------------------------------------------------
   using AmbD = Amb<double>;

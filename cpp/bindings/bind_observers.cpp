@@ -24,9 +24,7 @@ namespace {
 
 using Robot = DeltaRobot<double>;
 using MoCfg = MomentumObserverConfig<double>;
-using EsoCfg = EsoConfig<double>;
 using Mo = MomentumObserver<double>;
-using EsoD = Eso<double>;
 using Maa = ModelAidedAkf<double>;
 
 /// `friction` as a Friction model, or None; deltaest.Error naming "friction" otherwise.
@@ -119,95 +117,123 @@ void bind_momentum_observer(py::module_& m) {
       });
 }
 
+/// The ESO of `n` joints as the class "Eso" (three) or "Eso<n>", and its configuration.
+template <int n>
 void bind_eso(py::module_& m) {
-  py::class_<EsoD> cls(m, "Eso",
-                       "Linear extended state observer per joint on I theta'' + zeta = tau (Gao's "
-                       "bandwidth parameterisation, b0 = 1/I: all three error poles at "
-                       "exp(-omega_o T)), current-observer form, theta measured "
-                       "(docs/estimators.md, ESO).");
-  cls.def(py::init([](const py::object& bandwidth, const py::object& robot,
-                      const py::object& inertia, const py::object& dt) {
+  using EsoCfg = EsoConfig<double, n>;
+  using EsoD = Eso<double, n>;
+  using JVec = typename EsoD::JVec;
+  constexpr bool delta = n == kJoints;
+  const std::string N = std::to_string(n), py_name = class_name("Eso", n);
+  ConfigClass<EsoCfg>(m, keep(class_name("EsoConfig", n)),
+                      keep("Tuning of the ESO (default: docs/estimators.md). The nominal inertia "
+                           "and the sample time are the observer's, not the tuning's. joints= "
+                           "gives the size for that many joints (" +
+                           std::string(kCompiledJoints) + "; 3 by default, the Delta's)."))
+      .template vector<n>("bandwidth", &EsoCfg::bandwidth,
+                          keep("Observer bandwidths omega_o [rad/s], one number or shape (" + N +
+                               ",); > 0."))
+      .joints(n, "EsoConfig")
+      .finish();
+  py::class_<EsoD> cls(
+      m, keep(py_name),
+      keep("Linear extended state observer per joint on I theta'' + zeta = tau (Gao's "
+           "bandwidth parameterisation, b0 = 1/I: all three error poles at exp(-omega_o T)), "
+           "current-observer form, theta measured (docs/estimators.md, ESO)." +
+           (delta ? std::string()
+                  : " This class is for " + N + " joints: deltaest.Eso(joints=" + N +
+                        ", ...) builds it.")));
+  cls.def(py::init([py_name](const py::object& bandwidth, const py::object& robot,
+                             const py::object& inertia, const py::object& dt,
+                             const py::object& joints) {
+            check_joints(joints, n, py_name);
             EsoCfg c;
-            c.bandwidth = per_entry<kJoints>(bandwidth, "bandwidth");
-            const double i = inertia_of(robot, inertia), t = to_number(dt, "dt");
-            raise_if_invalid(EsoD::validate(c, i, t));
-            return EsoD(c, i, t);
+            c.bandwidth = per_entry<n>(bandwidth, "bandwidth");
+            return build_estimator<EsoD>(c, robot, inertia, to_number(dt, "dt"));
           }),
           py::arg("bandwidth") = EsoCfg().bandwidth(0), py::kw_only(),
           py::arg("robot") = py::none(), py::arg("inertia") = py::none(),
-          py::arg("dt") = kPaperSampleTime,
-          "bandwidth: omega_o [rad/s], one number or shape (3,); the nominal inertia I from "
-          "robot= (a DeltaRobot), or inertia= for a robot that is not a Delta, else from the "
-          "Table 2 robot; dt: sample time T [s]. Raises deltaest.Error naming a bad value.")
+          py::arg("dt") = kPaperSampleTime, py::arg("joints") = py::none(),
+          keep("bandwidth: omega_o [rad/s], one number or shape (" + N + ",); the nominal "
+               "inertia I from robot= (a DeltaRobot, three joints only), or inertia= (one "
+               "number; for joints != 3 also one per joint) for a robot that is not a Delta, "
+               "else from the Table 2 robot; dt: sample time T [s]; joints: the number of "
+               "joints (" +
+               std::string(kCompiledJoints) + "). Raises deltaest.Error naming a bad value."))
       .def(
           "step",
-          [](EsoD& o, const py::object& theta, const py::object& tau) {
-            const Vec3<double> th = to_vec3(theta, "theta");
-            const Vec3<double> t = to_vec3(tau, "tau");
-            check(o.step(th, t), "Eso.step");
+          [py_name](EsoD& o, const py::object& theta, const py::object& tau) {
+            const JVec th = to_vector<n>(theta, "theta");
+            const JVec t = to_vector<n>(tau, "tau");
+            check(o.step(th, t), py_name + ".step");
             return to_numpy(o.estimate());
           },
           py::arg("theta"), py::arg("tau"),
-          "One sample: theta measured at t_k [rad], tau held over [t_(k-1), t_k] [N m], each "
-          "shape (3,). Returns zeta_hat, shape (3,) [N m].")
+          keep("One sample: theta measured at t_k [rad], tau held over [t_(k-1), t_k] [N m], "
+               "each shape (" + N + ",). Returns zeta_hat, shape (" + N + ",) [N m]."))
       .def(
           "predict",
-          [](EsoD& o, const py::object& tau) {
-            check(o.predict(to_vec3(tau, "tau")), "Eso.predict", "tau");
+          [py_name](EsoD& o, const py::object& tau) {
+            check(o.predict(to_vector<n>(tau, "tau")), py_name + ".predict", "tau");
             return to_numpy(o.estimate());
           },
           py::arg("tau"),
-          "A sample without theta: prediction only with tau held over the last interval, "
-          "shape (3,) [N m]. Returns zeta_hat.")
+          keep("A sample without theta: prediction only with tau held over the last interval, "
+               "shape (" + N + ",) [N m]. Returns zeta_hat."))
       .def("reset", &EsoD::reset, "Back to rest: the next step starts the observer again.")
       .def_property_readonly(
           "estimate", [](const EsoD& o) { return to_numpy(o.estimate()); },
-          "zeta_hat after the last step, shape (3,) [N m].")
+          keep("zeta_hat after the last step, shape (" + N + ",) [N m]."))
       .def_property_readonly(
           "x",
           [](const EsoD& o) {
-            StateVec<double> x;
-            x.head<kJoints>() = o.theta();
-            x.segment<kJoints>(kJoints) = o.dtheta();
-            x.tail<kJoints>() = o.estimate();
+            Eigen::Matrix<double, 3 * n, 1> x;
+            x.template head<n>() = o.theta();
+            x.template segment<n>(n) = o.dtheta();
+            x.template tail<n>() = o.estimate();
             return to_numpy(x);
           },
-          "[theta_hat (rad), dtheta_hat (rad/s), zeta_hat (N m)], shape (9,), the AKF's layout.")
+          keep("[theta_hat (rad), dtheta_hat (rad/s), zeta_hat (N m)], shape (" +
+               std::to_string(3 * n) + ",), the AKF's layout."))
       .def(
           "gain",
           [](const EsoD& o, const py::object& joint) {
-            const long long j = to_integer(joint, "joint", 0, kJoints - 1);
+            const long long j = to_integer(joint, "joint", 0, n - 1);
             return to_numpy(o.gain(static_cast<int>(j)));
           },
-          py::arg("joint"), "The current-observer gain L = [l_theta, l_dtheta, l_zeta] of joint "
-                            "0, 1 or 2, shape (3,).")
+          py::arg("joint"),
+          keep("The current-observer gain L = [l_theta, l_dtheta, l_zeta] of joint 0 ... " +
+               std::to_string(n - 1) + ", shape (3,)."))
       .def_property_readonly(
           "transition", [](const EsoD& o) { return to_numpy(o.transition()); },
-          "The transition matrix Phi of one joint's [theta, dtheta, zeta], shape (3, 3).")
+          "The transition matrix Phi of one joint's [theta, dtheta, zeta], shape (3, 3) (of "
+          "joint 0, where the joints' inertias differ).")
       .def_property_readonly(
           "bandwidth", [](const EsoD& o) { return to_numpy(o.config().bandwidth); },
-          "omega_o, shape (3,) [rad/s].")
+          keep("omega_o, shape (" + N + ",) [rad/s]."))
       .def_property_readonly(
           "config", [](const EsoD& o) { return o.config(); }, "A copy of the configuration.")
-      .def_property_readonly("inertia", &EsoD::inertia, "Nominal inertia I [kg m^2].")
       .def_property_readonly("dt", &EsoD::dt, "Sample time T [s].")
       .def("__repr__", [](const EsoD& o) {
         return "Eso(bandwidth=" + vector_repr(o.config().bandwidth) +
-               ", inertia=" + float_repr(o.inertia()) + ", dt=" + float_repr(o.dt()) + ")";
+               (delta ? std::string() : ", joints=" + std::to_string(n)) +
+               ", inertia=" + vector_repr(o.inertias()) + ", dt=" + float_repr(o.dt()) + ")";
       });
+  def_joint_properties(cls);
   def_copy_and_pickle(
       cls,
       [](const EsoD& o) {
         const auto s = o.state();
-        return py::make_tuple(o.config(), o.inertia(), o.dt(), to_numpy(s.theta),
+        return py::make_tuple(o.config(), to_numpy(o.inertias()), o.dt(), to_numpy(s.theta),
                               to_numpy(s.dtheta), to_numpy(s.estimate), s.started);
       },
       [](const py::tuple& t) {
-        EsoD o(t[0].cast<EsoCfg>(), t[1].cast<double>(), t[2].cast<double>());
+        // The inertia: one number in the pickles of earlier versions, one per joint now.
+        EsoD o(t[0].cast<EsoCfg>(), JVec(per_entry<n>(t[1], "inertia")), t[2].cast<double>());
         typename EsoD::State s;
-        s.theta = from_numpy<Vec3<double>>(t[3], "theta");
-        s.dtheta = from_numpy<Vec3<double>>(t[4], "dtheta");
-        s.estimate = from_numpy<Vec3<double>>(t[5], "estimate");
+        s.theta = from_numpy<JVec>(t[3], "theta");
+        s.dtheta = from_numpy<JVec>(t[4], "dtheta");
+        s.estimate = from_numpy<JVec>(t[5], "estimate");
         s.started = t[6].cast<bool>();
         check(o.restore(s), "restoring the ESO state");
         return o;
@@ -332,14 +358,12 @@ void bind_observers(py::module_& m) {
       .vector<kJoints>("gain", &MoCfg::gain,
                        "Observer gains K_O [1/s], one number or shape (3,); > 0.")
       .finish();
-  ConfigClass<EsoCfg>(m, "EsoConfig",
-                      "Tuning of the ESO (default: docs/estimators.md). The nominal inertia and "
-                      "the sample time are the observer's, not the tuning's.")
-      .vector<kJoints>("bandwidth", &EsoCfg::bandwidth,
-                       "Observer bandwidths omega_o [rad/s], one number or shape (3,); > 0.")
-      .finish();
   bind_momentum_observer(m);
-  bind_eso(m);
+  bind_eso<1>(m);
+  bind_eso<kJoints>(m);
+  bind_eso<6>(m);
+  dispatch_on_joints(m.attr("EsoConfig"), joint_classes(m, "EsoConfig"));
+  dispatch_on_joints(m.attr("Eso"), joint_classes(m, "Eso"));
   bind_model_aided_akf(m);
 }
 

@@ -177,6 +177,19 @@ class __attribute__((visibility("hidden"))) ConfigClass {
     state_->base = [](const py::kwargs&) { return T(); };
   }
 
+  /// A configuration for a fixed number of joints `n`, one of the classes that the Python class
+  /// `py_name` dispatches to on its keyword `joints` (dispatch_on_joints, estimator_args.hpp):
+  /// the keyword `joints` is accepted and must be `n`, the read-only attribute `joints` is `n`,
+  /// and the repr reads `py_name(joints=n, ...)` (no `joints=` for the Delta's three), so that
+  /// it evaluates back through `py_name`. `joints` is not a field (not in `_fields`).
+  ConfigClass& joints(int n, const char* py_name) {
+    state_->joints = n;
+    state_->repr_name = py_name;
+    cls_.def_property_readonly(
+        "joints", [n](const T&) { return n; }, "Number of joints N the sizes are for.");
+    return *this;
+  }
+
   /// The keywords start from base(kwargs) instead of T() (e.g. the defaults of a trajectory kind).
   ConfigClass& base(Base b) {
     state_->base = std::move(b);
@@ -321,9 +334,11 @@ class __attribute__((visibility("hidden"))) ConfigClass {
     });
     cls_.attr("__hash__") = py::none();
     cls_.def("__repr__", [st, cls_name](const T& c) {
-      std::string s = cls_name + "(";
+      std::string s = (st->repr_name.empty() ? cls_name : st->repr_name) + "(";
+      const bool joints = st->joints > 0 && st->joints != kJoints;
+      if (joints) s += "joints=" + std::to_string(st->joints);
       for (std::size_t i = 0; i < st->fields.size(); ++i) {
-        s += (i ? ", " : "") + st->fields[i].name + "=" + st->fields[i].repr(c);
+        s += (i || joints ? ", " : "") + st->fields[i].name + "=" + st->fields[i].repr(c);
       }
       return s + ")";
     });
@@ -379,6 +394,8 @@ class __attribute__((visibility("hidden"))) ConfigClass {
     std::vector<Field> fields;
     Validator validate;
     Base base;
+    int joints = 0;         ///< > 0: the keyword `joints` must equal it (joints())
+    std::string repr_name;  ///< the class name of the repr, when not the class's own
 
     const Field* find(const std::string& key) const {
       for (const Field& f : fields)
@@ -389,6 +406,14 @@ class __attribute__((visibility("hidden"))) ConfigClass {
     T make(const std::string& cls_name, const py::kwargs& kw) const {
       for (const auto& [k, v] : kw) {
         const std::string key = py::str(k);
+        if (joints > 0 && key == "joints") {
+          if (to_integer(v, key, 1, 1 << 20) != joints) {
+            raise_error(cls_name + " is for joints=" + std::to_string(joints) + ", got joints=" +
+                            repr_of(v),
+                        key);
+          }
+          continue;
+        }
         if (!find(key)) {
           std::string accepted;
           for (const Field& f : fields) accepted += (accepted.empty() ? "" : ", ") + f.name;
@@ -397,7 +422,9 @@ class __attribute__((visibility("hidden"))) ConfigClass {
         }
       }
       T c = base(kw);
-      for (const auto& [k, v] : kw) find(py::str(k))->set(c, v);
+      for (const auto& [k, v] : kw) {
+        if (const Field* f = find(py::str(k))) f->set(c, v);
+      }
       validate(c);
       return c;
     }

@@ -5,7 +5,10 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "config_class.hpp"
 #include "convert.hpp"
@@ -46,21 +49,140 @@ M from_numpy(const py::handle& obj, const char* name) {
 }
 
 /// The running state of an AKF as the tuple of its pickle: (x, P, Q, R, e_bar, omega_bar).
-inline py::tuple akf_state_tuple(const AkfState<double>& s) {
+template <int N>
+py::tuple akf_state_tuple(const AkfState<double, N>& s) {
   return py::make_tuple(to_numpy(s.x), to_numpy(s.P), to_numpy(s.q), to_numpy(s.r),
                         to_numpy(s.e_bar), to_numpy(s.omega_bar));
 }
 
 /// The inverse of akf_state_tuple.
-inline AkfState<double> akf_state_from(const py::tuple& t) {
-  AkfState<double> s;
-  s.x = from_numpy<StateVec<double>>(t[0], "x");
-  s.P = from_numpy<StateMat<double>>(t[1], "P");
-  s.q = from_numpy<StateVec<double>>(t[2], "Q");
-  s.r = from_numpy<MeasVec<double>>(t[3], "R");
-  s.e_bar = from_numpy<MeasVec<double>>(t[4], "e_bar");
-  s.omega_bar = from_numpy<StateVec<double>>(t[5], "omega_bar");
+template <int N = kJoints>
+AkfState<double, N> akf_state_from(const py::tuple& t) {
+  using State = AkfState<double, N>;
+  State s;
+  s.x = from_numpy<typename State::SVec>(t[0], "x");
+  s.P = from_numpy<decltype(s.P)>(t[1], "P");
+  s.q = from_numpy<typename State::SVec>(t[2], "Q");
+  s.r = from_numpy<typename State::MVec>(t[3], "R");
+  s.e_bar = from_numpy<typename State::MVec>(t[4], "e_bar");
+  s.omega_bar = from_numpy<typename State::SVec>(t[5], "omega_bar");
   return s;
+}
+
+/// A docstring built at run time, kept alive for the module's lifetime.
+inline const char* keep(std::string s) {
+  static std::vector<std::unique_ptr<std::string>> kept;
+  kept.push_back(std::make_unique<std::string>(std::move(s)));
+  return kept.back()->c_str();
+}
+
+/// `name` for the Delta's three joints, `name` + N otherwise ("Akf6"): the Python class.
+inline std::string class_name(const char* name, int n) {
+  return n == kJoints ? std::string(name) : std::string(name) + std::to_string(n);
+}
+
+/// {1: m.<name>1, 6: m.<name>6}: the classes of the other compiled joint counts.
+inline py::dict joint_classes(const py::module_& m, const char* name) {
+  py::dict d;
+  for (const int n : {1, 6}) d[py::int_(n)] = m.attr(class_name(name, n).c_str());
+  return d;
+}
+
+/// The joint counts N for which the library compiles the estimators that need no Delta
+/// kinematics (src/estimation.cpp), as the bindings' messages name them.
+inline constexpr const char* kCompiledJoints = "1, 3, 6";
+
+/// Makes `cls`, the class for the Delta's three joints, dispatch on the keyword `joints`:
+/// `cls(..., joints=n)` for another compiled n returns `others[n](..., joints=n)`, an object
+/// of that joint count's class; without `joints` or with joints=3 it builds `cls` itself (whose
+/// constructor accepts joints=3). Any other n raises deltaest.Error naming "joints".
+inline void dispatch_on_joints(const py::object& cls, const py::dict& others) {
+  const py::object base_new = cls.attr("__new__");
+  const std::string name = py::str(cls.attr("__name__"));
+  cls.attr("__new__") = py::staticmethod(py::cpp_function(
+      [base_new, others, name](const py::object& type, const py::args& args,
+                               const py::kwargs& kw) -> py::object {
+        if (kw.contains("joints")) {
+          const py::object v = kw["joints"];
+          const bool integer = !py::isinstance<py::bool_>(v) && PyIndex_Check(v.ptr());
+          const py::object n = integer ? py::object(py::int_(v)) : py::object(py::none());
+          if (!integer || (!others.contains(n) && n.cast<long long>() != kJoints)) {
+            raise_error(name + ": joints must be one of " + kCompiledJoints +
+                            " (the joint counts the library compiles), got " + repr_of(v),
+                        "joints");
+          }
+          if (n.cast<long long>() != kJoints) return others[n](*args, **kw);
+        }
+        return base_new(type);
+      }));
+}
+
+/// The joint count of the keyword argument `joints` of a class for `n` joints: deltaest.Error
+/// unless it is `n` (a class built directly rather than through dispatch_on_joints).
+inline void check_joints(const py::object& joints, int n, const std::string& what) {
+  if (joints.is_none()) return;
+  if (py::isinstance<py::bool_>(joints) || !PyIndex_Check(joints.ptr()) ||
+      joints.cast<long long>() != n) {
+    raise_error(what + " is for joints=" + std::to_string(n) + ", got joints=" + repr_of(joints),
+                "joints");
+  }
+}
+
+/// Per-joint Ī [kg m²] of an estimator of `N` != 3 joints: `inertia` as one number (every
+/// joint) or `N` numbers; None gives the Table 2 robot's Ī on every joint. A `robot` (a Delta,
+/// three joints) is an error.
+template <int N>
+Eigen::Matrix<double, N, 1> joint_inertias(const py::object& robot, const py::object& inertia) {
+  if (!robot.is_none()) {
+    raise_error("robot= is a Delta robot of 3 joints; for joints=" + std::to_string(N) +
+                    " give inertia= (one number or " + std::to_string(N) + ")",
+                "robot");
+  }
+  if (inertia.is_none()) {
+    return Eigen::Matrix<double, N, 1>::Constant(DeltaRobot<double>().nominal_inertia());
+  }
+  return per_entry<N>(inertia, "inertia");
+}
+
+/// The properties `inertias` (Ī_j of every joint), `joints` and `inertia` of an estimator of
+/// any joint count: `inertia` is the number it always was for the Delta's three joints (the
+/// first joint's Ī) and the array of N for the others.
+template <typename F>
+void def_joint_properties(py::class_<F>& cls) {
+  constexpr int n = F::kJointCount;
+  const std::string shape = "shape (" + std::to_string(n) + ",) [kg m^2].";
+  cls.def_property_readonly(
+      "inertias", [](const F& f) { return to_numpy(f.inertias()); },
+      keep("Nominal inertia I_j of every joint, " + shape));
+  cls.def_property_readonly("joints", [](const F&) { return n; }, "Number of joints N.");
+  if constexpr (n == kJoints) {
+    cls.def_property_readonly("inertia", &F::inertia,
+                              "Nominal inertia I [kg m^2] (of the first joint, where inertia= "
+                              "gave one per joint: see inertias).");
+  } else {
+    cls.def_property_readonly(
+        "inertia", [](const F& f) { return to_numpy(f.inertias()); },
+        keep("Nominal inertia I_j of every joint, " + shape));
+  }
+}
+
+/// An estimator `F` (Akf, AkfDecoupled, Lfdm, Eso of any joint count) built from `config`, the
+/// plant facts robot= / inertia= and `dt`, after validation (deltaest.Error naming the bad
+/// field). For the Delta's three joints exactly as always (inertia_of: robot= or one number);
+/// for N != 3 one number or N (joint_inertias), a bad entry reported as "inertia[j]".
+template <typename F>
+F build_estimator(const typename F::Config& config, const py::object& robot,
+                  const py::object& inertia, double dt) {
+  constexpr int n = F::kJointCount;
+  const bool one = PyFloat_Check(inertia.ptr()) || PyLong_Check(inertia.ptr());
+  if (n == kJoints || (robot.is_none() && (inertia.is_none() || one))) {
+    const double i = inertia_of(robot, inertia);
+    raise_if_invalid(F::validate(config, i, dt));
+    return F(config, i, dt);
+  }
+  const Eigen::Matrix<double, n, 1> i = joint_inertias<n>(robot, inertia);
+  raise_if_invalid(F::validate(config, i, dt));
+  return F(config, i, dt);
 }
 
 }  // namespace deltaest::python

@@ -54,22 +54,26 @@ def _check_window(value: float, name: str) -> float:
     return value
 
 
-def akf_matrices(dt: float, inertia: float, joints: int = 3) -> tuple[Array, Array, Array]:
+def akf_matrices(
+    dt: float, inertia: float | ArrayLike, joints: int = 3
+) -> tuple[Array, Array, Array]:
     """A_d, B_d and H of eq. (8) for ``joints`` joints, state [θ, θ̇, ζ], measurement [θ, θ̇].
 
-    A_d = [[I, T I, 0], [0, I, −(T/Ī) I], [0, 0, I]], B_d = [0; (T/Ī) I; 0], H = [I 0].
+    A_d = [[I, T I, 0], [0, I, −T Ī⁻¹], [0, 0, I]], B_d = [0; T Ī⁻¹; 0], H = [I 0], with
+    Ī = diag(Ī_j); ``inertia`` is one Ī for every joint or one per joint.
     """
     n = joints
     eye = np.eye(n)
     zero = np.zeros((n, n))
+    b = np.diag(dt / np.broadcast_to(np.asarray(inertia, dtype=np.float64), (n,)))
     a_d = np.block(
         [
             [eye, dt * eye, zero],
-            [zero, eye, -(dt / inertia) * eye],
+            [zero, eye, -b],
             [zero, zero, eye],
         ]
     )
-    b_d = np.vstack([zero, (dt / inertia) * eye, zero])
+    b_d = np.vstack([zero, b, zero])
     h = np.hstack([np.eye(2 * n), np.zeros((2 * n, n))])
     return a_d, b_d, h
 
@@ -179,15 +183,17 @@ class Akf:
 
     Args:
         dt: sample time T, s.
-        inertia: nominal inertia Ī, kg·m².
-        r0, q0, p0: diagonals of R(0) (6), Q(0) (9), P(0) (9); scalars are broadcast.
-        x0: initial state (9); e_bar0: ē(0) (6); omega_bar0: ω̄(0) (9).
+        inertia: nominal inertia Ī, kg·m²: one number, or one per joint.
+        r0, q0, p0: diagonals of R(0) (2n), Q(0) (3n), P(0) (3n); scalars are broadcast.
+        x0: initial state (3n); e_bar0: ē(0) (2n); omega_bar0: ω̄(0) (3n).
         n_r, n_q: adaptation windows N_R, N_Q (> 1).
         adaptive: False freezes Q and R (the filter is then a standard Kalman filter).
         joseph: eq. (18) in the Joseph form (see :func:`akf_step`), as the C++ ``float`` filters.
+        joints: the number of joints n (3, the Delta's, by default); nothing in the filter is
+            specific to a Delta but the default Ī.
 
-    Attributes ``x`` (9), ``P`` (9×9), ``Q`` (9×9, diagonal), ``R`` (6×6, diagonal),
-    ``e_bar`` (6), ``omega_bar`` (9) hold the current values; ``guarded_samples`` counts the
+    Attributes ``x`` (3n), ``P`` (3n×3n), ``Q`` (3n×3n, diagonal), ``R`` (2n×2n, diagonal),
+    ``e_bar`` (2n), ``omega_bar`` (3n) hold the current values; ``guarded_samples`` counts the
     steps in which eq. (14)'s R_full was not positive definite (see :func:`akf_step`).
     """
 
@@ -205,21 +211,32 @@ class Akf:
         n_q: float = 1e6,
         adaptive: bool = True,
         joseph: bool = False,
+        joints: int = 3,
     ) -> None:
+        if isinstance(joints, bool) or not isinstance(joints, int) or joints < 1:
+            raise ValueError(f"joints must be a positive integer, got {joints!r}")
+        self.joints = n = joints
         self.dt = _check_positive(dt, "dt")
-        self.inertia = _check_positive(inertia, "inertia")
+        if np.ndim(inertia) == 0:
+            self.inertia: float | Array = _check_positive(float(inertia), "inertia")
+        else:
+            self.inertia = _diagonal(inertia, n, "inertia")
         self.n_r = _check_window(n_r, "n_r")
         self.n_q = _check_window(n_q, "n_q")
         self.adaptive = bool(adaptive)
         self.joseph = bool(joseph)
-        self.A, self.B, self.H = akf_matrices(self.dt, self.inertia)
+        self.A, self.B, self.H = akf_matrices(self.dt, self.inertia, n)
         self._s = AkfState(
-            x=np.zeros(9) if x0 is None else as_vector(x0, 9, "x0"),
-            p=np.diag(_diagonal(p0, 9, "p0")),
-            q=np.diag(_diagonal(q0, 9, "q0")),
-            r=np.diag(_diagonal(r0, 6, "r0")),
-            e_bar=np.zeros(6) if e_bar0 is None else as_vector(e_bar0, 6, "e_bar0"),
-            omega_bar=np.zeros(9) if omega_bar0 is None else as_vector(omega_bar0, 9, "omega_bar0"),
+            x=np.zeros(3 * n) if x0 is None else as_vector(x0, 3 * n, "x0"),
+            p=np.diag(_diagonal(p0, 3 * n, "p0")),
+            q=np.diag(_diagonal(q0, 3 * n, "q0")),
+            r=np.diag(_diagonal(r0, 2 * n, "r0")),
+            e_bar=np.zeros(2 * n) if e_bar0 is None else as_vector(e_bar0, 2 * n, "e_bar0"),
+            omega_bar=(
+                np.zeros(3 * n)
+                if omega_bar0 is None
+                else as_vector(omega_bar0, 3 * n, "omega_bar0")
+            ),
         )
         self.guarded_samples = 0
 
@@ -249,17 +266,17 @@ class Akf:
 
     @property
     def zeta_hat(self) -> Array:
-        """Current disturbance estimate ζ̂ = x[6:9], N·m."""
-        return self._s.x[6:9].copy()
+        """Current disturbance estimate ζ̂ = x[2n:3n] (x[6:9] for the Delta), N·m."""
+        return self._s.x[2 * self.joints :].copy()
 
     def step(self, z: ArrayLike, u: ArrayLike) -> Array:
-        """Process one sample: z = [θ_m, θ̇_m] (6), u = τ held over the last interval (3).
+        """Process one sample: z = [θ_m, θ̇_m] (2n), u = τ held over the last interval (n).
 
-        Returns ζ̂ (3). Raises ``ValueError`` (state unchanged) on a bad input or a failed
+        Returns ζ̂ (n). Raises ``ValueError`` (state unchanged) on a bad input or a failed
         factorisation.
         """
-        z = as_vector(z, 6, "z")
-        u = as_vector(u, 3, "u")
+        z = as_vector(z, 2 * self.joints, "z")
+        u = as_vector(u, self.joints, "u")
         self._s = akf_step(
             self.A, self.B, self.H, self._s, z, u, self.n_r, self.n_q, self.adaptive,
             joseph=self.joseph,
@@ -268,8 +285,8 @@ class Akf:
         return self.zeta_hat
 
     def predict(self, u: ArrayLike) -> Array:
-        """A dropped sample: eqs. (9)–(10) only; Q, R, ē, ω̄ unchanged. Returns ζ̂ (3)."""
-        u = as_vector(u, 3, "u")
+        """A dropped sample: eqs. (9)–(10) only; Q, R, ē, ω̄ unchanged. Returns ζ̂ (n)."""
+        u = as_vector(u, self.joints, "u")
         self._s = akf_predict(self.A, self.B, self._s, u)
         return self.zeta_hat
 
@@ -465,33 +482,42 @@ class Lfdm:
     y_v ← a y_v + (1 − a) v_prev + (v − v_prev)(1 − (1 − a)/(σT)).
 
     Args:
-        sigma: filter constant σ, rad/s (scalar or 3).
+        sigma: filter constant σ, rad/s (scalar or one per joint).
         dt: sample time T, s.
-        inertia: nominal inertia Ī, kg·m².
+        inertia: nominal inertia Ī, kg·m² (scalar or one per joint).
+        joints: the number of joints n (3, the Delta's, by default).
     """
 
     def __init__(
-        self, sigma: ArrayLike = 5.0, dt: float = 1e-3, inertia: float = DEFAULT_INERTIA
+        self,
+        sigma: ArrayLike = 5.0,
+        dt: float = 1e-3,
+        inertia: float | ArrayLike = DEFAULT_INERTIA,
+        joints: int = 3,
     ) -> None:
-        self.sigma = as_per_joint(sigma, "sigma", positive=True)
+        self.joints = joints
+        self.sigma = as_per_joint(sigma, "sigma", positive=True, joints=joints)
         self.dt = _check_positive(dt, "dt")
-        self.inertia = _check_positive(inertia, "inertia")
+        if np.ndim(inertia) == 0:
+            self.inertia: float | Array = _check_positive(float(inertia), "inertia")
+        else:
+            self.inertia = as_per_joint(inertia, "inertia", positive=True, joints=joints)
         self.a = np.exp(-self.sigma * self.dt)
         self.reset()
 
     def reset(self) -> None:
         """Filter states and the previous velocity back to zero (θ̇(0) = 0)."""
-        self.y_tau = np.zeros(3)
-        self.y_v = np.zeros(3)
-        self.v_prev = np.zeros(3)
+        self.y_tau = np.zeros(self.joints)
+        self.y_v = np.zeros(self.joints)
+        self.v_prev = np.zeros(self.joints)
 
     def step(self, dtheta: ArrayLike, tau: ArrayLike) -> Array:
-        """dtheta: θ̇ at this sample (3); tau: torque held over the last interval (3).
+        """dtheta: θ̇ at this sample (n); tau: torque held over the last interval (n).
 
-        Returns the filtered disturbance ζ_f = Z[ζ] (3), N·m.
+        Returns the filtered disturbance ζ_f = Z[ζ] (n), N·m.
         """
-        v = as_vector(dtheta, 3, "dtheta")
-        tau = as_vector(tau, 3, "tau")
+        v = as_vector(dtheta, self.joints, "dtheta")
+        tau = as_vector(tau, self.joints, "tau")
         a, sigma, dt = self.a, self.sigma, self.dt
         self.y_tau = a * self.y_tau + (1.0 - a) * tau
         self.y_v = (

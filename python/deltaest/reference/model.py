@@ -54,13 +54,13 @@ def as_vector(x: ArrayLike, n: int, name: str) -> Array:
     return a
 
 
-def as_per_joint(x: ArrayLike, name: str, *, positive: bool = False) -> Array:
-    """Return a scalar or 3-vector as a finite float64 array of shape (3,)."""
+def as_per_joint(x: ArrayLike, name: str, *, positive: bool = False, joints: int = 3) -> Array:
+    """Return a scalar or ``joints``-vector as a finite float64 array of shape (joints,)."""
     a = np.array(x, dtype=np.float64)
     if a.ndim == 0:
-        a = np.full(3, float(a))
-    if a.shape != (3,):
-        raise ValueError(f"{name} must be a scalar or have shape (3,), got shape {a.shape}")
+        a = np.full(joints, float(a))
+    if a.shape != (joints,):
+        raise ValueError(f"{name} must be a scalar or have shape ({joints},), got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {a}")
     if positive and not np.all(a > 0.0):

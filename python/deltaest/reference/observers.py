@@ -126,22 +126,34 @@ class Eso:
     sets x = [θ_m, 0, 0].
 
     Args:
-        bandwidth: ω_o [rad/s], a scalar or one per joint; inertia: Ī [kg·m²]; dt: T [s].
+        bandwidth: ω_o [rad/s], a scalar or one per joint; inertia: Ī [kg·m²], a scalar or one
+        per joint; dt: T [s]; joints: the number of joints n (3, the Delta's, by default).
     """
 
     def __init__(
-        self, bandwidth: ArrayLike = 200.0, inertia: float | None = None, dt: float = 1e-3
+        self,
+        bandwidth: ArrayLike = 200.0,
+        inertia: float | ArrayLike | None = None,
+        dt: float = 1e-3,
+        joints: int = 3,
     ) -> None:
-        self.bandwidth = as_per_joint(bandwidth, "bandwidth", positive=True)
+        self.joints = joints
+        self.bandwidth = as_per_joint(bandwidth, "bandwidth", positive=True, joints=joints)
         self.inertia = nominal_inertia(DeltaParams()) if inertia is None else inertia
-        self.inertia = _positive(self.inertia, "inertia")
+        if np.ndim(self.inertia) == 0:
+            self.inertia = _positive(float(self.inertia), "inertia")  # type: ignore[arg-type]
+            per_joint = np.full(joints, self.inertia)
+        else:
+            per_joint = as_per_joint(self.inertia, "inertia", positive=True, joints=joints)
+            self.inertia = per_joint
         self.dt = _positive(dt, "dt")
-        self.phi, self.gamma = eso_matrices(self.dt, self.inertia)
-        self.gains = [eso_gain(self.dt, self.inertia, w) for w in self.bandwidth]
+        self.phi, self.gamma = eso_matrices(self.dt, float(per_joint[0]))
+        self.matrices = [eso_matrices(self.dt, float(i)) for i in per_joint]
+        self.gains = [eso_gain(self.dt, float(i), w) for i, w in zip(per_joint, self.bandwidth)]
         self.reset()
 
     def reset(self) -> None:
-        self.x = np.zeros((3, 3))  # row j: [θ̂_j, θ̂̇_j, ζ̂_j]
+        self.x = np.zeros((self.joints, 3))  # row j: [θ̂_j, θ̂̇_j, ζ̂_j]
         self.started = False
 
     @property
@@ -150,23 +162,26 @@ class Eso:
 
     def step(self, theta: ArrayLike, tau: ArrayLike) -> Array:
         """θ_m at t_k [rad] and τ held over the last interval [N·m] → ζ̂ [N·m]."""
-        theta = as_vector(theta, 3, "theta")
-        tau = as_vector(tau, 3, "tau")
-        x = np.zeros((3, 3))
+        theta = as_vector(theta, self.joints, "theta")
+        tau = as_vector(tau, self.joints, "tau")
+        x = np.zeros((self.joints, 3))
         if not self.started:
             x[:, 0] = theta
         else:
-            for j in range(3):
-                prior = self.phi @ self.x[j] + self.gamma * tau[j]
+            for j in range(self.joints):
+                phi, gamma = self.matrices[j]
+                prior = phi @ self.x[j] + gamma * tau[j]
                 x[j] = prior + self.gains[j] * (theta[j] - prior[0])
         self.x, self.started = x, True
         return self.zeta_hat
 
     def predict(self, tau: ArrayLike) -> Array:
         """A sample without θ_m: x = Φ x + Γ τ per joint (nothing before the first step)."""
-        tau = as_vector(tau, 3, "tau")
+        tau = as_vector(tau, self.joints, "tau")
         if self.started:
-            self.x = np.array([self.phi @ self.x[j] + self.gamma * tau[j] for j in range(3)])
+            self.x = np.array(
+                [m[0] @ self.x[j] + m[1] * tau[j] for j, m in enumerate(self.matrices)]
+            )
         return self.zeta_hat
 
 
