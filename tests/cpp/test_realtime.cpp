@@ -1257,5 +1257,68 @@ TEST(FloatAgainstDouble, AkfDecoupled) {
   EXPECT_LT(err.value(), kappa * kFloatEps);
 }
 
+
+// =============================================================================================
+// Joints: the AKFs the library compiles for N = 1 and 6 joints (extern template, no new
+// instantiation here), fed with the recording's joints (joint 0 for N = 1; joints 0–2 twice for
+// N = 6): no allocation in 10^5 steps and predictions, and noexcept. (A failed step leaves
+// their state unchanged: test_joints.cpp.)
+// =============================================================================================
+
+template <typename Filter>
+class JointsRealtime : public ::testing::Test {
+ protected:
+  using S = typename Filter::JVec::Scalar;
+  static constexpr int n = Filter::kJointCount;
+  JointsRealtime() : data(recorded<S>()) {}
+  typename Filter::JVec u(int k) const noexcept {
+    const Sample<S>& s = data[std::size_t(k) % data.size()];
+    typename Filter::JVec out;
+    for (int j = 0; j < n; ++j) out(j) = s.tau_prev(j % kJoints);
+    return out;
+  }
+  typename Filter::MVec z(int k) const noexcept {
+    const Sample<S>& s = data[std::size_t(k) % data.size()];
+    typename Filter::MVec out;
+    for (int j = 0; j < n; ++j) {
+      out(j) = s.z(j % kJoints);
+      out(n + j) = s.z(kJoints + j % kJoints);
+    }
+    return out;
+  }
+  const std::vector<Sample<S>>& data;
+  int ok = 0;
+};
+
+using JointFilters =
+    ::testing::Types<AkfN<double, 1>, AkfN<double, 6>, AkfN<float, 1>, AkfN<float, 6>,
+                     AkfDecoupledN<double, 1>, AkfDecoupledN<double, 6>,
+                     AkfDecoupledN<float, 1>, AkfDecoupledN<float, 6>>;
+TYPED_TEST_SUITE(JointsRealtime, JointFilters);
+
+TYPED_TEST(JointsRealtime, StepAndPredictAllocateNothingAndAreNoexcept) {
+  using F = TypeParam;
+  using std::declval;
+  static_assert(noexcept(declval<F&>().step(declval<const typename F::MVec&>(),
+                                            declval<const typename F::JVec&>())));
+  static_assert(noexcept(declval<F&>().predict(declval<const typename F::JVec&>())));
+  static_assert(noexcept(declval<F&>().reset()));
+  static_assert(noexcept(declval<F&>().restore(declval<const typename F::State&>())));
+  static_assert(noexcept(declval<F&>().configure(declval<const typename F::Config&>(),
+                                                 declval<const typename F::JVec&>(),
+                                                 declval<typename TestFixture::S>())));
+  static_assert(std::is_nothrow_default_constructible_v<F>);
+  F f;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    this->ok += f.step(this->z(k), this->u(k)) == Status::kOk;
+    consume(f.estimate());
+  }));
+  this->ok = 0;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    this->ok += f.predict(this->u(k)) == Status::kOk;
+    consume(f.x());
+  }));
+}
+
 }  // namespace
 }  // namespace deltaest
