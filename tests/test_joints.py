@@ -39,7 +39,7 @@ def plants(
 
 @pytest.mark.parametrize("n", [1, 3, 6])
 def test_joints_dispatches_to_the_compiled_filter(n: int) -> None:
-    akf = de.Akf(joints=n, inertia=[1e-3] * n, dt=DT)
+    akf = de.Akf(joints=n, inertia=1e-3 if n == 3 else [1e-3] * n, dt=DT)
     assert akf.joints == n
     assert akf.x.shape == (3 * n,) and akf.P.shape == (3 * n, 3 * n)
     assert akf.R.shape == (2 * n, 2 * n) and akf.estimate.shape == (n,)
