@@ -28,7 +28,8 @@ portable_tests() {
 portable_tests
 
 # ---- embedded targets (docs/embedded.md) ----------------------------------------------------
-# aarch64_tests: the C++ suite cross-built for ARM64 Linux (Release), run by ctest under
+# aarch64_tests: the C++ suite cross-built for ARM64 Linux (Release; the test files themselves at
+# -Og, DELTAEST_TEST_OPTIMIZATION in tests/cpp/CMakeLists.txt), run by ctest under
 # qemu-aarch64: deltaest_cpp_tests (model, estimators, integrator, sensors, faults, robustness;
 # double and float) and deltaest_observer_tests, without AkfLongRun (10^6 steps, minutes under
 # emulation; it runs in the sanitizer build). deltaest_realtime_tests stays with the x86-64 stage
@@ -39,7 +40,8 @@ aarch64_tests() {
   echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests, deltaest_observer_tests)"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     --toolchain cmake/toolchains/aarch64-linux-gnu.cmake -DDELTAEST_BUILD_TESTS=ON \
-    -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest > build-aarch64.log \
+    -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest \
+    -DDELTAEST_TEST_OPTIMIZATION=-Og > build-aarch64.log \
     || { cat build-aarch64.log; exit 1; }
   rm -f build-aarch64.log
   cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
@@ -68,18 +70,19 @@ firmware_tests
 
 # ---- sanitizer build (docs/realtime.md, "Sanitizers and fuzzing") ----------------------------
 # sanitize_tests: the C++ suite built with -DDELTAEST_SANITIZE=ON (GCC, AddressSanitizer and
-# UndefinedBehaviorSanitizer, every report fatal) at -O1 with line tables (the Debug type, so
-# Eigen's index and size assertions are on too), run by ctest: deltaest_cpp_tests (model,
-# estimators, integrator, sensors, faults, robustness; AkfLongRun's 10^6 steps take
-# about a minute here) and deltaest_observer_tests. deltaest_realtime_tests (allocation detectors, noexcept, the recorded
-# closed loop) is left to the Release stages above for time: under ASan its build and its 2 s
-# recording take minutes; `cmake --build build/cpp-tests-sanitize` builds it for a manual run.
+# UndefinedBehaviorSanitizer, every report fatal) at -O1, the test files themselves at -Og, with
+# line tables (the Debug type, so Eigen's index and size assertions are on too), run by ctest:
+# deltaest_cpp_tests (model, estimators, integrator, sensors, faults, robustness; AkfLongRun's
+# 10^6 steps take about a minute here) and deltaest_observer_tests. deltaest_realtime_tests
+# (allocation detectors, noexcept, the recorded closed loop) is left to the Release stages above
+# for time: under ASan its build and its 2 s recording take minutes; `cmake --build
+# build/cpp-tests-sanitize` builds it for a manual run.
 sanitize_tests() {
   local dir=build/cpp-tests-sanitize
   echo "== C++ tests, -DDELTAEST_SANITIZE=ON (AddressSanitizer, UndefinedBehaviorSanitizer)"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
     -DDELTAEST_SANITIZE=ON -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF \
-    > build-sanitize.log || { cat build-sanitize.log; exit 1; }
+    -DDELTAEST_TEST_OPTIMIZATION=-Og > build-sanitize.log || { cat build-sanitize.log; exit 1; }
   rm -f build-sanitize.log
   cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \

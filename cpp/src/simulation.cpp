@@ -10,6 +10,15 @@
 
 namespace deltaest {
 
+template class Plant<double>;
+template class Plant<float>;
+template class Sensors<double>;
+template class Sensors<float>;
+template class Drive<double>;
+template class Drive<float>;
+template class FaultInjector<double>;
+template class FaultInjector<float>;
+
 namespace {
 
 template <typename Derived>

@@ -1,3 +1,11 @@
+# DELTAEST_TEST_OPTIMIZATION: compiler flags for the test programs' own files (and GoogleTest when
+# built from its sources below), after the build type's: -Og in the ARM64 and sanitizer stages of
+# scripts/test.sh. The libraries keep the build type's optimisation, so the code under test is
+# compiled as a user compiles it; the test files, mostly template instantiations and Eigen
+# expressions of their own, compile a third faster (docs/realtime.md, "Sanitizers and fuzzing").
+set(DELTAEST_TEST_OPTIMIZATION "" CACHE STRING "Extra compile flags of the test programs' own files")
+separate_arguments(_deltaest_test_optimization UNIX_COMMAND "${DELTAEST_TEST_OPTIMIZATION}")
+
 # GoogleTest: the installed package, or, for a cross build whose target has no libgtest
 # (cmake/toolchains/aarch64-linux-gnu.cmake), built here from its sources, e.g. /usr/src/googletest.
 set(DELTAEST_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest sources to build instead of find_package")
@@ -5,6 +13,8 @@ if(DELTAEST_GTEST_SOURCE_DIR)
   set(BUILD_GMOCK OFF CACHE BOOL "")
   set(INSTALL_GTEST OFF CACHE BOOL "")
   add_subdirectory(${DELTAEST_GTEST_SOURCE_DIR} ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+  target_compile_options(gtest PRIVATE ${_deltaest_test_optimization})
+  target_compile_options(gtest_main PRIVATE ${_deltaest_test_optimization})
 else()
   find_package(GTest REQUIRED)
 endif()
@@ -25,7 +35,8 @@ include(GoogleTest)
 function(deltaest_add_test_executable name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE deltaest::sim GTest::gtest GTest::gtest_main)
-  target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>)
+  target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra>
+                                         ${_deltaest_test_optimization})
   if(DELTAEST_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # The test files only, not the library: GCC's use-after-scope instrumentation together with
     # UndefinedBehaviorSanitizer makes their Eigen-heavy code 2.5-3x slower to compile

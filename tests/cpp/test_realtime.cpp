@@ -22,8 +22,9 @@
 // This file is therefore its own executable, deltaest_realtime_tests (tests/cpp/CMakeLists.txt):
 // linked with other test files, the linker kept their unchecked copy of the out-of-line
 // Eigen::internal::aligned_malloc of an AVX build, and (3) went blind. Even so, (3) watches only
-// the Eigen code compiled in this TU — the estimator and model members the library instantiates
-// explicitly (extern template) are compiled without it — while (1) and (2) see every allocation,
+// the Eigen code compiled in this TU — the members of the model, the estimators, the controller
+// and the plant, which the libraries instantiate explicitly (extern template), are compiled
+// without it — while (1) and (2) see every allocation,
 // wherever it was compiled. The AllocationProbe tests show that each of the three really fires
 // on an allocation.
 #define EIGEN_RUNTIME_NO_MALLOC

@@ -476,4 +476,8 @@ class ControlLoop {
   const char* failed_stage_ = "";
 };
 
+// Instantiated once, in cpp/src/control.cpp.
+extern template class ControlLoop<double>;
+extern template class ControlLoop<float>;
+
 }  // namespace deltaest

@@ -122,4 +122,8 @@ class PdController {
   bool started_ = false;
 };
 
+// Instantiated once, in cpp/src/control.cpp.
+extern template class PdController<double>;
+extern template class PdController<float>;
+
 }  // namespace deltaest

@@ -85,4 +85,8 @@ class Drive {
   DelayLine<V3, kMaxDriveDelay> delay_;
 };
 
+// Instantiated once, in cpp/src/simulation.cpp (the deltaest::sim library).
+extern template class Drive<double>;
+extern template class Drive<float>;
+
 }  // namespace deltaest

@@ -161,4 +161,8 @@ class FaultInjector {
   FaultCounts counts_;
 };
 
+// Instantiated once, in cpp/src/simulation.cpp (the deltaest::sim library).
+extern template class FaultInjector<double>;
+extern template class FaultInjector<float>;
+
 }  // namespace deltaest

@@ -174,4 +174,8 @@ class Plant {
   V3 dtheta_ = V3::Zero();
 };
 
+// Instantiated once, in cpp/src/simulation.cpp (the deltaest::sim library).
+extern template class Plant<double>;
+extern template class Plant<float>;
+
 }  // namespace deltaest

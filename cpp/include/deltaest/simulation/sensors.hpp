@@ -149,4 +149,8 @@ class Sensors {
   DelayLine<V3, kMaxSensorLatency> latency_;
 };
 
+// Instantiated once, in cpp/src/simulation.cpp (the deltaest::sim library).
+extern template class Sensors<double>;
+extern template class Sensors<float>;
+
 }  // namespace deltaest
