@@ -76,8 +76,8 @@ configure_file(cpp/include/deltaest/version.hpp.in
 # deltaest (deltaest::deltaest): what runs inside a controller: model, estimation, control.
 # deltaest_sim (deltaest::sim): the experiment around it: plant, trajectories, noise, sensors,
 # simulate(); it links deltaest. docs/architecture.md says which header may include which.
-add_library(deltaest STATIC cpp/src/model.cpp cpp/src/estimation.cpp cpp/src/observers.cpp
-            cpp/src/control.cpp)
+add_library(deltaest STATIC cpp/src/model.cpp cpp/src/estimation.cpp cpp/src/estimation_joints.cpp
+            cpp/src/observers.cpp cpp/src/control.cpp)
 add_library(deltaest::deltaest ALIAS deltaest)
 target_compile_features(deltaest PUBLIC cxx_std_17)
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")  # bare metal: no shared objects, no GOT
