@@ -103,7 +103,11 @@ fuzz_smoke() {
 fuzz_smoke
 # ---- end of fuzzing ---------------------------------------------------------------------------
 
-# On every core (pytest-xdist); the install test installs the portable Release tree built above
-# instead of compiling the library once more (tests/test_install.py).
+# On every core (pytest-xdist), a test file's tests on one worker (--dist loadscope), so that a
+# file's module-scoped fixtures (the 1 s `deltaest reproduce` of test_cli.py, the recorded runs of
+# test_faults.py, test_plant.py, test_simulation.py) are computed once, not once per worker; the
+# install test installs the portable Release tree built above instead of compiling the library
+# once more (tests/test_install.py).
 echo "== Python tests"
-DELTAEST_CPP_BUILD_DIR="$PWD/build/cpp-tests" "$DELTAEST_PYTHON" -m pytest tests -q -n auto
+DELTAEST_CPP_BUILD_DIR="$PWD/build/cpp-tests" "$DELTAEST_PYTHON" -m pytest tests -q -n auto \
+  --dist loadscope
