@@ -31,21 +31,24 @@ portable_tests
 # aarch64_tests: the C++ suite cross-built for ARM64 Linux (Release; the test files themselves at
 # -Og, DELTAEST_TEST_OPTIMIZATION in tests/cpp/CMakeLists.txt), run by ctest under
 # qemu-aarch64: deltaest_cpp_tests (model, estimators, integrator, sensors, faults, robustness;
-# double and float) and deltaest_observer_tests, without AkfLongRun (10^6 steps, minutes under
-# emulation; it runs in the sanitizer build). deltaest_realtime_tests stays with the x86-64 stage
-# above: each of its test processes first records a 2 s closed loop with 100 RK4 substeps per
-# sample, minutes per test under emulation (docs/embedded.md).
+# double and float), deltaest_observer_tests and deltaest_joint_tests (the estimators on 1 and 6
+# joints), without AkfLongRun (10^6 steps, minutes under emulation; it runs in the sanitizer
+# build). deltaest_realtime_tests stays with the x86-64 stage above: each of its test processes
+# first records a 2 s closed loop, which under emulation adds up over its 87 tests
+# (docs/embedded.md).
 aarch64_tests() {
   local dir=build/cpp-tests-aarch64
-  echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests, deltaest_observer_tests)"
+  echo "== C++ tests, aarch64 Linux under qemu-aarch64 (deltaest_cpp_tests, deltaest_observer_tests," \
+    "deltaest_joint_tests)"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     --toolchain cmake/toolchains/aarch64-linux-gnu.cmake -DDELTAEST_BUILD_TESTS=ON \
     -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest \
     -DDELTAEST_TEST_OPTIMIZATION=-Og > build-aarch64.log \
     || { cat build-aarch64.log; exit 1; }
   rm -f build-aarch64.log
-  cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
-  ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_(cpp|observer)_tests$' \
+  cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests \
+    deltaest_joint_tests
+  ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_(cpp|observer|joint)_tests$' \
     -E '^AkfLongRun\.'
 }
 aarch64_tests
@@ -73,10 +76,10 @@ firmware_tests
 # UndefinedBehaviorSanitizer, every report fatal) at -O1, the test files themselves at -Og, with
 # line tables (the Debug type, so Eigen's index and size assertions are on too), run by ctest:
 # deltaest_cpp_tests (model, estimators, integrator, sensors, faults, robustness; AkfLongRun's
-# 10^6 steps take about a minute here) and deltaest_observer_tests. deltaest_realtime_tests
-# (allocation detectors, noexcept, the recorded closed loop) is left to the Release stages above
-# for time: under ASan its build and its 2 s recording take minutes; `cmake --build
-# build/cpp-tests-sanitize` builds it for a manual run.
+# 10^6 steps take about a minute here), deltaest_observer_tests and deltaest_joint_tests.
+# deltaest_realtime_tests (allocation detectors, noexcept, the recorded closed loop) is left to
+# the Release stages above for time: under ASan its build and its 2 s recording take minutes;
+# `cmake --build build/cpp-tests-sanitize` builds it for a manual run.
 sanitize_tests() {
   local dir=build/cpp-tests-sanitize
   echo "== C++ tests, -DDELTAEST_SANITIZE=ON (AddressSanitizer, UndefinedBehaviorSanitizer)"
@@ -84,9 +87,10 @@ sanitize_tests() {
     -DDELTAEST_SANITIZE=ON -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF \
     -DDELTAEST_TEST_OPTIMIZATION=-Og > build-sanitize.log || { cat build-sanitize.log; exit 1; }
   rm -f build-sanitize.log
-  cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests
+  cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests \
+    deltaest_joint_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_(cpp|observer)_tests$'
+    ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_(cpp|observer|joint)_tests$'
 }
 sanitize_tests
 # ---- end of sanitizer build -------------------------------------------------------------------

@@ -2,7 +2,8 @@
 # built from its sources below), after the build type's: -Og in the ARM64 and sanitizer stages of
 # scripts/test.sh. The libraries keep the build type's optimisation, so the code under test is
 # compiled as a user compiles it; the test files, mostly template instantiations and Eigen
-# expressions of their own, compile a third faster (docs/realtime.md, "Sanitizers and fuzzing").
+# expressions of their own, compile faster (a third for most files; docs/realtime.md,
+# "Sanitizers and fuzzing").
 set(DELTAEST_TEST_OPTIMIZATION "" CACHE STRING "Extra compile flags of the test programs' own files")
 separate_arguments(_deltaest_test_optimization UNIX_COMMAND "${DELTAEST_TEST_OPTIMIZATION}")
 
