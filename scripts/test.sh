@@ -28,8 +28,10 @@ portable_tests() {
 portable_tests
 
 # ---- embedded targets (docs/embedded.md) ----------------------------------------------------
-# aarch64_tests: the C++ suite cross-built for ARM64 Linux (Release; the test files themselves at
-# -Og, DELTAEST_TEST_OPTIMIZATION in tests/cpp/CMakeLists.txt), run by ctest under
+# aarch64_tests: the C++ suite cross-built for ARM64 Linux (Release, the test files too: several
+# tests compare the library's sums bit for bit with the same sums in the test file, and GCC fuses
+# a*b + c into one FMA instruction on ARM64 at -O2 and above only, so both sides need one level;
+# docs/realtime.md), run by ctest under
 # qemu-aarch64: deltaest_cpp_tests (model, estimators, integrator, sensors, faults, robustness;
 # double and float), deltaest_observer_tests and deltaest_joint_tests (the estimators on 1 and 6
 # joints), without AkfLongRun (10^6 steps, minutes under emulation; it runs in the sanitizer
@@ -42,8 +44,7 @@ aarch64_tests() {
     "deltaest_joint_tests)"
   cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     --toolchain cmake/toolchains/aarch64-linux-gnu.cmake -DDELTAEST_BUILD_TESTS=ON \
-    -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest \
-    -DDELTAEST_TEST_OPTIMIZATION=-Og > build-aarch64.log \
+    -DDELTAEST_BUILD_PYTHON=OFF -DDELTAEST_GTEST_SOURCE_DIR=/usr/src/googletest > build-aarch64.log \
     || { cat build-aarch64.log; exit 1; }
   rm -f build-aarch64.log
   cmake --build "$dir" -j 2 --target deltaest_cpp_tests deltaest_observer_tests \

@@ -1,5 +1,5 @@
 # DELTAEST_TEST_OPTIMIZATION: compiler flags for the test programs' own files (and GoogleTest when
-# built from its sources below), after the build type's: -Og in the ARM64 and sanitizer stages of
+# built from its sources below), after the build type's: -Og in the sanitizer stage of
 # scripts/test.sh. The libraries keep the build type's optimisation, so the code under test is
 # compiled as a user compiles it; the test files, mostly template instantiations and Eigen
 # expressions of their own, compile faster (a third for most files; docs/realtime.md,
