@@ -1321,5 +1321,53 @@ TYPED_TEST(JointsRealtime, StepAndPredictAllocateNothingAndAreNoexcept) {
   }));
 }
 
+// The LFDM and the ESO on N joints, per-joint filters: joint j is stepped on the recorded run's
+// joint j mod 3.
+template <typename Filter>
+class PerJointRealtime : public ::testing::Test {
+ protected:
+  using S = typename Filter::JVec::Scalar;
+  using JVec = typename Filter::JVec;
+  static constexpr int n = Filter::kJointCount;
+  static constexpr bool kLfdm = std::is_same_v<Filter, Lfdm<S, n>>;  // else the ESO
+  PerJointRealtime() : data(recorded<S>()) {}
+  static JVec repeat(const Vec3<S>& v) noexcept {
+    JVec out;
+    for (int j = 0; j < n; ++j) out(j) = v(j % kJoints);
+    return out;
+  }
+  /// The filter's first input: θ̇_m for the LFDM, θ_m for the ESO.
+  JVec first(int k) const noexcept {
+    const Sample<S>& s = data[std::size_t(k) % data.size()];
+    return repeat(kLfdm ? s.dtheta_m : s.theta_m);
+  }
+  JVec u(int k) const noexcept { return repeat(data[std::size_t(k) % data.size()].tau_prev); }
+  const std::vector<Sample<S>>& data;
+  int ok = 0;
+};
+
+using PerJointFilters = ::testing::Types<Lfdm<double, 1>, Lfdm<double, 6>, Lfdm<float, 1>,
+                                         Lfdm<float, 6>, Eso<double, 1>, Eso<double, 6>,
+                                         Eso<float, 1>, Eso<float, 6>>;
+TYPED_TEST_SUITE(PerJointRealtime, PerJointFilters);
+
+TYPED_TEST(PerJointRealtime, StepAllocatesNothingAndIsNoexcept) {
+  using F = TypeParam;
+  using JVec = typename TestFixture::JVec;
+  using std::declval;
+  static_assert(noexcept(declval<F&>().step(declval<const JVec&>(), declval<const JVec&>())));
+  static_assert(noexcept(declval<F&>().reset()));
+  static_assert(noexcept(declval<F&>().restore(declval<const typename F::State&>())));
+  static_assert(noexcept(declval<F&>().configure(declval<const typename F::Config&>(),
+                                                 declval<const JVec&>(),
+                                                 declval<typename TestFixture::S>())));
+  static_assert(std::is_nothrow_default_constructible_v<F>);
+  F f;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    this->ok += f.step(this->first(k), this->u(k)) == Status::kOk;
+    consume(f.estimate());
+  }));
+}
+
 }  // namespace
 }  // namespace deltaest
