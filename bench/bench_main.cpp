@@ -4,6 +4,8 @@
 //   BM_AkfStep           Akf<double>::step, the structured full 9-state filter
 //   BM_AkfDecoupledStep  AkfDecoupled<double>::step, three per-joint 3-state filters
 //   BM_AkfStepFloat, BM_AkfDecoupledStepFloat  the same two in float (the recording rounded once)
+//   BM_AkfStep6, BM_AkfDecoupledStep6  AkfN<double, 6>, AkfDecoupledN<double, 6>: the two on six
+//                        joints (18 states), joint j fed the recording's joint j mod 3
 //   BM_AkfNaive          bench::AkfNaive<double>::step, the literal dense transcription
 //   BM_LfdmStep          Lfdm<double>::step
 //   BM_AmbStep           Amb<double>::step (kinematics + a 3×3 LU solve)
@@ -214,6 +216,36 @@ void run_akf(benchmark::State& state) {
 
 void BM_AkfStep(benchmark::State& state) { run_akf<Akf<double>>(state); }
 BENCHMARK(BM_AkfStep)->UseManualTime();
+
+/// An AKF on N joints stepped over the recording, joint j taking the Delta's joint j mod 3.
+template <typename Filter>
+void run_akf_joints(benchmark::State& state) {
+  constexpr int n = Filter::kJointCount;
+  std::vector<typename Filter::MVec> z(data().size());
+  std::vector<typename Filter::JVec> u(data().size());
+  for (std::size_t k = 0; k < data().size(); ++k) {
+    for (int j = 0; j < n; ++j) {
+      z[k](j) = data()[k].z(j % kJoints);
+      z[k](n + j) = data()[k].z(kJoints + j % kJoints);
+      u[k](j) = data()[k].tau_prev(j % kJoints);
+    }
+  }
+  Filter akf;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = akf.step(z[k], u[k]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(akf.x().data());
+    benchmark::ClobberMemory();
+  });
+}
+
+void BM_AkfStep6(benchmark::State& state) { run_akf_joints<AkfN<double, 6>>(state); }
+BENCHMARK(BM_AkfStep6)->UseManualTime();
+
+void BM_AkfDecoupledStep6(benchmark::State& state) {
+  run_akf_joints<AkfDecoupledN<double, 6>>(state);
+}
+BENCHMARK(BM_AkfDecoupledStep6)->UseManualTime();
 
 void BM_AkfDecoupledStep(benchmark::State& state) { run_akf<AkfDecoupled<double>>(state); }
 BENCHMARK(BM_AkfDecoupledStep)->UseManualTime();
