@@ -80,6 +80,39 @@ def test_cpp_equals_the_reference(n: int, adaptive: bool) -> None:
 
 
 @pytest.mark.parametrize("n", [1, 6])
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_cpp_decoupled_equals_the_reference(n: int, adaptive: bool) -> None:
+    """The decoupled AKF on n joints, each joint with its own inertia, against the reference's
+    per-joint filters (written on their own, with one A_j per joint)."""
+    inertia, _, z, u = plants(n, 1500)
+    q0 = np.linspace(1e-4, 1e-2, 3 * n)
+    cfg = de.AkfConfig(joints=n, adaptive=adaptive, n_r=1e3, n_q=1e3, q0=q0)
+    akf = de.AkfDecoupled(cfg, joints=n, inertia=inertia, dt=DT)
+    ref = est.AkfDecoupled(
+        dt=DT, inertia=inertia, joints=n, adaptive=adaptive, n_r=1e3, n_q=1e3, q0=cfg.q0
+    )
+    worst = 0.0
+    for k in range(len(u)):
+        got, want = akf.step(z[k], u[k]), ref.step(z[k], u[k])
+        worst = max(worst, float(np.max(np.abs(got - want))))
+    np.testing.assert_allclose(akf.x, ref.x, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(akf.P, ref.P, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(np.diag(akf.Q), np.diag(ref.Q), rtol=1e-8, atol=1e-15)
+    np.testing.assert_allclose(np.diag(akf.R), np.diag(ref.R), rtol=1e-8, atol=1e-15)
+    assert worst < 1e-8
+    assert akf.guarded_samples == ref.guarded_samples
+    # the joints are independent: joint j alone gives joint j's estimate
+    j = n - 1
+    one = est.AkfDecoupled(
+        dt=DT, inertia=inertia[j], joints=1, adaptive=adaptive, n_r=1e3, n_q=1e3,
+        q0=cfg.q0[[j, n + j, 2 * n + j]],
+    )
+    for k in range(len(u)):
+        one.step(z[k, [j, n + j]], u[k, [j]])
+    np.testing.assert_allclose(one.zeta_hat, ref.zeta_hat[[j]], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [1, 6])
 @pytest.mark.parametrize("cls", [de.Akf, de.AkfDecoupled])
 def test_a_constant_disturbance_is_recovered_with_zero_steady_state_error(
     n: int, cls: type

@@ -291,9 +291,10 @@ class Akf:
         return self.zeta_hat
 
 
-def joint_indices(j: int) -> tuple[list[int], list[int]]:
-    """Indices of joint j in the full state [θ, θ̇, ζ] and in the measurement [θ, θ̇]."""
-    return [j, 3 + j, 6 + j], [j, 3 + j]
+def joint_indices(j: int, joints: int = 3) -> tuple[list[int], list[int]]:
+    """Indices of joint j of ``joints`` in the full state [θ, θ̇, ζ] and in the measurement [θ, θ̇]."""
+    n = joints
+    return [j, n + j, 2 * n + j], [j, n + j]
 
 
 def decoupling_masks() -> tuple[Array, Array]:
@@ -306,15 +307,16 @@ def decoupling_masks() -> tuple[Array, Array]:
 
 
 class AkfDecoupled:
-    """Three independent 3-state adaptive Kalman filters, one per joint.
+    """Independent 3-state adaptive Kalman filters, one per joint (three, the Delta's, or ``joints``).
 
     Joint j has the state [θ_j, θ̇_j, ζ_j], the measurement [θ_j, θ̇_j] and
-    A_j = [[1, T, 0], [0, 1, −T/Ī], [0, 0, 1]]; each runs eqs. (9)–(23), (23R) with its own 2×2 R_j and
-    3×3 Q_j. This equals :class:`Akf` with the cross-joint blocks of the outer products in
-    eqs. (14) and (21) dropped. Same arguments as :class:`Akf`; ``x``, ``P``, ``Q``, ``R``,
-    ``e_bar``, ``omega_bar`` are assembled in the full filter's ordering [θ, θ̇, ζ]. Each joint's
-    R_j has the safeguard of :func:`akf_step` of its own; ``guarded_samples`` counts the steps in
-    which it acted on some joint. ``joseph`` as for :class:`Akf`.
+    A_j = [[1, T, 0], [0, 1, −T/Ī_j], [0, 0, 1]]; each runs eqs. (9)–(23), (23R) with its own 2×2 R_j
+    and 3×3 Q_j. This equals :class:`Akf` with the cross-joint blocks of the outer products in
+    eqs. (14) and (21) dropped. Same arguments as :class:`Akf` (``inertia`` one number or one per
+    joint); ``x``, ``P``, ``Q``, ``R``, ``e_bar``, ``omega_bar`` are assembled in the full filter's
+    ordering [θ, θ̇, ζ]. Each joint's R_j has the safeguard of :func:`akf_step` of its own;
+    ``guarded_samples`` counts the steps in which it acted on some joint. ``joseph`` as for
+    :class:`Akf`.
     """
 
     def __init__(
@@ -331,23 +333,34 @@ class AkfDecoupled:
         n_q: float = 1e6,
         adaptive: bool = True,
         joseph: bool = False,
+        joints: int = 3,
     ) -> None:
+        if isinstance(joints, bool) or not isinstance(joints, int) or joints < 1:
+            raise ValueError(f"joints must be a positive integer, got {joints!r}")
+        self.joints = n = joints
         self.dt = _check_positive(dt, "dt")
-        self.inertia = _check_positive(inertia, "inertia")
+        if np.ndim(inertia) == 0:
+            self.inertia: float | Array = _check_positive(float(inertia), "inertia")
+        else:
+            self.inertia = _diagonal(inertia, n, "inertia")
         self.n_r = _check_window(n_r, "n_r")
         self.n_q = _check_window(n_q, "n_q")
         self.adaptive = bool(adaptive)
         self.joseph = bool(joseph)
-        self.A, self.B, self.H = akf_matrices(self.dt, self.inertia, joints=1)
-        r0 = _diagonal(r0, 6, "r0")
-        q0 = _diagonal(q0, 9, "q0")
-        p0 = _diagonal(p0, 9, "p0")
-        x0 = np.zeros(9) if x0 is None else as_vector(x0, 9, "x0")
-        e_bar0 = np.zeros(6) if e_bar0 is None else as_vector(e_bar0, 6, "e_bar0")
-        omega_bar0 = np.zeros(9) if omega_bar0 is None else as_vector(omega_bar0, 9, "omega_bar0")
+        inertias = np.broadcast_to(self.inertia, (n,))
+        # A_j, B_j, H_j of eq. (8) for one joint of inertia Ī_j
+        self._matrices = [akf_matrices(self.dt, float(i), joints=1) for i in inertias]
+        r0 = _diagonal(r0, 2 * n, "r0")
+        q0 = _diagonal(q0, 3 * n, "q0")
+        p0 = _diagonal(p0, 3 * n, "p0")
+        x0 = np.zeros(3 * n) if x0 is None else as_vector(x0, 3 * n, "x0")
+        e_bar0 = np.zeros(2 * n) if e_bar0 is None else as_vector(e_bar0, 2 * n, "e_bar0")
+        omega_bar0 = (
+            np.zeros(3 * n) if omega_bar0 is None else as_vector(omega_bar0, 3 * n, "omega_bar0")
+        )
         self._joints: list[AkfState] = []
-        for j in range(3):
-            si, mi = joint_indices(j)
+        for j in range(n):
+            si, mi = joint_indices(j, n)
             self._joints.append(
                 AkfState(
                     x=x0[si].copy(),
@@ -360,61 +373,65 @@ class AkfDecoupled:
             )
         self.guarded_samples = 0
 
-    def _assemble_vector(self, name: str, n: int) -> Array:
-        out = np.zeros(n)
+    def _assemble_vector(self, name: str, state: bool) -> Array:
+        """The joints' vectors ``name`` in the full ordering: of the state (3n) or measurement (2n)."""
+        n = self.joints
+        out = np.zeros(3 * n if state else 2 * n)
         for j, s in enumerate(self._joints):
-            idx = joint_indices(j)[0 if n == 9 else 1]
-            out[idx] = getattr(s, name)
+            out[joint_indices(j, n)[0 if state else 1]] = getattr(s, name)
         return out
 
-    def _assemble_matrix(self, name: str, n: int) -> Array:
-        out = np.zeros((n, n))
+    def _assemble_matrix(self, name: str, state: bool) -> Array:
+        n = self.joints
+        out = np.zeros((3 * n, 3 * n) if state else (2 * n, 2 * n))
         for j, s in enumerate(self._joints):
-            idx = joint_indices(j)[0 if n == 9 else 1]
+            idx = joint_indices(j, n)[0 if state else 1]
             out[np.ix_(idx, idx)] = getattr(s, name)
         return out
 
     @property
     def x(self) -> Array:
-        return self._assemble_vector("x", 9)
+        return self._assemble_vector("x", state=True)
 
     @property
     def P(self) -> Array:
-        return self._assemble_matrix("p", 9)
+        return self._assemble_matrix("p", state=True)
 
     @property
     def Q(self) -> Array:
-        return self._assemble_matrix("q", 9)
+        return self._assemble_matrix("q", state=True)
 
     @property
     def R(self) -> Array:
-        return self._assemble_matrix("r", 6)
+        return self._assemble_matrix("r", state=False)
 
     @property
     def e_bar(self) -> Array:
-        return self._assemble_vector("e_bar", 6)
+        return self._assemble_vector("e_bar", state=False)
 
     @property
     def omega_bar(self) -> Array:
-        return self._assemble_vector("omega_bar", 9)
+        return self._assemble_vector("omega_bar", state=True)
 
     @property
     def zeta_hat(self) -> Array:
-        """Current disturbance estimate ζ̂ (3), N·m."""
+        """Current disturbance estimate ζ̂ (n), N·m."""
         return np.array([s.x[2] for s in self._joints])
 
     def step(self, z: ArrayLike, u: ArrayLike) -> Array:
-        """Process one sample, z = [θ_m, θ̇_m] (6), u = τ (3); returns ζ̂ (3)."""
-        z = as_vector(z, 6, "z")
-        u = as_vector(u, 3, "u")
+        """Process one sample, z = [θ_m, θ̇_m] (2n), u = τ (n); returns ζ̂ (n)."""
+        n = self.joints
+        z = as_vector(z, 2 * n, "z")
+        u = as_vector(u, n, "u")
         new = []
         for j, s in enumerate(self._joints):
-            _, mi = joint_indices(j)
+            _, mi = joint_indices(j, n)
+            a, b, h = self._matrices[j]
             new.append(
                 akf_step(
-                    self.A,
-                    self.B,
-                    self.H,
+                    a,
+                    b,
+                    h,
                     s,
                     z[mi],
                     u[j : j + 1],
@@ -424,15 +441,16 @@ class AkfDecoupled:
                     joseph=self.joseph,
                 )
             )
-        self._joints = new  # only after all three succeeded: state unchanged on failure
+        self._joints = new  # only after every joint succeeded: state unchanged on failure
         self.guarded_samples += int(any(s.guarded for s in new))
         return self.zeta_hat
 
     def predict(self, u: ArrayLike) -> Array:
-        """A dropped sample: eqs. (9)–(10) only, per joint. Returns ζ̂ (3)."""
-        u = as_vector(u, 3, "u")
+        """A dropped sample: eqs. (9)–(10) only, per joint. Returns ζ̂ (n)."""
+        u = as_vector(u, self.joints, "u")
         self._joints = [
-            akf_predict(self.A, self.B, s, u[j : j + 1]) for j, s in enumerate(self._joints)
+            akf_predict(a, b, s, u[j : j + 1])
+            for (a, b, _), (j, s) in zip(self._matrices, enumerate(self._joints), strict=True)
         ]
         return self.zeta_hat
 
