@@ -59,12 +59,17 @@ def test_joints_dispatches_to_the_compiled_filter(n: int) -> None:
 
 @pytest.mark.parametrize("n", [1, 6])
 @pytest.mark.parametrize("adaptive", [False, True])
-def test_cpp_equals_the_reference(n: int, adaptive: bool) -> None:
+@pytest.mark.parametrize(
+    ("cls", "ref_cls"), [(de.Akf, est.Akf), (de.AkfDecoupled, est.AkfDecoupled)]
+)
+def test_cpp_equals_the_reference(n: int, adaptive: bool, cls: type, ref_cls: type) -> None:
+    """The AKF and the decoupled AKF on n joints, each joint with its own inertia, against the
+    reference's (the decoupled one runs a filter per joint, each with its own A_j)."""
     inertia, _, z, u = plants(n, 1500)
     q0 = np.linspace(1e-4, 1e-2, 3 * n)
     cfg = de.AkfConfig(joints=n, adaptive=adaptive, n_r=1e3, n_q=1e3, q0=q0)
-    akf = de.Akf(cfg, joints=n, inertia=inertia, dt=DT)
-    ref = est.Akf(
+    akf = cls(cfg, joints=n, inertia=inertia, dt=DT)
+    ref = ref_cls(
         dt=DT, inertia=inertia, joints=n, adaptive=adaptive, n_r=1e3, n_q=1e3, q0=cfg.q0
     )
     worst = 0.0
@@ -79,37 +84,22 @@ def test_cpp_equals_the_reference(n: int, adaptive: bool) -> None:
     assert akf.guarded_samples == ref.guarded_samples
 
 
-@pytest.mark.parametrize("n", [1, 6])
-@pytest.mark.parametrize("adaptive", [False, True])
-def test_cpp_decoupled_equals_the_reference(n: int, adaptive: bool) -> None:
-    """The decoupled AKF on n joints, each joint with its own inertia, against the reference's
-    per-joint filters (written on their own, with one A_j per joint)."""
+def test_the_reference_decoupled_joints_are_independent() -> None:
+    """In the reference's decoupled AKF on six joints, joint j run alone (one joint, its own
+    inertia and Q(0) entries) gives joint j's estimate."""
+    n, j = 6, 4
     inertia, _, z, u = plants(n, 1500)
     q0 = np.linspace(1e-4, 1e-2, 3 * n)
-    cfg = de.AkfConfig(joints=n, adaptive=adaptive, n_r=1e3, n_q=1e3, q0=q0)
-    akf = de.AkfDecoupled(cfg, joints=n, inertia=inertia, dt=DT)
-    ref = est.AkfDecoupled(
-        dt=DT, inertia=inertia, joints=n, adaptive=adaptive, n_r=1e3, n_q=1e3, q0=cfg.q0
-    )
-    worst = 0.0
-    for k in range(len(u)):
-        got, want = akf.step(z[k], u[k]), ref.step(z[k], u[k])
-        worst = max(worst, float(np.max(np.abs(got - want))))
-    np.testing.assert_allclose(akf.x, ref.x, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(akf.P, ref.P, rtol=1e-8, atol=1e-12)
-    np.testing.assert_allclose(np.diag(akf.Q), np.diag(ref.Q), rtol=1e-8, atol=1e-15)
-    np.testing.assert_allclose(np.diag(akf.R), np.diag(ref.R), rtol=1e-8, atol=1e-15)
-    assert worst < 1e-8
-    assert akf.guarded_samples == ref.guarded_samples
-    # the joints are independent: joint j alone gives joint j's estimate
-    j = n - 1
+    six = est.AkfDecoupled(dt=DT, inertia=inertia, joints=n, n_r=1e3, n_q=1e3, q0=q0)
     one = est.AkfDecoupled(
-        dt=DT, inertia=inertia[j], joints=1, adaptive=adaptive, n_r=1e3, n_q=1e3,
-        q0=cfg.q0[[j, n + j, 2 * n + j]],
+        dt=DT, inertia=inertia[j], joints=1, n_r=1e3, n_q=1e3, q0=q0[[j, n + j, 2 * n + j]]
     )
     for k in range(len(u)):
+        six.step(z[k], u[k])
         one.step(z[k, [j, n + j]], u[k, [j]])
-    np.testing.assert_allclose(one.zeta_hat, ref.zeta_hat[[j]], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(one.zeta_hat, six.zeta_hat[[j]], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(one.P, six.P[np.ix_([j, n + j, 2 * n + j], [j, n + j, 2 * n + j])],
+                               rtol=1e-12, atol=1e-18)
 
 
 @pytest.mark.parametrize("n", [1, 6])
