@@ -194,6 +194,18 @@ void run_timed(benchmark::State& state, Body&& body, bool percentiles = false) {
 
 // ---- the benchmarks ------------------------------------------------------------------------
 
+/// Times a fresh `Filter`'s step over the inputs z[k], u[k] (one per recorded sample).
+template <typename Filter, typename Z, typename U>
+void time_akf_steps(benchmark::State& state, const std::vector<Z>& z, const std::vector<U>& u) {
+  Filter akf;
+  run_timed(state, [&](std::size_t k) {
+    const Status s = akf.step(z[k], u[k]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(akf.x().data());
+    benchmark::ClobberMemory();
+  });
+}
+
 /// One AKF-like filter's step over the recording (the full, the decoupled or the naive AKF).
 /// In float the recording is rounded once, before the timing.
 template <typename Filter>
@@ -205,13 +217,7 @@ void run_akf(benchmark::State& state) {
     z.push_back(s.z.template cast<S>());
     u.push_back(s.tau_prev.template cast<S>());
   }
-  Filter akf;
-  run_timed(state, [&](std::size_t k) {
-    const Status s = akf.step(z[k], u[k]);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(akf.x().data());
-    benchmark::ClobberMemory();
-  });
+  time_akf_steps<Filter>(state, z, u);
 }
 
 void BM_AkfStep(benchmark::State& state) { run_akf<Akf<double>>(state); }
@@ -230,13 +236,7 @@ void run_akf_joints(benchmark::State& state) {
       u[k](j) = data()[k].tau_prev(j % kJoints);
     }
   }
-  Filter akf;
-  run_timed(state, [&](std::size_t k) {
-    const Status s = akf.step(z[k], u[k]);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(akf.x().data());
-    benchmark::ClobberMemory();
-  });
+  time_akf_steps<Filter>(state, z, u);
 }
 
 void BM_AkfStep6(benchmark::State& state) { run_akf_joints<AkfN<double, 6>>(state); }
