@@ -19,7 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -151,12 +151,15 @@ class Log:
 def _nominal_dt(t: np.ndarray) -> float:
     """The median interval, rounded to 6 significant digits (so that t_k = k·T from a
     simulation gives T exactly, and a logger's 0.99987 ms stays 0.99987 ms)."""
-    d = np.diff(t)
+    return _median_interval(np.diff(t))
+
+
+def _median_interval(d: np.ndarray) -> float:
+    """The median of the positive intervals ``d``, rounded to 6 significant digits."""
     d = d[d > 0]
     if d.size == 0:
         return math.nan
-    med = float(np.median(d))
-    return float(f"{med:.6g}")
+    return float(f"{float(np.median(d)):.6g}")
 
 
 def make_log(
@@ -206,44 +209,79 @@ def make_log(
         if a.shape != (n, 3):
             raise LogError(f"must have shape ({n}, 3), got {a.shape}", path=source, column=name)
         groups[name] = a
-    for name, a in (("t", t[:, None]), *groups.items()):
+    _check_finite((("t", t[:, None]), *groups.items()), source, col, line_of)
+    if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
+        raise LogError(f"jitter must be in [0, 0.5), got {jitter!r}", path=source)
+    d = _check_increasing(t, 1, source, col, line_of)
+    if dt is None:
+        dt = _nominal_dt(t)
+    dt = _check_dt(dt, source)
+    steps = _grid_steps(d, 1, dt, jitter, source, col, line_of)
+    index = np.concatenate([[0], np.cumsum(steps)])
+    return Log(t=t, dt=dt, index=index, source=source, meta=dict(meta or {}), **groups)
+
+
+def _check_finite(
+    groups: Iterable[tuple[str, np.ndarray | None]], source: str, col: Callable[[str], str],
+    line_of: Callable[[int], int | None], first_row: int = 0,
+) -> None:
+    """The first non-finite value of the first group that has one (groups in schema order; the
+    arrays' rows are the log's rows from ``first_row`` on)."""
+    for name, a in groups:
         if a is None:
             continue
         bad = ~np.isfinite(a)
         if bad.any():
             row, c = (int(i) for i in np.argwhere(bad)[0])
             raise LogError(
-                f"must be finite, got {float(a[row, c])}", path=source, row=row,
-                column=col(GROUPS[name][c]), line=line_of(row),
+                f"must be finite, got {float(a[row, c])}", path=source, row=first_row + row,
+                column=col(GROUPS[name][c]), line=line_of(first_row + row),
             )
-    if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
-        raise LogError(f"jitter must be in [0, 0.5), got {jitter!r}", path=source)
+
+
+def _check_increasing(
+    t: np.ndarray, first_row: int, source: str, col: Callable[[str], str],
+    line_of: Callable[[int], int | None],
+) -> np.ndarray:
+    """The intervals d = diff(t), after checking that each is positive. ``t[0]`` is the time of
+    the row before row ``first_row`` (= ``t[1]``)."""
     d = np.diff(t)
     nonpos = np.flatnonzero(d <= 0)
     if nonpos.size:
-        row = int(nonpos[0]) + 1
-        what = "repeats the time of the row before" if d[row - 1] == 0 else "goes back in time"
+        i = int(nonpos[0]) + 1
+        row = first_row + i - 1
+        what = "repeats the time of the row before" if d[i - 1] == 0 else "goes back in time"
         raise LogError(
-            f"t = {float(t[row])} s {what} (t = {float(t[row - 1])} s)", path=source, row=row, column=col("t"),
-            line=line_of(row),
+            f"t = {float(t[i])} s {what} (t = {float(t[i - 1])} s)", path=source, row=row,
+            column=col("t"), line=line_of(row),
         )
-    if dt is None:
-        dt = _nominal_dt(t)
+    return d
+
+
+def _check_dt(dt: Any, source: str) -> float:
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise LogError(f"dt must be a finite positive number, got {dt!r}", path=source)
-    dt = float(dt)
+    return float(dt)
+
+
+def _grid_steps(
+    d: np.ndarray, first_row: int, dt: float, jitter: float, source: str,
+    col: Callable[[str], str], line_of: Callable[[int], int | None],
+) -> np.ndarray:
+    """The whole number of samples of T in each interval ``d`` (of rows ``first_row``, ...), after
+    checking that each is one within the jitter tolerance."""
     steps = np.rint(d / dt)
     off = np.abs(d - steps * dt) > jitter * dt
     off |= steps < 1
     if off.any():
-        row = int(np.flatnonzero(off)[0]) + 1
+        i = int(np.flatnonzero(off)[0])
+        row = first_row + i
         raise LogError(
-            f"interval {d[row - 1]:.6g} s from the row before is not a whole number of samples"
+            f"interval {d[i]:.6g} s from the row before is not a whole number of samples"
             f" of T = {dt:g} s within the jitter tolerance {jitter:g}·T",
             path=source, row=row, column=col("t"), line=line_of(row),
         )
-    index = np.concatenate([[0], np.cumsum(steps.astype(np.int64))])
-    return Log(t=t, dt=dt, index=index, source=source, meta=dict(meta or {}), **groups)
+    return steps.astype(np.int64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -268,17 +306,22 @@ def _file_dt(value: Any, path: Path) -> float:
 CSV_CHUNK = 65_536
 
 
-def _read_csv(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def _csv_chunks(
+    path: Path, wanted: Sequence[str], rows: int | None = None
+) -> Iterator[tuple[dict[str, np.ndarray], np.ndarray]]:
+    """The CSV's ``wanted`` columns, ``rows`` data rows at a time (default :data:`CSV_CHUNK`):
+    ({file column: (m,) float64}, the file line of each row). The first item also holds the
+    recorded sample time under :data:`DT_KEY`, if the file records one; a file without data rows
+    gives one empty item."""
+    rows = rows or CSV_CHUNK
     recorded: dict[str, np.ndarray] = {}
     header: list[str] | None = None
     use: list[int] = []
     batch: list[tuple[int, str]] = []  # (line number, text) of the rows not yet parsed
-    parts: list[np.ndarray] = []
-    line_parts: list[np.ndarray] = []
     parsed = 0  # rows parsed so far
 
-    def parse() -> None:
-        nonlocal parsed
+    def parse() -> tuple[dict[str, np.ndarray], np.ndarray]:
+        nonlocal parsed, recorded
         assert header is not None
         data: np.ndarray | None = None
         try:
@@ -291,15 +334,16 @@ def _read_csv(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray],
         if data is None or data.shape != (len(batch), len(wanted)):
             _locate_csv_error(path, header, batch, use, first_row=parsed)
             raise LogError("cannot be parsed as comma-separated numbers", path=str(path))
-        parts.append(data)
-        line_parts.append(np.array([ln for ln, _ in batch], dtype=np.int64))
+        lines = np.array([ln for ln, _ in batch], dtype=np.int64)
         parsed += len(batch)
         batch.clear()
+        out, recorded = {**recorded, **{c: data[:, i] for i, c in enumerate(wanted)}}, {}
+        return out, lines
 
     try:
         with path.open() as f:
             for number, ln in enumerate(f, start=1):
-                ln = ln[:-1] if ln.endswith("\n") else ln
+                ln = ln.removesuffix("\n")
                 if not ln.strip() or ln.lstrip().startswith("#"):
                     if header is None and ln.strip():  # the comments before the header
                         key, sep, value = ln.lstrip("# \t").partition("=")
@@ -316,17 +360,32 @@ def _read_csv(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray],
                     use = [header.index(c) for c in wanted]
                     continue
                 batch.append((number, ln))
-                if len(batch) == CSV_CHUNK:
-                    parse()
+                if len(batch) == rows:
+                    yield parse()
+            if header is None:
+                raise LogError("is empty (no header row)", path=str(path))
+            if batch or parsed == 0:
+                yield parse()
     except (OSError, UnicodeDecodeError) as exc:
         raise LogError(f"cannot read: {exc}", path=str(path)) from exc
-    if header is None:
-        raise LogError("is empty (no header row)", path=str(path))
-    if batch or not parts:
-        parse()
-    data = parts[0] if len(parts) == 1 else np.concatenate(parts)
-    lines = line_parts[0] if len(line_parts) == 1 else np.concatenate(line_parts)
-    return {**recorded, **{c: data[:, i] for i, c in enumerate(wanted)}}, lines
+
+
+def _joined(
+    chunks: Iterable[tuple[dict[str, np.ndarray], np.ndarray | None]],
+) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
+    """The chunks of a reader as one whole-file item."""
+    parts = list(chunks)
+    out = {k: v for k, v in parts[0][0].items() if k == DT_KEY}
+    for c in (k for k in parts[0][0] if k != DT_KEY):
+        out[c] = parts[0][0][c] if len(parts) == 1 else np.concatenate([p[c] for p, _ in parts])
+    lines = [ln for _, ln in parts if ln is not None]
+    return out, (None if not lines else lines[0] if len(lines) == 1 else np.concatenate(lines))
+
+
+def _read_csv(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    data, lines = _joined(_csv_chunks(path, wanted))
+    assert lines is not None
+    return data, lines
 
 
 def _locate_csv_error(
@@ -374,7 +433,11 @@ def _read_npz(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray],
     return out, None
 
 
-def _read_parquet(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], None]:
+def _parquet_chunks(
+    path: Path, wanted: Sequence[str], rows: int | None = None
+) -> Iterator[tuple[dict[str, np.ndarray], None]]:
+    """The Parquet file's ``wanted`` columns, at most ``rows`` rows at a time (pyarrow's
+    ``iter_batches``; default :data:`CSV_CHUNK`), as :func:`_csv_chunks` gives them (no lines)."""
     try:
         import pyarrow.parquet as pq
     except ImportError as exc:
@@ -382,24 +445,38 @@ def _read_parquet(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarr
             "reading Parquet needs pyarrow: pip install 'deltaest[parquet]'", path=str(path)
         ) from exc
     try:
-        table = pq.read_table(path)
+        f = pq.ParquetFile(path)
     except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
         raise LogError(f"not a readable Parquet file: {exc}", path=str(path)) from exc
-    _require_columns(table.column_names, wanted, str(path))
-    out = {}
-    recorded = (table.schema.metadata or {}).get(b"dt")
-    if recorded is not None:
-        out[DT_KEY] = np.array(_file_dt(recorded.decode(errors="replace"), path))
-    for c in wanted:
-        col = table.column(c)
-        if col.null_count:
-            row = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
-            raise LogError("is empty (null)", path=str(path), row=row, column=c)
-        try:
-            out[c] = col.to_numpy().astype(np.float64)
-        except (TypeError, ValueError) as exc:
-            raise LogError(f"must be numeric, got {col.type}", path=str(path), column=c) from exc
-    return out, None
+    with f:
+        schema = f.schema_arrow
+        _require_columns(schema.names, wanted, str(path))
+        out: dict[str, np.ndarray] = {}
+        recorded = (schema.metadata or {}).get(b"dt")
+        if recorded is not None:
+            out[DT_KEY] = np.array(_file_dt(recorded.decode(errors="replace"), path))
+        start = 0
+        for batch in f.iter_batches(batch_size=rows or CSV_CHUNK, columns=list(wanted)):
+            for c in wanted:
+                col = batch.column(c)
+                if col.null_count:
+                    row = int(np.flatnonzero(col.is_null().to_numpy(zero_copy_only=False))[0])
+                    raise LogError("is empty (null)", path=str(path), row=start + row, column=c)
+                try:
+                    out[c] = col.to_numpy(zero_copy_only=False).astype(np.float64)
+                except (TypeError, ValueError) as exc:
+                    raise LogError(f"must be numeric, got {col.type}", path=str(path),
+                                   column=c) from exc
+            start += batch.num_rows
+            yield out, None
+            out = {}
+        if start == 0:
+            yield {**out, **{c: np.zeros(0) for c in wanted}}, None
+
+
+def _read_parquet(path: Path, wanted: Sequence[str]) -> tuple[dict[str, np.ndarray], None]:
+    data, _ = _joined(_parquet_chunks(path, wanted))
+    return data, None
 
 
 def _require_columns(available: Sequence[str], wanted: Sequence[str], path: str) -> None:
@@ -588,6 +665,47 @@ def load_log(
     three joint names in order (default: the first three of the first message).
     """
     path = Path(path)
+    fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
+                                                  counts_per_rev)
+    if fmt == "mcap":
+        cols, lines, extra = _read_mcap(
+            path, joint_topic=joint_topic, imu_topic=imu_topic, joints=joints
+        )
+        meta.update(extra)
+        file_name = {c: c for c in cols}
+    else:
+        reader: Callable[..., tuple[dict[str, np.ndarray], Any]] = {
+            "csv": _read_csv, "npz": _read_npz, "parquet": _read_parquet,
+        }[fmt]
+        raw, lines = reader(path, [file_name[c] for c in present])
+        cols = {c: raw[file_name[c]] for c in present}
+        if dt is None and DT_KEY in raw:
+            dt = float(raw[DT_KEY])
+            meta["dt_recorded"] = dt
+    _same_length(cols, str(path))
+    t = cols["t"]
+    theta, tau, dtheta, accel, zeta = _schema_groups(cols, scale, accel_includes_gravity, gravity)
+    if torque == "at_sample":
+        if t.size < 3:
+            raise LogError("needs at least three rows with torque='at_sample'", path=str(path))
+        t, theta, tau = t[1:], theta[1:], tau[:-1]
+        dtheta, accel, zeta = (None if a is None else a[1:] for a in (dtheta, accel, zeta))
+        lines = None if lines is None else lines[1:]
+    meta.update(torque=torque, angle_unit=angle_unit, counts_per_rev=counts_per_rev,
+                accel_includes_gravity=accel_includes_gravity)
+    return make_log(
+        t, theta, tau, dtheta, accel, zeta, dt=dt, jitter=jitter, source=str(path),
+        lines=lines, names=file_name, meta=meta,
+    )
+
+
+def _plan(
+    path: Path, columns: Mapping[str, str] | None, format: str | None, torque: str,
+    angle_unit: str, counts_per_rev: float | None,
+) -> tuple[str, dict[str, str], list[str], float, dict[str, Any]]:
+    """The checks of load_log's options, then (format, the file's name of each schema column,
+    the schema columns present, the angle scale, meta). A ROS 2 bag's columns are found only by
+    reading it: ``present`` is empty for it."""
     fmt = _format(path, format)
     if not path.is_file():
         raise LogError("no such file", path=str(path))
@@ -606,36 +724,27 @@ def load_log(
         if mapping:
             raise LogError("a column mapping does not apply to ROS 2 bags; use the topic"
                            " and joint options", path=str(path))
-        cols, lines, extra = _read_mcap(
-            path, joint_topic=joint_topic, imu_topic=imu_topic, joints=joints
-        )
-        meta.update(extra)
-        file_name = {c: c for c in cols}
-    else:
-        file_name = {c: mapping.get(c, c) for c in COLUMNS}
-        available = _column_names(path, fmt)
-        present = [
-            c for c in COLUMNS
-            if _group_of(c) in REQUIRED or _group_present(_group_of(c), file_name, available,
-                                                          str(path))
-        ]
-        reader: Callable[..., tuple[dict[str, np.ndarray], Any]] = {
-            "csv": _read_csv, "npz": _read_npz, "parquet": _read_parquet,
-        }[fmt]
-        raw, lines = reader(path, [file_name[c] for c in present])
-        cols = {c: raw[file_name[c]] for c in present}
-        if dt is None and DT_KEY in raw:
-            dt = float(raw[DT_KEY])
-            meta["dt_recorded"] = dt
-    _same_length(cols, str(path))
+        return fmt, {}, [], scale, meta
+    file_name = {c: mapping.get(c, c) for c in COLUMNS}
+    available = _column_names(path, fmt)
+    present = [
+        c for c in COLUMNS
+        if _group_of(c) in REQUIRED or _group_present(_group_of(c), file_name, available,
+                                                      str(path))
+    ]
+    return fmt, file_name, present, scale, meta
 
+
+def _schema_groups(
+    cols: Mapping[str, np.ndarray], scale: float, accel_includes_gravity: bool, gravity: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """(theta, tau, dtheta, accel, zeta) in the schema's units from the schema columns."""
     def group(name: str) -> np.ndarray | None:
         names = GROUPS[name]
         if names[0] not in cols:
             return None
         return np.column_stack([cols[c] for c in names])
 
-    t = cols["t"]
     theta, tau, dtheta, accel, zeta = (group(g) for g in ("theta", "tau", "dtheta", "accel", "zeta"))
     assert theta is not None and tau is not None
     theta = theta * scale
@@ -643,18 +752,7 @@ def load_log(
         dtheta = dtheta * scale
     if accel is not None and accel_includes_gravity:
         accel = accel - np.array([0.0, 0.0, gravity])
-    if torque == "at_sample":
-        if t.size < 3:
-            raise LogError("needs at least three rows with torque='at_sample'", path=str(path))
-        t, theta, tau = t[1:], theta[1:], tau[:-1]
-        dtheta, accel, zeta = (None if a is None else a[1:] for a in (dtheta, accel, zeta))
-        lines = None if lines is None else lines[1:]
-    meta.update(torque=torque, angle_unit=angle_unit, counts_per_rev=counts_per_rev,
-                accel_includes_gravity=accel_includes_gravity)
-    return make_log(
-        t, theta, tau, dtheta, accel, zeta, dt=dt, jitter=jitter, source=str(path),
-        lines=lines, names=file_name, meta=meta,
-    )
+    return theta, tau, dtheta, accel, zeta
 
 
 def _group_of(column: str) -> str:
@@ -737,3 +835,239 @@ def save_log(log: Log, path: str | Path, *, format: str | None = None) -> Path:
         raise LogError("writing ROS 2 bags is not supported; write CSV, NPZ or Parquet",
                        path=str(path))
     return path
+
+
+# ---------------------------------------------------------------------------------------------
+# Logs read in chunks (bounded memory)
+# ---------------------------------------------------------------------------------------------
+
+#: Rows per chunk of a log read in chunks (:func:`iter_log`).
+STREAM_CHUNK = 50_000
+
+
+@dataclass(frozen=True, eq=False)
+class LogChunk:
+    """Rows ``first_row`` … ``first_row + n − 1`` of a log read in chunks (:func:`iter_log`), in
+    the schema's units, checked as :func:`make_log` checks a whole log (across chunk boundaries
+    too). ``index`` (n,) the grid sample of each row in the whole log; ``velocity`` (n, 3) θ̇_m
+    as :meth:`Log.velocity` gives it; ``before`` (index, θ, θ̇_m) of the row before the chunk, or
+    None for the first chunk."""
+
+    t: np.ndarray
+    theta: np.ndarray
+    tau: np.ndarray
+    dtheta: np.ndarray | None
+    accel: np.ndarray | None
+    zeta: np.ndarray | None
+    velocity: np.ndarray
+    index: np.ndarray
+    first_row: int
+    dt: float
+    before: tuple[int, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def n(self) -> int:
+        """Rows in the chunk."""
+        return int(self.t.size)
+
+
+class LogStream:
+    """A log read in chunks of at most ``chunk`` rows: iterating gives :class:`LogChunk` s, and
+    every check of :func:`make_log`, with the same messages (file, row, line, column, value).
+    The time checks reach across chunk boundaries; a problem is raised when the chunk holding it
+    is read. Made by :func:`iter_log` (a file) or :meth:`of` (a :class:`Log` in memory).
+
+    Known before the first chunk: ``source``, ``groups`` (the optional groups present),
+    ``meta``. Counted as the chunks go by (final after the last): ``rows``, ``samples``,
+    ``dropped``, ``dt``, ``t_first``, ``t_last``. Each iteration reads the file again."""
+
+    def __init__(self, source: str, groups: Sequence[str], chunks: Callable[[], Iterator[Any]],
+                 meta: Mapping[str, Any] | None = None) -> None:
+        self.source = source
+        self.groups = tuple(groups)
+        self.meta = dict(meta or {})
+        self._chunks = chunks
+        self.rows = self.samples = 0
+        self.dt = math.nan
+        self.t_first = self.t_last = math.nan
+
+    @property
+    def dropped(self) -> int:
+        """Samples missing from the grid so far."""
+        return self.samples - self.rows
+
+    def columns(self) -> list[str]:
+        """The schema's columns of the log."""
+        return [c for g in ("t", "theta", "tau", *self.groups) for c in GROUPS[g]]
+
+    def __iter__(self) -> Iterator[LogChunk]:
+        self.rows = self.samples = 0
+        for part in self._chunks():
+            self.rows += part.n
+            self.samples = int(part.index[-1]) + 1
+            self.dt = part.dt
+            if part.first_row == 0:
+                self.t_first = float(part.t[0])
+            self.t_last = float(part.t[-1])
+            yield part
+
+    @classmethod
+    def of(cls, log: Log, chunk: int = STREAM_CHUNK) -> LogStream:
+        """``log``, in memory, in chunks of ``chunk`` rows (its checks were made when it was
+        built)."""
+        chunk = _chunk_rows(chunk)
+        velocity = log.velocity()
+
+        def chunks() -> Iterator[LogChunk]:
+            for r in range(0, log.n, chunk):
+                s = slice(r, min(log.n, r + chunk))
+                yield LogChunk(
+                    t=log.t[s], theta=log.theta[s], tau=log.tau[s],
+                    dtheta=None if log.dtheta is None else log.dtheta[s],
+                    accel=None if log.accel is None else log.accel[s],
+                    zeta=None if log.zeta is None else log.zeta[s], velocity=velocity[s],
+                    index=log.index[s], first_row=r, dt=log.dt,
+                    before=None if r == 0 else (int(log.index[r - 1]), log.theta[r - 1],
+                                                velocity[r - 1]),
+                )
+
+        groups = [g for g in OPTIONAL if getattr(log, g) is not None]
+        return cls(log.source, groups, chunks, {**log.meta, "chunk": chunk})
+
+
+def _chunk_rows(chunk: Any) -> int:
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise LogError(f"chunk must be a positive whole number of rows, got {chunk!r}")
+    return int(chunk)
+
+
+def iter_log(
+    path: str | Path,
+    *,
+    chunk: int = STREAM_CHUNK,
+    columns: Mapping[str, str] | None = None,
+    format: str | None = None,
+    torque: str = "held",
+    angle_unit: str = "rad",
+    counts_per_rev: float | None = None,
+    accel_includes_gravity: bool = False,
+    gravity: float = GRAVITY,
+    dt: float | None = None,
+    jitter: float = JITTER,
+    joint_topic: str = "/joint_states",
+    imu_topic: str | None = "/imu",
+    joints: Sequence[str] | None = None,
+) -> LogStream:
+    """The log of :func:`load_log` (same options), read ``chunk`` rows at a time: CSV (parsed
+    line by line) and Parquet (pyarrow's ``iter_batches``) hold one chunk at a time; NPZ and ROS
+    2 bags are read whole, then given in chunks. Without ``dt`` and without a sample time
+    recorded in the file, the time column is read once first for the median interval (8 bytes a
+    row)."""
+    chunk = _chunk_rows(chunk)
+    path = Path(path)
+    fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
+                                                  counts_per_rev)
+    if fmt in ("npz", "mcap"):
+        log = load_log(
+            path, columns=columns, format=format, torque=torque, angle_unit=angle_unit,
+            counts_per_rev=counts_per_rev, accel_includes_gravity=accel_includes_gravity,
+            gravity=gravity, dt=dt, jitter=jitter, joint_topic=joint_topic,
+            imu_topic=imu_topic, joints=joints,
+        )
+        return LogStream.of(log, chunk)
+    if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
+        raise LogError(f"jitter must be in [0, 0.5), got {jitter!r}", path=str(path))
+    reader = {"csv": _csv_chunks, "parquet": _parquet_chunks}[fmt]
+    source = str(path)
+
+    def col(name: str) -> str:
+        shown = file_name.get(name, name)
+        return name if shown == name else f"{shown} ({name})"
+
+    def median_interval() -> float:
+        """The whole file's median interval, as :func:`make_log` infers T (one pass over t)."""
+        parts: list[np.ndarray] = []
+        last, first = None, True
+        for raw, _ in reader(path, [file_name["t"]], chunk):
+            t = raw[file_name["t"]]
+            if first and torque == "at_sample":  # the first row is dropped
+                t = t[1:]
+            first = False
+            d = np.diff(t if last is None else np.concatenate([[last], t]))
+            parts.append(d[d > 0])
+            last = t[-1] if t.size else last
+        return _median_interval(np.concatenate(parts) if parts else np.zeros(0))
+
+    def chunks() -> Iterator[LogChunk]:
+        sample_time = dt
+        row = raw_rows = 0
+        held: np.ndarray | None = None  # torque="at_sample": the last torque of the chunk before
+        before: tuple[float, int, np.ndarray, np.ndarray] | None = None  # t, index, θ, θ̇_m
+        for raw, lines in reader(path, [file_name[c] for c in present], chunk):
+            if raw_rows == 0:
+                if sample_time is None and DT_KEY in raw:
+                    sample_time = float(raw[DT_KEY])
+                    meta["dt_recorded"] = sample_time
+                if sample_time is None:
+                    sample_time = median_interval()
+            cols = {c: raw[file_name[c]] for c in present}
+            _same_length(cols, source)
+            t = cols["t"]
+            raw_rows += t.size
+            theta, tau, dtheta, accel, zeta = _schema_groups(cols, scale,
+                                                             accel_includes_gravity, gravity)
+            if torque == "at_sample" and t.size:
+                shifted = tau[:-1] if held is None else np.vstack([held, tau[:-1]])
+                held = tau[-1].copy()
+                if raw_rows == t.size:  # the file's first row: its preceding torque is unknown
+                    t, theta, tau = t[1:], theta[1:], shifted
+                    dtheta, accel, zeta = (None if a is None else a[1:]
+                                           for a in (dtheta, accel, zeta))
+                    lines = None if lines is None else lines[1:]
+                else:
+                    tau = shifted
+            if t.size == 0:
+                continue
+
+            def line_of(r: int, first: int = row, lines: Any = lines) -> int | None:
+                return None if lines is None else int(lines[r - first])
+
+            _check_finite((("t", t[:, None]), ("theta", theta), ("tau", tau),
+                           ("dtheta", dtheta), ("accel", accel), ("zeta", zeta)),
+                          source, col, line_of, row)
+            if before is None:
+                d = _check_increasing(t, row + 1, source, col, line_of)
+            else:
+                d = _check_increasing(np.concatenate([[before[0]], t]), row, source, col, line_of)
+            steps = np.zeros(0, dtype=np.int64)
+            if d.size:
+                sample_time = _check_dt(sample_time, source)
+                steps = _grid_steps(d, row if before is not None else row + 1, sample_time,
+                                    jitter, source, col, line_of)
+            if before is None:
+                index = np.concatenate([[0], np.cumsum(steps)])
+                back = np.zeros_like(theta)
+                back[1:] = (theta[1:] - theta[:-1]) / (steps.astype(np.float64)[:, None]
+                                                        * sample_time)
+            else:
+                index = before[1] + np.cumsum(steps)
+                back = (np.diff(np.vstack([before[2], theta]), axis=0)
+                        / (steps.astype(np.float64)[:, None] * sample_time))
+            velocity = dtheta if dtheta is not None else back
+            yield LogChunk(
+                t=t, theta=theta, tau=tau, dtheta=dtheta, accel=accel, zeta=zeta,
+                velocity=velocity, index=index, first_row=row,
+                dt=math.nan if sample_time is None else float(sample_time),
+                before=None if before is None else (before[1], before[2], before[3]),
+            )
+            before = (float(t[-1]), int(index[-1]), theta[-1].copy(), velocity[-1].copy())
+            row += t.size
+        if torque == "at_sample" and raw_rows < 3:
+            raise LogError("needs at least three rows with torque='at_sample'", path=source)
+        if row < 2:
+            raise LogError(f"needs at least two samples, got {row}", path=source, column="t")
+
+    meta.update(torque=torque, angle_unit=angle_unit, counts_per_rev=counts_per_rev,
+                accel_includes_gravity=accel_includes_gravity, chunk=chunk)
+    groups = [g for g in OPTIONAL if GROUPS[g][0] in present]
+    return LogStream(source, groups, chunks, meta)

@@ -1,0 +1,141 @@
+"""Logs in bounded memory (docs/logs.md, "Memory"): a log read in chunks gives the arrays of the
+whole-file reader, with the same errors where a problem lies on a chunk boundary."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import deltaest as de
+from deltaest.logs import LogError, iter_log, load_log, make_log, save_log
+
+FIELDS = ("t", "theta", "tau", "dtheta", "accel", "zeta")
+
+
+@pytest.fixture(scope="module")
+def sim_log() -> de.Log:
+    """A 1.2 s simulated log (ground truth, accelerometer) with dropped samples, one gap
+    spanning the boundary between rows 299 and 300 and one ending at row 700."""
+    full = de.simulate({"duration": 1.2, "substeps": 4, "compensate": "akf",
+                        "trajectory": {"kind": "adept", "start": "trajectory"}}).to_log()
+    keep = np.ones(full.n, dtype=bool)
+    keep[[40, 41, 302, 303, 304, 705, 706]] = False  # rows 300 and 700 follow gaps
+    return make_log(full.t[keep], full.theta[keep], full.tau[keep], full.dtheta[keep],
+                    full.accel[keep], full.zeta[keep], dt=full.dt, source="sim")
+
+
+def _joined(stream) -> dict[str, np.ndarray]:
+    parts = list(stream)
+    out = {}
+    for name in (*FIELDS, "velocity", "index"):
+        values = [getattr(p, name) for p in parts]
+        out[name] = None if values[0] is None else np.concatenate(values)
+    assert [p.first_row for p in parts] == list(np.cumsum([0] + [p.n for p in parts[:-1]]))
+    return out
+
+
+# ---- the reader --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize("chunk", [1, 7, 300, 50_000])
+def test_a_log_read_in_chunks_is_the_whole_log(tmp_path, sim_log, suffix, chunk) -> None:
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    path = save_log(sim_log, tmp_path / f"log{suffix}")
+    whole = load_log(path)
+    stream = iter_log(path, chunk=chunk)
+    got = _joined(stream)
+    for name in FIELDS:
+        assert np.array_equal(got[name], getattr(whole, name)), name
+    assert np.array_equal(got["index"], whole.index)
+    assert np.array_equal(got["velocity"], whole.velocity())
+    assert (stream.rows, stream.samples, stream.dropped, stream.dt) == (
+        whole.n, whole.samples, whole.dropped, whole.dt)
+    assert stream.groups == ("dtheta", "accel", "zeta")
+
+
+@pytest.mark.parametrize("chunk", [1, 3, 5])
+def test_the_backward_difference_and_the_held_torque_reach_across_chunks(tmp_path, chunk) -> None:
+    """Without θ̇ the velocity is the backward difference, and torque="at_sample" shifts the
+    torque one row: both take the row of the chunk before; T is inferred from the intervals
+    of the whole file (no recorded dt), read in a first pass over t."""
+    rng = np.random.default_rng(3)
+    t = np.array([0, 1, 2, 3, 5, 6, 7, 10, 11, 12, 13]) * 1e-3 + rng.normal(0, 2e-5, 11)
+    rows = np.column_stack([t, rng.normal(size=(11, 6))])
+    path = tmp_path / "r.csv"
+    np.savetxt(path, rows, delimiter=",", header="t,theta1,theta2,theta3,tau1,tau2,tau3",
+               comments="", fmt="%.17g")
+    for torque in ("held", "at_sample"):
+        whole = load_log(path, torque=torque)
+        got = _joined(iter_log(path, chunk=chunk, torque=torque))
+        for name in ("t", "theta", "tau", "index"):
+            assert np.array_equal(got[name], getattr(whole, name)), (torque, name)
+        assert np.array_equal(got["velocity"], whole.velocity()), torque
+        assert whole.dropped > 0 and "dt_recorded" not in whole.meta
+
+
+def _rows(n: int) -> list[list[float]]:
+    return [[k * 1e-3, 0.1 * k, 0, 0, 1, 2, 3] for k in range(n)]
+
+
+BASIC = ["t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"]
+
+
+def _write(path, rows) -> None:
+    if path.suffix == ".csv":
+        path.write_text(",".join(BASIC) + "\n" + "".join(",".join(map(repr, r)) + "\n"
+                                                          for r in rows))
+    else:
+        pa = pytest.importorskip("pyarrow")
+        pq = pytest.importorskip("pyarrow.parquet")
+        pq.write_table(pa.table({c: [r[i] for r in rows] for i, c in enumerate(BASIC)}), path)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda r: r[6].__setitem__(0, r[5][0]), r"row 6.*column t: t = 0\.005 s repeats the time"),
+        (lambda r: r[6].__setitem__(0, 0.0045), r"row 6.*column t: t = 0\.0045 s goes back"),
+        (lambda r: r[6].__setitem__(0, 0.0064),
+         r"row 6.*column t: interval 0\.0014 s .*not a whole number"),
+        (lambda r: r[6].__setitem__(2, float("inf")), r"row 6.*column theta2: must be finite"),
+    ],
+    ids=["repeat", "back", "off-grid", "inf"],
+)
+def test_an_error_on_a_chunk_boundary_is_the_whole_file_error(tmp_path, suffix, edit,
+                                                              message) -> None:
+    """Row 6 is the first row of a chunk of 3 (and of 2, and a chunk of its own with 1): the
+    error is the one load_log raises, naming the same row (and line)."""
+    rows = _rows(12)
+    edit(rows)
+    path = tmp_path / f"b{suffix}"
+    _write(path, rows)
+    with pytest.raises(LogError, match=message) as whole:
+        load_log(path, dt=1e-3)
+    for chunk in (1, 2, 3, 4, 100):
+        with pytest.raises(LogError) as streamed:
+            list(iter_log(path, chunk=chunk, dt=1e-3))
+        assert str(streamed.value) == str(whole.value), chunk
+        assert (streamed.value.row, streamed.value.line) == (whole.value.row, whole.value.line)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_bad_input_errors_are_unchanged(tmp_path, suffix) -> None:
+    rows = _rows(1)
+    path = tmp_path / f"one{suffix}"
+    _write(path, rows)
+    for read in (lambda: load_log(path), lambda: list(iter_log(path, chunk=1))):
+        with pytest.raises(LogError, match="column t: needs at least two samples, got 1"):
+            read()
+    bad = tmp_path / "cell.csv"
+    text = ",".join(BASIC) + "\n" + "".join(",".join(map(repr, r)) + "\n" for r in _rows(9))
+    bad.write_text(text.replace("0.007,", "0.007,abc,", 1).replace("abc,0.7", "abc", 1))
+    with pytest.raises(LogError) as whole:
+        load_log(bad)
+    with pytest.raises(LogError) as streamed:
+        list(iter_log(bad, chunk=4))
+    assert str(streamed.value) == str(whole.value) and "row 7 (line 9)" in str(whole.value)
+    with pytest.raises(LogError, match="chunk must be a positive whole number of rows, got 0"):
+        iter_log(path, chunk=0)
