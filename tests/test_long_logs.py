@@ -1,12 +1,17 @@
 """Logs in bounded memory (docs/logs.md, "Memory"): a log read in chunks gives the arrays of the
-whole-file reader, with the same errors where a problem lies on a chunk boundary."""
+whole-file reader, with the same errors where a problem lies on a chunk boundary; the online
+consistency report does not depend on the chunking and equals the whole-array computation to
+rounding."""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import pytest
 
 import deltaest as de
+from deltaest import consistency as cons
 from deltaest.logs import LogError, iter_log, load_log, make_log, save_log
 
 FIELDS = ("t", "theta", "tau", "dtheta", "accel", "zeta")
@@ -139,3 +144,64 @@ def test_bad_input_errors_are_unchanged(tmp_path, suffix) -> None:
     assert str(streamed.value) == str(whole.value) and "row 7 (line 9)" in str(whole.value)
     with pytest.raises(LogError, match="chunk must be a positive whole number of rows, got 0"):
         iter_log(path, chunk=0)
+
+
+
+# ---- the online consistency ----------------------------------------------------------------------
+
+
+def _close_reports(got: dict, expected: dict) -> None:
+    assert got.keys() == expected.keys()
+    for part in ("nis", "nees"):
+        g, e = got[part], expected[part]
+        assert g["samples"] == e["samples"] and g["fraction_outside"] == e["fraction_outside"]
+        assert g["mean"] == pytest.approx(e["mean"], rel=1e-12)
+        assert g["mean_bounds"] == e["mean_bounds"]
+    w, we = got["whiteness"], expected["whiteness"]
+    assert (w["lags"], w["bound"]) == (we["lags"], we["bound"])
+    for name, rho in we["lag1"].items():
+        assert abs(w["lag1"][name] - rho) < 1e-12, name
+
+
+def _coloured(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Innovations with a mean far from zero and coloured (AR(1)), NaN where samples were
+    dropped, NIS and NEES of χ² scale."""
+    rng = np.random.default_rng(seed)
+    e = np.empty((n, 6))
+    e[0] = rng.normal(size=6)
+    noise = rng.normal(size=(n, 6))
+    for k in range(1, n):
+        e[k] = 0.6 * e[k - 1] + noise[k]
+    e = 3.0 + 0.01 * e
+    nis = rng.chisquare(6, n)
+    nees = rng.chisquare(3, n)
+    e[rng.integers(0, n, 40)] = np.nan
+    nis[rng.integers(0, n, 40)] = np.nan
+    return e, nis, nees
+
+
+@pytest.mark.parametrize("block", [64, cons.BLOCK])
+def test_the_online_consistency_is_the_whole_array_one(monkeypatch, block) -> None:
+    monkeypatch.setattr(cons, "BLOCK", block)
+    e, nis, nees = _coloured(140_000 if block == cons.BLOCK else 3_000, 5)
+    expected = cons.consistency(e, nis, nees, 3)
+    rng = np.random.default_rng(9)
+    reports = []
+    for sizes in ([e.shape[0]], [1, 1, 50, 1, 7, 63, 64, 65] + [997] * 2, None):
+        acc = cons.OnlineConsistency(3)
+        start = 0
+        while start < e.shape[0]:
+            step = (sizes.pop(0) if sizes else 1_000) if sizes is not None \
+                else int(rng.integers(1, 3 * block))
+            s = slice(start, start + step)
+            acc.add(e[s], nis[s], nees[s])
+            start += step
+        reports.append(acc.report())
+        rho = acc.autocorrelation()
+        ok = np.isfinite(nis) & np.all(np.isfinite(e), axis=1)
+        whole_rho = cons.autocorrelation(e[ok])
+        assert np.max(np.abs(rho - whole_rho)) < 1e-12
+        assert np.max(np.abs(whole_rho)) > 0.3  # coloured: the test sees the lagged products
+    assert json.dumps(reports[0]) == json.dumps(reports[1]) == json.dumps(reports[2])
+    _close_reports(reports[0], expected)
+    assert reports[0]["whiteness"]["fraction_outside"] == expected["whiteness"]["fraction_outside"]
