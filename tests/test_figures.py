@@ -14,7 +14,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 import deltaest as de
-from deltaest import log_figures, plotting
+from deltaest import plotting
 from deltaest.cli import simulate as simulate_command
 from deltaest.paper import figures
 
@@ -283,11 +283,12 @@ def test_simulate_tracking_draws_the_baseline(runs) -> None:
 def test_log_figures_with_every_estimator(runs) -> None:
     res = de.estimate(runs["circle"].to_log(), estimators=de.estimation.KNOWN)
     assert set(res.estimates) == set(de.estimation.KNOWN)
-    err = log_figures.errors(res)
+    figs = res.figures()
+    err = figs["error.png"]
     for j, ax in enumerate(err.axes[:3]):
         assert ax.get_yscale() == "log" and len(ax.lines) == len(res.estimates)
-    est = log_figures.estimates(res)
+    est = figs["estimates.png"]
     colours = {line.get_color() for line in est.axes[0].lines}
     assert len(colours) == len(res.estimates) + 1  # the truth and one colour each
-    for fig in (err, est, log_figures.consistency(res)):
+    for fig in (err, est, figs["consistency.png"]):
         assert_no_legend_over_data(fig)

@@ -1,10 +1,13 @@
 """Logs in bounded memory (docs/logs.md, "Memory"): a log read in chunks gives the arrays of the
-whole-file reader, with the same errors where a problem lies on a chunk boundary; the online
-consistency report does not depend on the chunking and equals the whole-array computation to
-rounding."""
+whole-file reader, with the same errors where a problem lies on a chunk boundary; the streamed
+estimation equals ``de.estimate`` bit for bit (estimates, MSE, estimates.csv) for chunk sizes
+that do not divide the log, down to one row; the online consistency report does not depend on
+the chunking and equals the whole-array computation to rounding; the figures' envelopes hold the
+min and max of every bin."""
 
 from __future__ import annotations
 
+import io
 import json
 
 import numpy as np
@@ -12,6 +15,7 @@ import pytest
 
 import deltaest as de
 from deltaest import consistency as cons
+from deltaest import log_figures
 from deltaest.logs import LogError, iter_log, load_log, make_log, save_log
 
 FIELDS = ("t", "theta", "tau", "dtheta", "accel", "zeta")
@@ -146,8 +150,34 @@ def test_bad_input_errors_are_unchanged(tmp_path, suffix) -> None:
         iter_log(path, chunk=0)
 
 
+# ---- the estimation ------------------------------------------------------------------------------
 
-# ---- the online consistency ----------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def whole(sim_log) -> de.EstimationResult:
+    return de.estimate(sim_log, estimators=de.estimation.KNOWN)
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 300, 50_000])
+def test_the_streamed_estimation_is_the_one_pass_estimation(sim_log, whole, chunk) -> None:
+    stream = de.estimate_stream(sim_log, estimators=de.estimation.KNOWN, after=0.2, chunk=chunk)
+    parts = list(stream)
+    for name in whole.estimates:
+        got = np.concatenate([p.estimates[name] for p in parts])
+        assert np.array_equal(got, whole.estimates[name]), name
+    for key in whole.akf:
+        got = np.concatenate([p.akf[key] for p in parts])
+        assert np.array_equal(got, whole.akf[key], equal_nan=True), key
+    mse = stream.mse()
+    for name, value in whole.mse().items():
+        assert np.array_equal(mse[name], value), name  # the same running sums, bit for bit
+    # the consistency: the same report for every chunking, bit for bit ...
+    one = de.estimate_stream(sim_log, estimators=("akf",), after=0.2, chunk=10**6).run()
+    assert json.dumps(stream.consistency()) == json.dumps(one.consistency())
+    assert json.dumps(stream.consistency(0)) == json.dumps(one.consistency(0))
+    # ... and the whole-array report to rounding
+    _close_reports(stream.consistency(), whole.consistency(after=0.2))
+    _close_reports(stream.consistency(0), whole.consistency())
 
 
 def _close_reports(got: dict, expected: dict) -> None:
@@ -161,6 +191,55 @@ def _close_reports(got: dict, expected: dict) -> None:
     assert (w["lags"], w["bound"]) == (we["lags"], we["bound"])
     for name, rho in we["lag1"].items():
         assert abs(w["lag1"][name] - rho) < 1e-12, name
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_streamed_file_gives_the_same_estimates_csv(tmp_path, sim_log, whole, suffix) -> None:
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    path = save_log(sim_log, tmp_path / f"log{suffix}")
+    expected = io.StringIO()
+    np.savetxt(expected, np.column_stack(list(whole.columns().values())), delimiter=",",
+               header=",".join(whole.columns()), comments="", fmt="%.17g")
+    out = io.StringIO()
+    stream = de.estimate_stream(path, estimators=de.estimation.KNOWN, chunk=333).run(out)
+    assert out.getvalue() == expected.getvalue()
+    summary = stream.summary()
+    reference = whole.summary()
+    assert summary["log"] == {**reference["log"], "source": str(path)}
+    assert summary["mse"] == reference["mse"]
+    with pytest.raises(RuntimeError, match="runs once"):
+        list(stream)
+
+
+def test_an_estimator_error_names_the_row_in_every_chunk(sim_log) -> None:
+    theta = sim_log.theta.copy()
+    theta[300] = [3.0, 0.0, 0.0]  # out of reach, the first row of a chunk of 100 and of 300
+    bad = make_log(sim_log.t, theta, sim_log.tau, sim_log.dtheta, sim_log.accel,
+                   source="bad.csv", dt=sim_log.dt)
+    with pytest.raises(LogError) as whole_error:
+        de.estimate(bad, estimators=("amb",))
+    assert "Amb.run: row 300: " in str(whole_error.value)
+    for chunk in (1, 100, 300, 301):
+        with pytest.raises(LogError) as streamed:
+            de.estimate_stream(bad, estimators=("amb",), chunk=chunk).run()
+        assert str(streamed.value) == str(whole_error.value), chunk
+
+
+def test_the_stream_checks_its_arguments(sim_log) -> None:
+    with pytest.raises(ValueError, match="unknown estimator 'ekf'"):
+        de.estimate_stream(sim_log, estimators=("ekf",))
+    with pytest.raises(ValueError, match="after must be"):
+        de.estimate_stream(sim_log, after=-1.0)
+    stream = de.estimate_stream(sim_log, after=0.2)
+    with pytest.raises(RuntimeError, match="not been run"):
+        stream.mse()
+    stream.run()
+    with pytest.raises(ValueError, match="after = 0 and 0.2 s only, got 0.3"):
+        stream.consistency(0.3)
+
+
+# ---- the online consistency ----------------------------------------------------------------------
 
 
 def _coloured(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -205,3 +284,46 @@ def test_the_online_consistency_is_the_whole_array_one(monkeypatch, block) -> No
     assert json.dumps(reports[0]) == json.dumps(reports[1]) == json.dumps(reports[2])
     _close_reports(reports[0], expected)
     assert reports[0]["whiteness"]["fraction_outside"] == expected["whiteness"]["fraction_outside"]
+
+
+# ---- the figures -------------------------------------------------------------------------------
+
+
+def test_an_envelope_holds_the_min_max_and_mean_of_each_bin(monkeypatch) -> None:
+    monkeypatch.setattr(log_figures, "MAX_BINS", 50)
+    rng = np.random.default_rng(4)
+    n = 3_333
+    t = np.arange(n) * 1e-3
+    x = rng.normal(size=(n, 2))
+    x[17, 1] = np.nan
+    env = log_figures.Envelope(2)
+    start = 0
+    while start < n:
+        step = int(rng.integers(1, 300))
+        env.add(t[start:start + step], x[start:start + step])
+        start += step
+    assert env.width == 64 and env.t.size <= 100  # 3,333 samples: the smallest 2^k within 100
+    for b in range(env.t.size):
+        s = slice(b * env.width, (b + 1) * env.width)
+        assert env.t[b] == t[s][0]
+        np.testing.assert_array_equal(env.lo[b], np.nanmin(x[s], axis=0))
+        np.testing.assert_array_equal(env.hi[b], np.nanmax(x[s], axis=0))
+        np.testing.assert_allclose(env.mean()[b], np.nanmean(x[s], axis=0), rtol=1e-12)
+    short = log_figures.Envelope(2)
+    short.add(t[:80], x[:80])
+    assert short.width == 1 and np.array_equal(short.lo, x[:80], equal_nan=True)
+
+
+def test_the_stream_draws_the_figures_of_the_result(monkeypatch, sim_log, whole) -> None:
+    monkeypatch.setattr(log_figures, "MAX_BINS", 100)
+    stream = de.estimate_stream(sim_log, estimators=de.estimation.KNOWN, chunk=77).run()
+    figs = stream.figures()
+    assert set(figs) == {"estimates.png", "error.png", "consistency.png"}
+    assert "min–max band and mean of each 8 samples" in figs["estimates.png"].get_suptitle()
+    mine = whole.figures()
+    for name, fig in figs.items():
+        for ax, ref in zip(fig.axes, mine[name].axes, strict=True):
+            for line, other in zip(ax.lines, ref.lines, strict=True):
+                assert np.array_equal(line.get_ydata(), other.get_ydata(), equal_nan=True) or \
+                    np.allclose(line.get_ydata(), other.get_ydata(), rtol=1e-12,
+                                equal_nan=True), name

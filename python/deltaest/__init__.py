@@ -27,10 +27,10 @@ from ._core import (
     FrictionParams,
     Lfdm,
     LfdmConfig,
-    PdConfig,
     ModelAidedAkf,
     MomentumObserver,
     MomentumObserverConfig,
+    PdConfig,
     PdController,
     PlantConfig,
     SensorConfig,
@@ -43,9 +43,10 @@ from ._core import (
 from .errors import Error
 from .estimation import EstimationResult, estimate
 from .identify import FrictionFit, identify_friction
-from .logs import Log, LogError, load_log, save_log
+from .logs import Log, LogChunk, LogError, LogStream, iter_log, load_log, save_log
 from .scenario import Scenario
 from .simulation import SimulationResult, simulate
+from .streaming import EstimateChunk, EstimationStream, estimate_stream
 from .sweeps import sweep
 
 __all__ = [
@@ -58,22 +59,26 @@ __all__ = [
     "DeltaParams",
     "DeltaRobot",
     "DriveConfig",
-    "EstimationResult",
     "Error",
     "Eso",
     "EsoConfig",
+    "EstimateChunk",
+    "EstimationResult",
+    "EstimationStream",
     "FaultConfig",
     "Friction",
     "FrictionFit",
     "FrictionParams",
     "Lfdm",
-    "Log",
-    "LogError",
     "LfdmConfig",
-    "PdConfig",
+    "Log",
+    "LogChunk",
+    "LogError",
+    "LogStream",
     "ModelAidedAkf",
     "MomentumObserver",
     "MomentumObserverConfig",
+    "PdConfig",
     "PdController",
     "PlantConfig",
     "Scenario",
@@ -85,7 +90,9 @@ __all__ = [
     "__version__",
     "adaptive_gain",
     "estimate",
+    "estimate_stream",
     "identify_friction",
+    "iter_log",
     "load_log",
     "save_log",
     "simulate",

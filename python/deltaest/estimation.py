@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .consistency import consistency
+from .consistency import LAGS, autocorrelation, consistency
 from .errors import Error
 from .logs import Log, LogError, load_log
 from .scenario import Scenario
@@ -206,15 +206,21 @@ class EstimationResult:
 
     def figures(self, after: float = 0.0) -> dict[str, Any]:
         """File name → figure: estimates.png, error.png (with a ground truth), consistency.png
-        (with the AKF)."""
+        (with the AKF), drawn from a :class:`~deltaest.log_figures.FigureData` of the whole log
+        (as :meth:`EstimationStream.figures` draws them chunk by chunk)."""
         from . import log_figures
 
-        out = {"estimates.png": log_figures.estimates(self)}
-        if self.zeta is not None:
-            out["error.png"] = log_figures.errors(self)
+        data = log_figures.FigureData(list(self.estimates), self.zeta is not None,
+                                      "innovation" in self.akf, (after,), self.log.dt)
+        data.add(self, float(self.t[0]))
+        rho = None
         if "innovation" in self.akf:
-            out["consistency.png"] = log_figures.consistency(self, after)
-        return out
+            keep = self.t >= self.t[0] + after
+            e, nis = self.akf["innovation"][keep], self.akf["nis"][keep]
+            e = e[np.isfinite(nis) & np.all(np.isfinite(e), axis=1)]
+            rho = (autocorrelation(e, LAGS), int(e.shape[0]))
+        return log_figures.figures(data, Path(self.log.source).name,
+                                   self.mse() if self.zeta is not None else None, rho, after)
 
 
 def simulation_consistency(result: Any, after: float = 0.0) -> dict[str, Any]:
@@ -271,6 +277,34 @@ def _join(parts: list[Any]) -> Any:
     return np.concatenate(parts)
 
 
+def choose(
+    estimators: Sequence[str] | None, friction: Any, has_accel: bool, source: str
+) -> tuple[tuple[str, ...], _core.Friction | None]:
+    """The estimators to run (None: the paper's three as far as the log allows) and the friction
+    model, after the checks of :func:`estimate`."""
+    if estimators is None:
+        estimators = tuple(e for e in ESTIMATORS if e != "amb" or has_accel)
+    if isinstance(estimators, str):
+        raise Error(f"estimators must be a sequence of names, got {estimators!r}", "estimators")
+    estimators = tuple(estimators)
+    for name in estimators:
+        if name not in KNOWN:
+            raise Error(
+                f"estimators: unknown estimator {name!r}; choose from {', '.join(KNOWN)}",
+                "estimators",
+            )
+    friction_model = friction_from(friction)
+    if friction_model is not None and "akf_model" not in estimators:
+        raise Error("friction is used by the estimator 'akf_model' only, which is not among "
+                    f"estimators {estimators!r}", "friction")
+    if "amb" in estimators and not has_accel:
+        raise LogError(
+            "the AMB needs the platform acceleration, columns ax, ay, az", path=source,
+            column="ax",
+        )
+    return estimators, friction_model
+
+
 def estimate(
     log: Log | str | Path,
     robot: Any = None,
@@ -298,26 +332,7 @@ def estimate(
     if not isinstance(log, Log):
         log = load_log(log)
     model = robot_from(robot)
-    if estimators is None:
-        estimators = tuple(e for e in ESTIMATORS if e != "amb" or log.accel is not None)
-    if isinstance(estimators, str):
-        raise Error(f"estimators must be a sequence of names, got {estimators!r}", "estimators")
-    estimators = tuple(estimators)
-    for name in estimators:
-        if name not in KNOWN:
-            raise Error(
-                f"estimators: unknown estimator {name!r}; choose from {', '.join(KNOWN)}",
-                "estimators",
-            )
-    friction_model = friction_from(friction)
-    if friction_model is not None and "akf_model" not in estimators:
-        raise Error("friction is used by the estimator 'akf_model' only, which is not among "
-                    f"estimators {estimators!r}", "friction")
-    if "amb" in estimators and log.accel is None:
-        raise LogError(
-            "the AMB needs the platform acceleration, columns ax, ay, az", path=log.source,
-            column="ax",
-        )
+    estimators, friction_model = choose(estimators, friction, log.accel is not None, log.source)
     tuning = _tuning(config)
     inertia, dt = model.nominal_inertia, log.dt
 

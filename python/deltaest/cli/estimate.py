@@ -18,9 +18,10 @@ from typing import Any
 import numpy as np
 
 from ..consistency import summary_lines
-from ..estimation import ESTIMATORS, OBSERVERS, TUNING, estimate
-from ..logs import Log, load_log, parse_mapping
+from ..estimation import ESTIMATORS, OBSERVERS, TUNING
+from ..logs import Log, LogStream, iter_log, load_log, parse_mapping
 from ..scenario import Scenario
+from ..streaming import estimate_stream
 from . import utils
 from .simulate import apply_override
 
@@ -78,14 +79,25 @@ def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str
     return robot, {k: v for k, v in config.items() if k in (*TUNING, "friction")}
 
 
+def _reader_options(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "columns": parse_mapping(args.mapping), "torque": args.torque,
+        "angle_unit": args.angle_unit, "counts_per_rev": args.counts_per_rev,
+        "accel_includes_gravity": args.accel_includes_gravity, "dt": args.dt,
+        "jitter": args.jitter, "joint_topic": args.joint_topic,
+        "imu_topic": args.imu_topic or None,
+        "joints": None if not args.joints else [s.strip() for s in args.joints.split(",")],
+    }
+
+
 def log_from_args(args: argparse.Namespace) -> Log:
-    return load_log(
-        args.log, columns=parse_mapping(args.mapping), torque=args.torque,
-        angle_unit=args.angle_unit, counts_per_rev=args.counts_per_rev,
-        accel_includes_gravity=args.accel_includes_gravity, dt=args.dt, jitter=args.jitter,
-        joint_topic=args.joint_topic, imu_topic=args.imu_topic or None,
-        joints=None if not args.joints else [s.strip() for s in args.joints.split(",")],
-    )
+    """The whole log (``identify``)."""
+    return load_log(args.log, **_reader_options(args))
+
+
+def stream_from_args(args: argparse.Namespace) -> LogStream:
+    """The log read in chunks (``estimate``: bounded memory, docs/logs.md "Memory")."""
+    return iter_log(args.log, **_reader_options(args))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -101,29 +113,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     robot, config = config_from_args(args)
     estimators = None if not args.estimators else [s.strip() for s in args.estimators.split(",")]
-    log = log_from_args(args)
+    log = stream_from_args(args)
     out = utils.prepare_out(args.out, args.force)
     friction = config.pop("friction", None)
     if friction is not None and "akf_model" not in (estimators or ()):
         friction = None  # the [friction] section tunes only the model-aided AKF
-    res = estimate(log, robot=robot, estimators=estimators, config=config, friction=friction,
-                   progress=True)
-    after = args.warmup if log.t[-1] - log.t[0] > 2 * args.warmup else 0.0
-    cols = res.columns()
-    files = [utils.write_atomic(out / "estimates.csv", res.write_csv)]
+    # The estimates go to estimates.csv chunk by chunk; the report and the figures are
+    # accumulated on the way (the same numbers as de.estimate's, docs/logs.md "Memory").
+    res = estimate_stream(log, robot=robot, estimators=estimators, config=config,
+                          friction=friction, after=args.warmup, progress=True)
+    files = [utils.write_atomic(out / "estimates.csv", res.run)]
+    after = args.warmup if log.t_last - log.t_first > 2 * args.warmup else 0.0
     if not args.no_figures:
         files += [utils.write_figure(out / name, fig) for name, fig in res.figures(after).items()]
     summary = res.summary(after)
     summary["files"] = [p.name for p in files] + ["summary.json"]
     utils.write_json(out / "summary.json", summary)
-    print(f"{log.source}: {log.n} rows, T = {log.dt:g} s, {log.dropped} dropped samples, "
-          f"{len(cols) - 1} estimate columns ({', '.join(res.estimates)})")
-    if res.zeta is not None:
+    print(f"{log.source}: {log.rows} rows, T = {log.dt:g} s, {log.dropped} dropped samples, "
+          f"{3 * len(res.estimators)} estimate columns ({', '.join(res.estimators)})")
+    if "mse" in summary:
         print("MSE against the log's ground truth, (N·m)^2, joints 1/2/3:")
-        width = max(5, *(len(name) + 1 for name in res.estimates))
+        width = max(5, *(len(name) + 1 for name in res.estimators))
         for name, mse in res.mse().items():
             print(f"  {name.upper():{width}s} " + " / ".join(f"{v:.3e}" for v in np.asarray(mse)))
-    if "innovation" in res.akf:
+    if "consistency" in summary:
         print(f"AKF consistency (t ≥ {after:g} s after the first sample):")
         for line in summary_lines(summary["consistency"]):
             print("  " + line)
