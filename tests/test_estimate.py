@@ -151,6 +151,10 @@ def test_consistency_on_data_that_follow_the_model() -> None:
 
 
 def test_chi2_bounds() -> None:
+    stats = pytest.importorskip("scipy.stats")
+    for dof, k in ((6, 1), (3, 1), (9, 1), (6, 3_600_000), (3, 123_457)):
+        expected = stats.chi2.ppf([(1 - 0.95) / 2, (1 + 0.95) / 2], dof * k) / k
+        assert chi2_bounds(dof, k) == tuple(expected), (dof, k)  # scipy.stats's, bit for bit
     lo, hi = chi2_bounds(6, 1)
     assert lo == pytest.approx(1.2373, abs=1e-4) and hi == pytest.approx(14.449, abs=1e-3)
     lo, hi = chi2_bounds(6, 10_000)

@@ -15,7 +15,7 @@ import pytest
 
 import deltaest as de
 from deltaest import consistency as cons
-from deltaest import log_figures
+from deltaest import envelopes
 from deltaest.logs import LogError, iter_log, load_log, make_log, save_log
 
 FIELDS = ("t", "theta", "tau", "dtheta", "accel", "zeta")
@@ -46,7 +46,7 @@ def _joined(stream) -> dict[str, np.ndarray]:
 # ---- the reader --------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize("suffix", [".csv", ".parquet", ".npz"])
 @pytest.mark.parametrize("chunk", [1, 7, 300, 50_000])
 def test_a_log_read_in_chunks_is_the_whole_log(tmp_path, sim_log, suffix, chunk) -> None:
     if suffix == ".parquet":
@@ -290,13 +290,13 @@ def test_the_online_consistency_is_the_whole_array_one(monkeypatch, block) -> No
 
 
 def test_an_envelope_holds_the_min_max_and_mean_of_each_bin(monkeypatch) -> None:
-    monkeypatch.setattr(log_figures, "MAX_BINS", 50)
+    monkeypatch.setattr(envelopes, "MAX_BINS", 50)
     rng = np.random.default_rng(4)
     n = 3_333
     t = np.arange(n) * 1e-3
     x = rng.normal(size=(n, 2))
     x[17, 1] = np.nan
-    env = log_figures.Envelope(2)
+    env = envelopes.Envelope(2)
     start = 0
     while start < n:
         step = int(rng.integers(1, 300))
@@ -309,13 +309,13 @@ def test_an_envelope_holds_the_min_max_and_mean_of_each_bin(monkeypatch) -> None
         np.testing.assert_array_equal(env.lo[b], np.nanmin(x[s], axis=0))
         np.testing.assert_array_equal(env.hi[b], np.nanmax(x[s], axis=0))
         np.testing.assert_allclose(env.mean()[b], np.nanmean(x[s], axis=0), rtol=1e-12)
-    short = log_figures.Envelope(2)
+    short = envelopes.Envelope(2)
     short.add(t[:80], x[:80])
     assert short.width == 1 and np.array_equal(short.lo, x[:80], equal_nan=True)
 
 
 def test_the_stream_draws_the_figures_of_the_result(monkeypatch, sim_log, whole) -> None:
-    monkeypatch.setattr(log_figures, "MAX_BINS", 100)
+    monkeypatch.setattr(envelopes, "MAX_BINS", 100)
     stream = de.estimate_stream(sim_log, estimators=de.estimation.KNOWN, chunk=77).run()
     figs = stream.figures()
     assert set(figs) == {"estimates.png", "error.png", "consistency.png"}

@@ -30,10 +30,13 @@ NAMES = ("theta1", "theta2", "theta3", "dtheta1", "dtheta2", "dtheta3")
 def chi2_bounds(dof: int, samples: int = 1, confidence: float = CONFIDENCE) -> tuple[float, float]:
     """Bounds of the average of ``samples`` independent χ²(dof) values: χ²(dof·samples)/samples
     quantiles at (1 ∓ confidence)/2."""
-    from scipy import stats  # here, not at import: scipy.stats costs ~0.7 s to import
+    # χ²(k)'s quantile function, 2 P⁻¹(k/2, p) (P the regularised lower incomplete gamma
+    # function), as scipy.stats.chi2.ppf computes it; scipy.special, not scipy.stats, which
+    # costs ~0.7 s and ~65 MB to import
+    from scipy.special import gammaincinv
 
     k = dof * samples
-    lo, hi = stats.chi2.ppf([(1 - confidence) / 2, (1 + confidence) / 2], k)
+    lo, hi = (2 * gammaincinv(k / 2, p) for p in ((1 - confidence) / 2, (1 + confidence) / 2))
     return float(lo) / samples, float(hi) / samples
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _core
 from .consistency import LAGS, autocorrelation, consistency
+from .envelopes import FigureData
 from .errors import Error
 from .logs import Log, LogError, load_log
 from .scenario import Scenario
@@ -206,11 +207,11 @@ class EstimationResult:
 
     def figures(self, after: float = 0.0) -> dict[str, Any]:
         """File name → figure: estimates.png, error.png (with a ground truth), consistency.png
-        (with the AKF), drawn from a :class:`~deltaest.log_figures.FigureData` of the whole log
+        (with the AKF), drawn from a :class:`~deltaest.envelopes.FigureData` of the whole log
         (as :meth:`EstimationStream.figures` draws them chunk by chunk)."""
         from . import log_figures
 
-        data = log_figures.FigureData(list(self.estimates), self.zeta is not None,
+        data = FigureData(list(self.estimates), self.zeta is not None,
                                       "innovation" in self.akf, (after,), self.log.dt)
         data.add(self, float(self.t[0]))
         rho = None

@@ -17,7 +17,6 @@ and the column.
 from __future__ import annotations
 
 import csv
-import io
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -326,7 +325,7 @@ def _csv_chunks(
         data: np.ndarray | None = None
         try:
             data = np.loadtxt(
-                io.StringIO("\n".join(r for _, r in batch)), delimiter=",", usecols=use,
+                [r for _, r in batch], delimiter=",", usecols=use,
                 dtype=np.float64, ndmin=2, comments=None,
             )
         except ValueError:
@@ -445,7 +444,8 @@ def _parquet_chunks(
             "reading Parquet needs pyarrow: pip install 'deltaest[parquet]'", path=str(path)
         ) from exc
     try:
-        f = pq.ParquetFile(path)
+        # pre_buffer=False and one thread: memory holds the row group being read, not the file
+        f = pq.ParquetFile(path, pre_buffer=False)
     except (OSError, ValueError) as exc:  # pyarrow's errors derive from these
         raise LogError(f"not a readable Parquet file: {exc}", path=str(path)) from exc
     with f:
@@ -456,7 +456,8 @@ def _parquet_chunks(
         if recorded is not None:
             out[DT_KEY] = np.array(_file_dt(recorded.decode(errors="replace"), path))
         start = 0
-        for batch in f.iter_batches(batch_size=rows or CSV_CHUNK, columns=list(wanted)):
+        for batch in f.iter_batches(batch_size=rows or CSV_CHUNK, columns=list(wanted),
+                                    use_threads=False):
             for c in wanted:
                 col = batch.column(c)
                 if col.null_count:
@@ -830,7 +831,8 @@ def save_log(log: Log, path: str | Path, *, format: str | None = None) -> Path:
         except ImportError as exc:
             raise LogError("writing Parquet needs pyarrow: pip install 'deltaest[parquet]'",
                            path=str(path)) from exc
-        pq.write_table(pa.table(cols).replace_schema_metadata({"dt": repr(log.dt)}), path)
+        pq.write_table(pa.table(cols).replace_schema_metadata({"dt": repr(log.dt)}), path,
+                       row_group_size=PARQUET_ROW_GROUP)
     else:
         raise LogError("writing ROS 2 bags is not supported; write CSV, NPZ or Parquet",
                        path=str(path))
@@ -841,8 +843,11 @@ def save_log(log: Log, path: str | Path, *, format: str | None = None) -> Path:
 # Logs read in chunks (bounded memory)
 # ---------------------------------------------------------------------------------------------
 
+#: Rows per row group of a Parquet log written by :func:`save_log`: a log read in chunks holds
+#: one row group's columns at a time.
+PARQUET_ROW_GROUP = 65_536
 #: Rows per chunk of a log read in chunks (:func:`iter_log`).
-STREAM_CHUNK = 50_000
+STREAM_CHUNK = 20_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -963,18 +968,13 @@ def iter_log(
     2 bags are read whole, then given in chunks. Without ``dt`` and without a sample time
     recorded in the file, the time column is read once first for the median interval (8 bytes a
     row)."""
+    options = {k: v for k, v in locals().items() if k not in ("path", "chunk")}  # load_log's
     chunk = _chunk_rows(chunk)
     path = Path(path)
     fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
                                                   counts_per_rev)
     if fmt in ("npz", "mcap"):
-        log = load_log(
-            path, columns=columns, format=format, torque=torque, angle_unit=angle_unit,
-            counts_per_rev=counts_per_rev, accel_includes_gravity=accel_includes_gravity,
-            gravity=gravity, dt=dt, jitter=jitter, joint_topic=joint_topic,
-            imu_topic=imu_topic, joints=joints,
-        )
-        return LogStream.of(log, chunk)
+        return LogStream.of(load_log(path, **options), chunk)
     if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
         raise LogError(f"jitter must be in [0, 0.5), got {jitter!r}", path=str(path))
     reader = {"csv": _csv_chunks, "parquet": _parquet_chunks}[fmt]

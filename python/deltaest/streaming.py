@@ -10,7 +10,7 @@ The estimators of :func:`~deltaest.estimation.estimate` run over a
 samples handled as there, so the estimates are those of ``estimate`` bit for bit. What the
 whole log would be needed for is accumulated as the chunks go by: the MSE (eq. 38) as running
 sums, the AKF's consistency by :class:`~deltaest.consistency.OnlineConsistency`, the figures'
-data by :class:`~deltaest.log_figures.FigureData` (a bounded number of bins per curve);
+data by :class:`~deltaest.envelopes.FigureData` (a bounded number of bins per curve);
 ``save`` writes estimates.csv chunk by chunk. Memory: one chunk of the log and its estimates,
 whatever the log's length.
 """
@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _core
 from .consistency import OnlineConsistency
+from .envelopes import FigureData
 from .estimation import (
     CHUNK,
     OBSERVERS,
@@ -76,8 +77,6 @@ class EstimationStream:
     def __init__(self, log: LogStream, model: _core.DeltaRobot, estimators: tuple[str, ...],
                  tuning: Mapping[str, Mapping[str, Any]], friction: _core.Friction | None,
                  after: float, progress: bool) -> None:
-        from .log_figures import FigureData
-
         self.log, self.robot, self.estimators, self.after = log, model, estimators, after
         self._tuning, self._friction, self._progress = tuning, friction, progress
         self._started = self._done = False
@@ -221,7 +220,7 @@ class EstimationStream:
 
     def figures(self, after: float | None = None) -> dict[str, Any]:
         """File name → figure, as :meth:`EstimationResult.figures`, drawn from the bounded
-        :class:`~deltaest.log_figures.FigureData` gathered during the pass; ``after`` as for
+        :class:`~deltaest.envelopes.FigureData` gathered during the pass; ``after`` as for
         :meth:`consistency`."""
         from . import log_figures
 
