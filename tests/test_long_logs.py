@@ -327,3 +327,34 @@ def test_the_stream_draws_the_figures_of_the_result(monkeypatch, sim_log, whole)
                 assert np.array_equal(line.get_ydata(), other.get_ydata(), equal_nan=True) or \
                     np.allclose(line.get_ydata(), other.get_ydata(), rtol=1e-12,
                                 equal_nan=True), name
+
+
+# ---- the command line ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".npz"])
+def test_the_command_line_streams_every_format(tmp_path, sim_log, whole, suffix) -> None:
+    """deltaest estimate reads the log in chunks: its estimates.csv and MSE are de.estimate's,
+    and a log shorter than twice --warmup reports the consistency over every sample."""
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    from deltaest.cli import main
+
+    path = save_log(sim_log, tmp_path / f"log{suffix}")
+    out = tmp_path / "o"
+    assert main(["estimate", str(path), "--estimators", ",".join(de.estimation.KNOWN),
+                 "--out", str(out), "--no-figures"]) == 0
+    expected = io.StringIO()
+    np.savetxt(expected, np.column_stack(list(whole.columns().values())), delimiter=",",
+               header=",".join(whole.columns()), comments="", fmt="%.17g")
+    assert (out / "estimates.csv").read_text() == expected.getvalue()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["mse"] == {k: list(v) for k, v in whole.mse().items()}
+    assert summary["consistency"]["after"] == 0.5
+    short = make_log(sim_log.t[:500], sim_log.theta[:500], sim_log.tau[:500], dt=sim_log.dt)
+    path = save_log(short, tmp_path / f"short{suffix}")
+    assert main(["estimate", str(path), "--out", str(tmp_path / "s"), "--no-figures"]) == 0
+    summary = json.loads((tmp_path / "s" / "summary.json").read_text())
+    reference = de.estimate(short).consistency()
+    assert summary["consistency"]["after"] == 0.0
+    assert summary["consistency"]["nis"]["samples"] == reference["nis"]["samples"] == 500
