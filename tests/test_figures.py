@@ -231,6 +231,24 @@ def test_lambda_has_no_flat_panel_and_tells_joints_apart(runs) -> None:
     assert_no_legend_over_data(fig)
 
 
+def test_written_png_has_the_pixels_of_the_default_compression(runs, tmp_path) -> None:
+    """The files use a lower zlib level than matplotlib's default (cli.utils.PNG_COMPRESSION);
+    a PNG is lossless, so the image is the one the default level writes, pixel for pixel."""
+    from PIL import Image
+
+    from deltaest.cli import utils
+
+    fig = figures.lambda_trace(runs["akf"], "t", 0.5)
+    ours = utils.write_figure(tmp_path / "ours.png", fig)
+    # a fresh figure: a second layout of the same one can move a line by a fraction of a pixel
+    figures.lambda_trace(runs["akf"], "t", 0.5).savefig(tmp_path / "default.png", dpi=plotting.DPI)
+    with Image.open(ours) as a, Image.open(tmp_path / "default.png") as b:
+        assert a.size == b.size == (round(fig.get_figwidth() * plotting.DPI),
+                                    round(fig.get_figheight() * plotting.DPI))
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    assert ours.read_bytes() != (tmp_path / "default.png").read_bytes()  # another level
+
+
 # ---------------------------------------------------------------------------------------------
 # deltaest simulate
 # ---------------------------------------------------------------------------------------------

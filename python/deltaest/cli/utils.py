@@ -226,11 +226,17 @@ def write_npz(path: Path, result: SimulationResult) -> Path:
     return write_atomic(path, result.save_npz)
 
 
+#: zlib level of the PNG files: 3 instead of the default 6 costs about 7 % more bytes and
+#: saves about 40 % of the encoding (a PNG is lossless at any level: the pixels are the same).
+PNG_COMPRESSION = 3
+
+
 def write_figure(path: Path, figure: Any) -> Path:
     """Save a ``matplotlib.figure.Figure`` as PNG at the figures' DPI."""
     from ..plotting import DPI
 
-    return write_atomic(path, lambda p: figure.savefig(p, dpi=DPI))
+    options = {"compress_level": PNG_COMPRESSION}
+    return write_atomic(path, lambda p: figure.savefig(p, dpi=DPI, pil_kwargs=options))
 
 
 # Messages ------------------------------------------------------------------------------------
