@@ -226,17 +226,25 @@ def build_comparison(
     compensation: Mapping[str, Any],
     windows: Windows,
     scenario: Scenario,
+    metrics: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """The comparison's record: per trajectory and estimator the numbers of :data:`DEFINITIONS`
     (``compensation`` holds :func:`tracking_metrics` or the ValueError of a failed run) and the
-    model-error runs, around the resolved ``scenario`` (its plant named)."""
+    model-error runs, around the resolved ``scenario`` (its plant named). ``metrics``: the
+    :func:`estimation_metrics` of estimation runs already computed, by run name (the rest are
+    computed here)."""
+    known = {} if metrics is None else metrics
+
+    def estimation_metrics_of(name: str, run: SimulationResult) -> dict[str, Any]:
+        return dict(known[name]) if name in known else estimation_metrics(run, windows)
+
     trajectories: dict[str, dict[str, Any]] = {}
     for kind in TRAJECTORIES:
         run = estimation[f"{PREFIX}/{kind}/estimation"]
         if isinstance(run, Exception):
             trajectories[kind] = {"error": str(run)}
             continue
-        est = estimation_metrics(run, windows)
+        est = estimation_metrics_of(f"{PREFIX}/{kind}/estimation", run)
         rows: dict[str, Any] = {"pd": tracking_metrics(run, windows)}
         for name in (*COMPARED, "true"):
             rows[name] = {**est.get(name, {}), **_tracking(compensation[f"{PREFIX}/{kind}/{name}"])}
@@ -249,13 +257,15 @@ def build_comparison(
             rows = {n: trajectories.get("paper", {}).get(n, {}) for n in ("pd", "akf", "akf_model")}
         else:
             run = estimation[f"{key}/estimation"]
-            est = {} if isinstance(run, Exception) else estimation_metrics(run, windows)
+            est = {} if isinstance(run, Exception) else estimation_metrics_of(
+                f"{key}/estimation", run)
             rows["pd"] = ({"error": str(run)} if isinstance(run, Exception)
                           else tracking_metrics(run, windows))
             for name in ("akf", "akf_model"):
                 rows[name] = {**est.get(name, {}), **_tracking(compensation[f"{key}/{name}"])}
         run = estimation[f"{key}/estimation_rigid"]
-        est = {} if isinstance(run, Exception) else estimation_metrics(run, windows)
+        est = {} if isinstance(run, Exception) else estimation_metrics_of(
+            f"{key}/estimation_rigid", run)
         rows["akf_model_rigid"] = {**est.get("akf_model", {}),
                                    **_tracking(compensation[f"{key}/akf_model_rigid"])}
         model_error["exact" if factor == 1.0 else _label(factor)] = rows

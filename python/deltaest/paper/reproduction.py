@@ -28,7 +28,7 @@ from .data import PAPER, paper_ranking, paper_scenario
 from .comparison import build_comparison, comparison_specs, step_costs
 from .evidence import build_evidence
 from .findings import findings
-from .comparison import tracking_metrics
+from .comparison import estimation_metrics, tracking_metrics
 from .metrics import DEFINITIONS, METHODS, Windows, run_metrics
 from .runner import ProgressFn, Runner, RunSpec
 from .sweeps import Sweep, sweep_specs, sweeps
@@ -79,17 +79,19 @@ def reproduce(
     started = time.perf_counter()
     with Runner(scenario, jobs, total, progress) as runner:
         main_futures = runner.submit(MAIN_RUNS)
-        ev_futures = runner.submit(ev_specs)
-        cmp_est_futures = runner.submit(cmp_est)
-        cmp_comp_futures = runner.submit(cmp_comp)
+        ev_futures = runner.submit(
+            ev_specs, lambda r: (run_metrics(r, windows), r.fault_report()["failures"])
+        )
+        cmp_est_futures = runner.submit(cmp_est, lambda r: (r, estimation_metrics(r, windows)))
+        cmp_comp_futures = runner.submit(cmp_comp, lambda r: tracking_metrics(r, windows))
         main = _main_runs(runner.collect(main_futures))
         if on_main_runs is not None:
             on_main_runs(main)
-        reduced = runner.collect(
-            ev_futures, lambda r: (run_metrics(r, windows), r.fault_report()["failures"])
-        )
-        cmp_runs = runner.collect(cmp_est_futures)
-        cmp_tracking = runner.collect(cmp_comp_futures, lambda r: tracking_metrics(r, windows))
+        reduced = runner.collect(ev_futures)
+        cmp_reduced = runner.collect(cmp_est_futures)
+        cmp_tracking = runner.collect(cmp_comp_futures)
+    cmp_runs = {k: v if isinstance(v, Exception) else v[0] for k, v in cmp_reduced.items()}
+    cmp_metrics = {k: v[1] for k, v in cmp_reduced.items() if not isinstance(v, Exception)}
     runs = {
         k: v if isinstance(v, Exception) else {**v[0], "failures": v[1]}
         for k, v in reduced.items()
@@ -111,7 +113,9 @@ def reproduce(
     if comparison:
         cost_started = time.perf_counter()  # every simulation has ended: nothing else runs
         paper_run = cmp_runs["comparison/paper/estimation"]
-        results["comparison"] = build_comparison(cmp_runs, cmp_tracking, windows, scenario)
+        results["comparison"] = build_comparison(
+            cmp_runs, cmp_tracking, windows, scenario, cmp_metrics
+        )
         if not isinstance(paper_run, Exception):
             results["comparison"]["cost"] = step_costs(paper_run)
         results["comparison"]["cost_runtime_s"] = time.perf_counter() - cost_started

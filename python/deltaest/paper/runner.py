@@ -1,4 +1,6 @@
-"""Many runs of one base scenario in a thread pool (the simulator releases the GIL)."""
+"""Many runs of one base scenario in a thread pool (the simulator releases the GIL); what is
+kept of a run (its metrics) is computed in the thread that ran it, while the caller's thread
+does other work."""
 
 from __future__ import annotations
 
@@ -14,7 +16,12 @@ from ..simulation import SimulationResult, simulate
 
 #: Told of each finished run: (runs done, runs in all, label, wall time of the run in s).
 ProgressFn = Callable[[int, int, str, float], None]
-Outcome = Future[tuple[SimulationResult, float]]
+#: What is kept of a run instead of the run itself (e.g. its metrics).
+Reduce = Callable[[SimulationResult], Any]
+#: A finished run: the result, the seconds its simulation took, the reduction applied in the
+#: thread that ran it and (its value, or the exception it raised).
+Done = tuple[SimulationResult, float, Reduce | None, tuple[Any, Exception | None]]
+Outcome = Future[Done]
 
 
 @dataclass(frozen=True)
@@ -29,14 +36,20 @@ class RunSpec:
 
 
 #: Submitted runs: each spec with the future of its simulation (specs describing the same
-#: experiment share one future).
-Submitted = list[tuple[RunSpec, Outcome]]
+#: experiment share one future) and its reduction.
+Submitted = list[tuple[RunSpec, Outcome, Reduce | None]]
 
 
-def _run_one(scenario: Scenario) -> tuple[SimulationResult, float]:
+def _run_one(scenario: Scenario, reduce: Reduce | None) -> Done:
     start = time.perf_counter()
     result = simulate(scenario)
-    return result, time.perf_counter() - start
+    seconds = time.perf_counter() - start
+    if reduce is None:
+        return result, seconds, None, (None, None)
+    try:
+        return result, seconds, reduce, (reduce(result), None)
+    except Exception as exc:  # raised again where the run is collected
+        return result, seconds, reduce, (None, exc)
 
 
 class Runner:
@@ -45,6 +58,9 @@ class Runner:
     A spec that describes the same experiment as one submitted before (equal scenarios: a run
     is a function of its scenario, bit for bit) shares that run instead of repeating it.
     Use as a context manager; :meth:`submit` starts runs, :meth:`collect` waits for them.
+    A reduction given to :meth:`submit` runs in the pool's thread right after the simulation
+    (where a spec shares an earlier spec's run with another reduction, in :meth:`collect`);
+    reductions must not share state with one another.
     """
 
     def __init__(
@@ -69,39 +85,44 @@ class Runner:
     ) -> None:
         self._pool.shutdown(wait=True, cancel_futures=exc is not None)
 
-    def submit(self, specs: Sequence[RunSpec]) -> Submitted:
-        return [(s, self._future(s)) for s in specs]
+    def submit(self, specs: Sequence[RunSpec], reduce: Reduce | None = None) -> Submitted:
+        """Start ``specs``; :meth:`collect` gives ``reduce(result)`` of each (the result itself
+        without ``reduce``)."""
+        return [(s, self._future(s, reduce), reduce) for s in specs]
 
-    def _future(self, spec: RunSpec) -> Outcome:
+    def _future(self, spec: RunSpec, reduce: Reduce | None) -> Outcome:
         base = self._scenario if spec.scenario is None else spec.scenario
         scenario = base.with_overrides(**spec.overrides)
         for seen, future in self._started:
             if seen == scenario:
                 return future
-        future = self._pool.submit(_run_one, scenario)
+        future = self._pool.submit(_run_one, scenario, reduce)
         self._started.append((scenario, future))
         return future
 
-    def collect(
-        self,
-        submitted: Submitted,
-        reduce: Callable[[SimulationResult], Any] | None = None,
-    ) -> dict[str, Any]:
-        """Wait for ``submitted``; name → result (or ``reduce(result)``), or the ValueError
-        raised."""
-        specs: dict[Outcome, list[RunSpec]] = {}
-        for spec, future in submitted:
-            specs.setdefault(future, []).append(spec)
+    def collect(self, submitted: Submitted) -> dict[str, Any]:
+        """Wait for ``submitted``; name → the result (or its reduction), or the ValueError the
+        simulation raised."""
+        specs: dict[Outcome, list[tuple[RunSpec, Reduce | None]]] = {}
+        for spec, future, reduce in submitted:
+            specs.setdefault(future, []).append((spec, reduce))
         out: dict[str, Any] = {}
         for future in as_completed(specs):
-            for spec in specs[future]:
+            for spec, reduce in specs[future]:
                 try:
-                    result, seconds = future.result()
+                    result, seconds, reduced_by, (reduced, error) = future.result()
                 except ValueError as exc:
                     out[spec.name] = exc
                     self._report(f"{spec.label} failed: {exc}", 0.0)
                     continue
-                out[spec.name] = result if reduce is None else reduce(result)
+                if reduce is None:
+                    out[spec.name] = result
+                elif reduce is reduced_by:
+                    if error is not None:
+                        raise error
+                    out[spec.name] = reduced
+                else:
+                    out[spec.name] = reduce(result)
                 if future in self._reported:
                     self._report(f"{spec.label} (the same run as an earlier one)", 0.0)
                 else:
