@@ -6,6 +6,7 @@ import argparse
 import os
 import time
 from collections.abc import Mapping
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from pathlib import Path
 
 from .. import paper
@@ -53,10 +54,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def write_main_runs(
-    out: Path, runs: Mapping[str, SimulationResult], window: float, figures: bool
-) -> list[Path]:
-    """The arrays of the four main runs and (``figures``) Figures 4–11 drawn from them."""
-    paths = [utils.write_npz(out / name, runs[run]) for run, name in utils.REPRODUCE_NPZ.items()]
+    out: Path,
+    runs: Mapping[str, SimulationResult],
+    window: float,
+    figures: bool,
+    writer: Executor | None = None,
+) -> list[Path | Future[Path]]:
+    """The arrays of the four main runs and (``figures``) Figures 4–11 drawn from them; the
+    arrays in ``writer`` where given (their futures returned): compressing them releases the
+    GIL, so they are written while the figures are drawn."""
+    paths: list[Path | Future[Path]] = [
+        utils.write_npz(out / name, runs[run]) if writer is None
+        else writer.submit(utils.write_npz, out / name, runs[run])
+        for run, name in utils.REPRODUCE_NPZ.items()
+    ]
     if figures:
         from ..paper.figures import paper_figures
 
@@ -71,20 +82,23 @@ def run(args: argparse.Namespace) -> int:
     out = utils.prepare_out(args.out, args.force)
     started = time.perf_counter()
     window = Windows.for_duration(args.duration).lambda_start_window
-    files: list[Path] = []
+    written: list[Path | Future[Path]] = []
+    writer = ThreadPoolExecutor(max_workers=1)
 
     def on_main_runs(runs: Mapping[str, SimulationResult]) -> None:
-        files.extend(write_main_runs(out, runs, window, not args.no_figures))
+        written.extend(write_main_runs(out, runs, window, not args.no_figures, writer))
 
-    results, _ = paper.reproduce(
-        args.duration,
-        args.seed,
-        args.jobs,
-        utils.progress,
-        evidence=not args.no_evidence,
-        on_main_runs=on_main_runs,
-        comparison=not args.no_comparison,
-    )
+    with writer:
+        results, _ = paper.reproduce(
+            args.duration,
+            args.seed,
+            args.jobs,
+            utils.progress,
+            evidence=not args.no_evidence,
+            on_main_runs=on_main_runs,
+            comparison=not args.no_comparison,
+        )
+    files = [p.result() if isinstance(p, Future) else p for p in written]
     if "evidence" in results and not args.no_figures:
         from ..paper.figures import evidence
 
