@@ -24,6 +24,7 @@
 //                        the baseline
 //   BM_Kinematics        DeltaRobot<double>::kinematics: FK + J + J̇
 //   BM_MomentumObserverStep  MomentumObserver<double>::step (kinematics, M, Cᵀθ̇, G, a 3×3 LLT)
+//   BM_MomentumObserverStep6  MomentumObserverN<double, 6>::step, the model given (6×6 LLT)
 //   BM_EsoStep           Eso<double>::step, three 3-state current observers
 //   BM_ModelAidedAkfStep ModelAidedAkf<double>::step with the friction model (AKF + model)
 //
@@ -481,6 +482,34 @@ void BM_MomentumObserverStep(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_MomentumObserverStep)->UseManualTime();
+
+/// The momentum observer on the caller's model for six joints: the model (a coupled constant M,
+/// a C that moves with θ̇, G) is made before the timing, so the time is the observer's alone
+/// (M, C θ̇ and Cᵀθ̇, a 6×6 LLT); joint j takes the Delta's joint j mod 3.
+void BM_MomentumObserverStep6(benchmark::State& state) {
+  using F = MomentumObserverN<double, 6>;
+  const auto& d = data();
+  std::vector<F::JVec> w(d.size()), tau(d.size());
+  std::vector<F::JMat> C(d.size());
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    for (int j = 0; j < 6; ++j) {
+      w[k](j) = d[k].in.dtheta(j % kJoints);
+      tau[k](j) = d[k].tau_prev(j % kJoints);
+    }
+    C[k] = F::JMat::Constant(1e-3 * w[k](0));
+  }
+  F::JMat M = F::JMat::Constant(1e-3);
+  M.diagonal().array() += DeltaRobot<double>().nominal_inertia();
+  const F::JVec G = F::JVec::Constant(0.5);
+  F observer(MomentumObserverConfig<double, 6>(), DeltaRobot<double>().nominal_inertia(), kDt);
+  run_timed(state, [&](std::size_t k) {
+    const Status s = observer.step(w[k], tau[k], M, C[k], G);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(observer.estimate().data());
+    benchmark::ClobberMemory();
+  });
+}
+BENCHMARK(BM_MomentumObserverStep6)->UseManualTime();
 
 void BM_EsoStep(benchmark::State& state) {
   const auto& d = data();

@@ -36,8 +36,10 @@ namespace {
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
 
-/// `obj` as a C-contiguous float64 array of shape (n, cols), n taken from the first one (n < 0).
-Array batch(const py::handle& obj, const char* name, py::ssize_t cols, py::ssize_t& n) {
+/// `obj` as a C-contiguous float64 array of shape (n, cols), or (n, cols, cols) for `square`,
+/// n taken from the first one (n < 0).
+Array batch(const py::handle& obj, const char* name, py::ssize_t cols, py::ssize_t& n,
+            bool square = false) {
   Array arr;
   try {
     arr = Array::ensure(obj);
@@ -48,15 +50,12 @@ Array batch(const py::handle& obj, const char* name, py::ssize_t cols, py::ssize
     throw py::value_error(std::string(name) + " must be an array of numbers, got " +
                           std::string(py::repr(obj)));
   }
-  if (arr.ndim() != 2 || arr.shape(1) != cols || (n >= 0 && arr.shape(0) != n)) {
-    std::string shape = "(";
-    for (py::ssize_t d = 0; d < arr.ndim(); ++d) {
-      shape += std::to_string(arr.shape(d)) + (d + 1 < arr.ndim() ? ", " : "");
-    }
-    shape += arr.ndim() == 1 ? ",)" : ")";
+  if (arr.ndim() != (square ? 3 : 2) || arr.shape(1) != cols ||
+      (square && arr.shape(2) != cols) || (n >= 0 && arr.shape(0) != n)) {
+    const std::string c = std::to_string(cols);
     throw py::value_error(std::string(name) + " must have shape (" +
-                          (n >= 0 ? std::to_string(n) : std::string("N")) + ", " +
-                          std::to_string(cols) + "), got " + shape);
+                          (n >= 0 ? std::to_string(n) : std::string("N")) + ", " + c +
+                          (square ? ", " + c : std::string()) + "), got " + shape_of(arr));
   }
   n = arr.shape(0);
   return arr;
@@ -280,6 +279,46 @@ void def_run(py::handle cls_handle, const char* name, const char* doc, Names... 
       py::arg(names)..., doc);
 }
 
+/// run(dtheta, tau, M, C, G) of the momentum observer of `n` joints on the caller's model:
+/// dtheta, tau, G (N, n) and M, C (N, n, n), each sample's matrices row-major as NumPy holds them.
+template <int n>
+void def_model_momentum_run(py::handle cls_handle) {
+  using F = MomentumObserverN<double, n>;
+  using RowMat = Eigen::Matrix<double, n, n, Eigen::RowMajor>;
+  auto cls = py::reinterpret_borrow<py::class_<F>>(cls_handle);
+  const std::string name = "MomentumObserver" + std::to_string(n), what = name + ".run";
+  const std::string J = std::to_string(n);
+  cls.def(
+      "run",
+      [what](F& f, const py::object& dtheta, const py::object& tau, const py::object& M,
+             const py::object& C, const py::object& G) {
+        py::ssize_t k = -1;
+        const Array w = batch(dtheta, "dtheta", n, k), t = batch(tau, "tau", n, k),
+                    mm = batch(M, "M", n, k, true), cm = batch(C, "C", n, k, true),
+                    g = batch(G, "G", n, k);
+        Array zeta = empty(k, n);
+        Status status = Status::kOk;
+        const double *wp = w.data(), *tp = t.data(), *mp = mm.data(), *cp = cm.data(),
+                     *gp = g.data();
+        const py::ssize_t failed = run_samples(
+            k, zeta.mutable_data(), status,
+            [&](py::ssize_t i) {
+              return f.step(row<n>(wp, i), row<n>(tp, i),
+                            Eigen::Map<const RowMat>(mp + i * n * n),
+                            Eigen::Map<const RowMat>(cp + i * n * n), row<n>(gp, i));
+            },
+            [&] { return f.estimate(); });
+        check_sample(what, failed, status);
+        return zeta;
+      },
+      py::arg("dtheta"), py::arg("tau"), py::arg("M"), py::arg("C"), py::arg("G"),
+      keep_doc("N samples in one call, the loop in C++ with the GIL released; bit-identical to "
+               "N calls of step. dtheta, tau, G: (N, " + J + "); M, C: (N, " + J + ", " + J +
+               "). Returns zeta_hat (N, " + J + ") [N m]. A sample that fails raises "
+               "deltaest.Error naming its index; the observer is then left as after the sample "
+               "before it."));
+}
+
 }  // namespace
 
 void bind_batch(py::module_& m) {
@@ -319,6 +358,9 @@ void bind_batch(py::module_& m) {
       "raises deltaest.Error naming its index; the observer is then left as after the sample "
       "before it.",
       "theta", "dtheta", "tau");
+  def_model_momentum_run<1>(m.attr("MomentumObserver1"));
+  def_model_momentum_run<kJoints>(m.attr("MomentumObserver3"));
+  def_model_momentum_run<6>(m.attr("MomentumObserver6"));
   def_run<Eso<double>, kJoints, kJoints>(
       m.attr("Eso"), "Eso",
       "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "

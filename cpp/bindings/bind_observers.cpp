@@ -1,5 +1,6 @@
 // bind_observers.cpp — Python bindings (double) of the observers deltaest compares the paper's
-// estimators with: MomentumObserverConfig, EsoConfig, MomentumObserver, Eso and ModelAidedAkf.
+// estimators with: MomentumObserverConfig, EsoConfig, MomentumObserver (the Delta's model, and
+// MomentumObserver1/3/6 on the caller's), Eso and ModelAidedAkf.
 // As in bind_estimation.cpp: inputs pass through convert.hpp, so a wrong shape or a non-finite
 // value raises deltaest.Error naming the argument; a step whose status is not kOk raises
 // deltaest.Error with the reason and the status; either way the state is left as it was. Each
@@ -111,6 +112,162 @@ void bind_momentum_observer(py::module_& m) {
         s.momentum = from_numpy<Vec3<double>>(t[4], "momentum");
         s.beta = from_numpy<Vec3<double>>(t[5], "beta");
         s.estimate = from_numpy<Vec3<double>>(t[6], "estimate");
+        s.started = t[7].cast<bool>();
+        check(o.restore(s), "restoring the momentum observer state");
+        return o;
+      });
+}
+
+/// deltaest.Error for a step of a momentum observer on the caller's model that failed, naming
+/// the argument at fault: "M" for a matrix that is not symmetric or not positive definite.
+template <typename F>
+void check_model_step(Status status, const std::string& what, const typename F::JMat& M) {
+  if (status == Status::kInvalidInput) {
+    raise_error(what + ": M must be symmetric (a mass matrix with only one triangle filled in?), "
+                       "max |M - M^T| = " + float_repr((M - M.transpose()).cwiseAbs().maxCoeff()) +
+                    " for max |M| = " + float_repr(M.cwiseAbs().maxCoeff()),
+                "M", status);
+  }
+  if (status == Status::kNumericalFailure) {
+    raise_error(what + ": M must be positive definite (its Cholesky factorisation failed) and "
+                       "the result finite: " + to_string(status),
+                "M", status);
+  }
+  check(status, what);
+}
+
+/// The momentum observer of `n` joints on the caller's model, as the class "MomentumObserver<n>"
+/// (n = 3 too: the Delta's own model is "MomentumObserver"), and (n != 3) its configuration.
+template <int n>
+void bind_joint_momentum(py::module_& m) {
+  using Cfg = MomentumObserverConfig<double, n>;
+  using F = MomentumObserverN<double, n>;
+  using JVec = typename F::JVec;
+  using JMat = typename F::JMat;
+  const std::string N = std::to_string(n), py_name = "MomentumObserver" + N;
+  const std::string vec = "shape (" + N + ",)", mat = "shape (" + N + ", " + N + ")";
+  if constexpr (n != kJoints) {
+    ConfigClass<Cfg>(m, keep("MomentumObserverConfig" + N),
+                     keep("Tuning of the momentum observer of " + N + " joints: "
+                          "deltaest.MomentumObserverConfig(joints=" + N + ") builds it."))
+        .template vector<n>("gain", &Cfg::gain,
+                            keep("Observer gains K_O [1/s], one number or " + vec + "; > 0."))
+        .joints(n, "MomentumObserverConfig")
+        .finish();
+  }
+  py::class_<F> cls(
+      m, keep(py_name),
+      keep("Generalised momentum observer of a robot of " + N + " joints whose model M, C, G "
+           "the caller evaluates at every sample (for example pinocchio's, for a serial arm): "
+           "the residual r follows the unmodelled joint torque d through first-order lags of "
+           "bandwidth K_O, and zeta_hat = tau - I M^-1 (tau - C dtheta - G - r) is the paper's "
+           "zeta with one nominal inertia I_j per joint (docs/estimators.md, Momentum observer). "
+           "deltaest.MomentumObserver(joints=" + N + ", ...) builds it."));
+  cls.def(py::init([py_name](const py::object& robot, const py::object& gain,
+                             const py::object& inertia, const py::object& dt,
+                             const py::object& joints) {
+            check_joints(joints, n, py_name);
+            if (!robot.is_none()) {
+              raise_error("robot= gives the Delta's own model; an observer of joints=" +
+                              std::to_string(n) + " takes M, C and G in step(), so give "
+                              "inertia= (or leave out joints= for the Delta's model)",
+                          "robot");
+            }
+            Cfg c;
+            c.gain = per_entry<n>(gain, "gain");
+            const JVec i = joint_inertias<n>(py::none(), inertia);
+            const double t = to_number(dt, "dt");
+            raise_if_invalid(F::validate(c, i, t));
+            return F(c, i, t);
+          }),
+          py::arg("robot") = py::none(), py::kw_only(), py::arg("gain") = Cfg().gain(0),
+          py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
+          py::arg("joints") = py::none(),
+          keep("gain: K_O [1/s], one number or " + vec + "; inertia: the nominal I_j [kg m^2] "
+               "of zeta = tau - I theta'' (eq. 2), one number or " + vec + " (the Table 2 "
+               "robot's on every joint by default); dt: sample time T [s]; joints: " + N +
+               ". Raises deltaest.Error naming a bad value."))
+      .def(
+          "step",
+          [py_name](F& o, const py::object& dtheta, const py::object& tau, const py::object& M,
+                    const py::object& C, const py::object& G) {
+            const JMat mv = to_matrix<n, n>(M, "M");
+            check_model_step<F>(
+                o.step(to_vector<n>(dtheta, "dtheta"), to_vector<n>(tau, "tau"), mv,
+                       to_matrix<n, n>(C, "C"), to_vector<n>(G, "G")),
+                py_name + ".step", mv);
+            return to_numpy(o.estimate());
+          },
+          py::arg("dtheta"), py::arg("tau"), py::arg("M"), py::arg("C"), py::arg("G"),
+          keep("One sample with the model evaluated at the measurement: dtheta [rad/s] at t_k, "
+               "tau held over [t_(k-1), t_k] [N m], the mass matrix M(theta_k) [kg m^2], the "
+               "Coriolis matrix C(theta_k, dtheta_k) (with dM/dt = C + C^T) and the gravity "
+               "torque G(theta_k) [N m]; vectors " + vec + ", matrices " + mat + ". Returns "
+               "zeta_hat " + vec + " [N m]. Raises deltaest.Error (state unchanged) for a "
+               "wrong shape, a non-finite value, or an M that is not symmetric positive "
+               "definite."))
+      .def(
+          "step_products",
+          [py_name](F& o, const py::object& dtheta, const py::object& tau, const py::object& M,
+                    const py::object& c_dtheta, const py::object& ct_dtheta,
+                    const py::object& G) {
+            const JMat mv = to_matrix<n, n>(M, "M");
+            check_model_step<F>(
+                o.step_products(to_vector<n>(dtheta, "dtheta"), to_vector<n>(tau, "tau"), mv,
+                                to_vector<n>(c_dtheta, "c_dtheta"),
+                                to_vector<n>(ct_dtheta, "ct_dtheta"), to_vector<n>(G, "G")),
+                py_name + ".step_products", mv);
+            return to_numpy(o.estimate());
+          },
+          py::arg("dtheta"), py::arg("tau"), py::arg("M"), py::arg("c_dtheta"),
+          py::arg("ct_dtheta"), py::arg("G"),
+          keep("As step, with C given through its products with dtheta: c_dtheta = C dtheta "
+               "and ct_dtheta = C^T dtheta [N m], " + vec + "."))
+      .def("skip", &F::skip,
+           "A sample without dtheta or the model: r and zeta_hat held; the next step records "
+           "the momentum afresh.")
+      .def("reset", &F::reset, "Back to rest: the next step starts the observer again.")
+      .def_property_readonly(
+          "estimate", [](const F& o) { return to_numpy(o.estimate()); },
+          keep("zeta_hat after the last step, " + vec + " [N m]."))
+      .def_property_readonly(
+          "residual", [](const F& o) { return to_numpy(o.residual()); },
+          keep("The residual r, the estimate of the unmodelled joint torque d, " + vec +
+               " [N m]."))
+      .def_property_readonly(
+          "momentum", [](const F& o) { return to_numpy(o.momentum()); },
+          keep("The generalised momentum p = M dtheta of the last step, " + vec +
+               " [kg m^2/s]."))
+      .def_property_readonly(
+          "poles", [](const F& o) { return to_numpy(o.poles()); },
+          keep("The discrete poles exp(-K_O T) of the residual, " + vec + "."))
+      .def_property_readonly(
+          "gain", [](const F& o) { return to_numpy(o.config().gain); },
+          keep("K_O, " + vec + " [1/s]."))
+      .def_property_readonly(
+          "config", [](const F& o) { return o.config(); }, "A copy of the configuration.")
+      .def_property_readonly("dt", &F::dt, "Sample time T [s].")
+      .def("__repr__", [](const F& o) {
+        return "MomentumObserver(gain=" + vector_repr(o.config().gain) +
+               ", joints=" + std::to_string(n) + ", inertia=" + vector_repr(o.inertias()) +
+               ", dt=" + float_repr(o.dt()) + ")";
+      });
+  def_joint_properties(cls);
+  def_copy_and_pickle(
+      cls,
+      [](const F& o) {
+        const auto s = o.state();
+        return py::make_tuple(o.config(), to_numpy(o.inertias()), o.dt(), to_numpy(s.residual),
+                              to_numpy(s.momentum), to_numpy(s.beta), to_numpy(s.estimate),
+                              s.started);
+      },
+      [](const py::tuple& t) {
+        F o(t[0].cast<Cfg>(), from_numpy<JVec>(t[1], "inertia"), t[2].cast<double>());
+        typename F::State s;
+        s.residual = from_numpy<JVec>(t[3], "residual");
+        s.momentum = from_numpy<JVec>(t[4], "momentum");
+        s.beta = from_numpy<JVec>(t[5], "beta");
+        s.estimate = from_numpy<JVec>(t[6], "estimate");
         s.started = t[7].cast<bool>();
         check(o.restore(s), "restoring the momentum observer state");
         return o;
@@ -354,11 +511,18 @@ void bind_model_aided_akf(py::module_& m) {
 void bind_observers(py::module_& m) {
   ConfigClass<MoCfg>(m, "MomentumObserverConfig",
                      "Tuning of the momentum observer (default: docs/estimators.md). The robot "
-                     "and the sample time are the observer's, not the tuning's.")
+                     "and the sample time are the observer's, not the tuning's. joints= gives "
+                     "the size for that many joints (1, 3, 6; 3 by default, the Delta's).")
       .vector<kJoints>("gain", &MoCfg::gain,
                        "Observer gains K_O [1/s], one number or shape (3,); > 0.")
+      .joints(kJoints, "MomentumObserverConfig")
       .finish();
   bind_momentum_observer(m);
+  bind_joint_momentum<1>(m);
+  bind_joint_momentum<kJoints>(m);
+  bind_joint_momentum<6>(m);
+  dispatch_on_joints(m.attr("MomentumObserverConfig"), joint_classes(m, "MomentumObserverConfig"));
+  dispatch_on_joints(m.attr("MomentumObserver"), joint_classes(m, "MomentumObserver", true));
   bind_eso<1>(m);
   bind_eso<kJoints>(m);
   bind_eso<6>(m);

@@ -26,35 +26,66 @@ T cast_or_raise(const py::handle& obj, const std::string& name, const char* what
   }
 }
 
-/// Converts an array-like of exactly `Rows` finite numbers into a fixed-size vector.
-template <int Rows>
-Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> arr;
+/// The shape of `arr` as Python writes it: "(3,)", "(2, 3)".
+inline std::string shape_of(const py::array& arr) {
+  std::string shape = "(";
+  for (py::ssize_t d = 0; d < arr.ndim(); ++d) {
+    shape += std::to_string(arr.shape(d)) + (d + 1 < arr.ndim() ? ", " : "");
+  }
+  return shape + (arr.ndim() == 1 ? ",)" : ")");
+}
+
+/// `obj` as a C-contiguous float64 array, or deltaest.Error "<name> must be an array of numbers".
+inline py::array_t<double, py::array::c_style | py::array::forcecast> to_array(
+    const py::handle& obj, const char* name) {
+  using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  Array arr;
   try {
-    arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+    arr = Array::ensure(obj);
   } catch (const py::error_already_set&) {
-    arr = py::array_t<double, py::array::c_style | py::array::forcecast>();
+    arr = Array();
   }
   if (!arr) {
     raise_error(std::string(name) + " must be an array of numbers, got " + repr_of(obj), name);
   }
-  if (arr.ndim() != 1 || arr.shape(0) != Rows) {
-    std::string shape = "(";
-    for (py::ssize_t d = 0; d < arr.ndim(); ++d) {
-      shape += std::to_string(arr.shape(d)) + (d + 1 < arr.ndim() ? ", " : "");
-    }
-    shape += arr.ndim() == 1 ? ",)" : ")";
-    raise_error(std::string(name) + " must have shape (" + std::to_string(Rows) + ",), got " +
-                    shape,
+  return arr;
+}
+
+/// An array-like of finite numbers of shape (Rows,) (`Cols` = 0) or (Rows, Cols) as a fixed-size
+/// vector or matrix; deltaest.Error naming `name` for another shape or a non-finite entry.
+template <int Rows, int Cols>
+Eigen::Matrix<double, Rows, Cols == 0 ? 1 : Cols> to_fixed(const py::handle& obj,
+                                                           const char* name) {
+  constexpr bool vector = Cols == 0;
+  constexpr int cols = vector ? 1 : Cols;
+  const auto arr = to_array(obj, name);
+  if (arr.ndim() != (vector ? 1 : 2) || arr.shape(0) != Rows ||
+      (!vector && arr.shape(1) != Cols)) {
+    raise_error(std::string(name) + " must have shape (" + std::to_string(Rows) +
+                    (vector ? std::string(",") : ", " + std::to_string(Cols)) + "), got " +
+                    shape_of(arr),
                 name);
   }
-  Eigen::Matrix<double, Rows, 1> v;
-  for (int i = 0; i < Rows; ++i) v(i) = arr.at(i);
+  Eigen::Matrix<double, Rows, cols> v;
+  for (int i = 0; i < Rows; ++i)
+    for (int j = 0; j < cols; ++j) v(i, j) = arr.data()[i * cols + j];
   if (!v.allFinite()) {
     raise_error(std::string(name) + " must be finite, got " + repr_of(obj), name,
                 Status::kNonFiniteInput);
   }
   return v;
+}
+
+/// Converts an array-like of exactly `Rows` finite numbers into a fixed-size vector.
+template <int Rows>
+Eigen::Matrix<double, Rows, 1> to_vector(const py::handle& obj, const char* name) {
+  return to_fixed<Rows, 0>(obj, name);
+}
+
+/// Converts an array-like of shape (Rows, Cols) of finite numbers into a fixed-size matrix.
+template <int Rows, int Cols>
+Eigen::Matrix<double, Rows, Cols> to_matrix(const py::handle& obj, const char* name) {
+  return to_fixed<Rows, Cols>(obj, name);
 }
 
 inline Vec3<double> to_vec3(const py::handle& obj, const char* name) { return to_vector<3>(obj, name); }

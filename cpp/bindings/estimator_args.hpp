@@ -81,10 +81,13 @@ inline std::string class_name(const char* name, int n) {
   return n == kJoints ? std::string(name) : std::string(name) + std::to_string(n);
 }
 
-/// {1: m.<name>1, 6: m.<name>6}: the classes of the other compiled joint counts.
-inline py::dict joint_classes(const py::module_& m, const char* name) {
+/// {1: m.<name>1, 6: m.<name>6}: the classes of the other compiled joint counts; with
+/// `three`, 3: m.<name>3 as well (a three-joint class that is not the Delta's).
+inline py::dict joint_classes(const py::module_& m, const char* name, bool three = false) {
   py::dict d;
-  for (const int n : {1, 6}) d[py::int_(n)] = m.attr(class_name(name, n).c_str());
+  for (const int n : {1, 3, 6}) {
+    if (n != kJoints || three) d[py::int_(n)] = m.attr((name + std::to_string(n)).c_str());
+  }
   return d;
 }
 
@@ -93,9 +96,10 @@ inline py::dict joint_classes(const py::module_& m, const char* name) {
 inline constexpr const char* kCompiledJoints = "1, 3, 6";
 
 /// Makes `cls`, the class for the Delta's three joints, dispatch on the keyword `joints`:
-/// `cls(..., joints=n)` for another compiled n returns `others[n](..., joints=n)`, an object
-/// of that joint count's class; without `joints` or with joints=3 it builds `cls` itself (whose
-/// constructor accepts joints=3). Any other n raises deltaest.Error naming "joints".
+/// `cls(..., joints=n)` for an n of `others` returns `others[n](..., joints=n)`, an object of
+/// that joint count's class; without `joints`, or with joints=3 when `others` has no 3, it builds
+/// `cls` itself (whose constructor then accepts joints=3). Any other n raises deltaest.Error
+/// naming "joints".
 inline void dispatch_on_joints(const py::object& cls, const py::dict& others) {
   const py::object base_new = cls.attr("__new__");
   const std::string name = py::str(cls.attr("__name__"));
@@ -111,7 +115,7 @@ inline void dispatch_on_joints(const py::object& cls, const py::dict& others) {
                             " (the joint counts the library compiles), got " + repr_of(v),
                         "joints");
           }
-          if (n.cast<long long>() != kJoints) return others[n](*args, **kw);
+          if (others.contains(n)) return others[n](*args, **kw);
         }
         return base_new(type);
       }));

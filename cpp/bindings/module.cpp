@@ -28,6 +28,7 @@ PYBIND11_MODULE(_core, m) {
       .value("SINGULAR", deltaest::Status::kSingular)
       .value("NUMERICAL_FAILURE", deltaest::Status::kNumericalFailure)
       .value("INVALID_CONFIG", deltaest::Status::kInvalidConfig)
+      .value("INVALID_INPUT", deltaest::Status::kInvalidInput)
       .finalize();
   deltaest::python::bind_model(m);
   deltaest::python::bind_estimation(m);

@@ -1,6 +1,6 @@
-// test_joints.cpp — the AKF, the decoupled AKF, the LFDM and the ESO on N joints (N = 1 and 6,
-// double and float; the instantiations the library compiles, src/estimation.cpp and
-// src/observers.cpp), on N independent inertia plants
+// test_joints.cpp — the AKF, the decoupled AKF, the LFDM, the ESO and the momentum observer on N
+// joints (N = 1 and 6, double and float; the instantiations the library compiles,
+// src/estimation.cpp and src/observers.cpp), on N independent inertia plants
 // Ī_j θ̈_j = τ_j − ζ_j with known constant disturbances ζ_j and per-joint inertias. Facts that need
 // no reference:
 //   - the plant moves exactly as the filter's model (eq. 8), without noise: the estimation error
@@ -9,13 +9,18 @@
 //     and the decoupled filter equals the full one;
 //   - a filter built from one inertia equals one built from the same value per joint, bit for bit;
 //   - bad per-joint inertias are named with their entry; failed steps leave the state unchanged;
-//   - the LFDM gives exactly Z[ζ] = ζ (1 − e^(−σt)); the ESO, on the exact plant, ζ̂ → ζ.
+//   - the LFDM gives exactly Z[ζ] = ζ (1 − e^(−σt)); the ESO, on the exact plant, ζ̂ → ζ;
+//   - the momentum observer on the caller's model, on N coupled joints with a constant
+//     inertia matrix: r answers a step of d as (1 − e^(−K_O t)) d, ζ̂ → ζ; bad inputs (a
+//     non-finite value, an M with one triangle filled in, an indefinite M) change nothing.
 // (No-allocation and noexcept of these instantiations: test_realtime.cpp, "Joints".)
 //
 // Tolerances: ζ̂ − ζ over the last of 4 s, relative to |ζ|: double 1e-12, float 2e-5 (observed
 // 1.7e-15 / 1.3e-6, with and without adaptation); 6 joints vs 1 joint and decoupled vs full,
 // adaptation off: double 1e-12, float 3e-5 (observed: the full filter equal to the bit,
-// decoupled 1.8e-15 / 2.9e-6).
+// decoupled 1.8e-15 / 2.9e-6). The momentum observer: r against (1 − a^k) d, relative to max |d|,
+// double 1e-12, float 2e-5 (observed 2.4e-15 / 2.3e-6); ζ̂ − ζ over the last 0.1 s, relative to
+// max |ζ|, 1e-9 / 1e-5 (observed 1.6e-10, what is left of the lag e^(−20 s⁻¹ · 1.1 s), / 9.7e-7).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,6 +35,7 @@
 #include "deltaest/estimation/akf_decoupled.hpp"
 #include "deltaest/estimation/eso.hpp"
 #include "deltaest/estimation/lfdm.hpp"
+#include "deltaest/estimation/momentum_observer.hpp"
 
 namespace {
 
@@ -366,6 +372,146 @@ TYPED_TEST(JointsAcross, EsoRecoversAConstantDisturbance) {
   };
   check(InertiaPlants<S, 1>());
   check(InertiaPlants<S, 6>());
+}
+
+// ---- The momentum observer on the caller's model -------------------------------------------
+
+/// N coupled joints M θ̈ = τ − G − d with a constant inertia M = diag(Ī_j) + s sᵀ (symmetric
+/// positive definite, every joint coupled to every other; s_j = √Ī_j / 2), so C = 0, and a
+/// constant gravity G. With τ and d held over a sample, θ̇ advances exactly (in double) by
+/// T M⁻¹(τ − G − d), so p = M θ̇ changes by T (τ − G − d) and the observer's d_k is d itself:
+/// a step of d at sample k₀ gives r_k = (1 − a^(k − k₀ + 1)) d, and ζ̂ → τ − Ī θ̈.
+template <int N>
+struct CoupledJoints {
+  using JVec = JointVec<double, N>;
+  using JMat = Eigen::Matrix<double, N, N>;
+  static constexpr double kT = 1e-3;
+  JVec inertia, G, d, gain, dtheta = JVec::Zero();
+  JMat M;
+  CoupledJoints() {
+    JVec s;
+    for (int j = 0; j < N; ++j) {
+      inertia(j) = 4e-3 * std::ldexp(1.0, -j);
+      s(j) = std::sqrt(inertia(j)) / 2;
+      G(j) = 0.1 * (j + 1);
+      d(j) = 0.3 * (j % 2 ? -1 : 1) * (j + 1) * std::ldexp(1.0, -j);
+      gain(j) = 20.0 + 12.0 * j;
+    }
+    M = JMat(inertia.asDiagonal()) + s * s.transpose();
+  }
+  /// τ over sample k (G and d compensated from k₀ on, plus a swing per joint).
+  JVec torque(int k, int k0) const {
+    JVec tau = G + (k >= k0 ? d : JVec::Zero());
+    for (int j = 0; j < N; ++j) tau(j) += 0.02 * inertia(j) / inertia(0) * std::sin(0.013 * k * (j + 1));
+    return tau;
+  }
+  JVec acceleration(const JVec& tau, bool disturbed) const {
+    return M.llt().solve(tau - G - (disturbed ? d : JVec::Zero()));
+  }
+};
+
+template <typename Observer>
+class MomentumJoints : public ::testing::Test {};
+using MomentumObservers =
+    ::testing::Types<MomentumObserverN<double, 1>, MomentumObserverN<double, 6>,
+                     MomentumObserverN<float, 1>, MomentumObserverN<float, 6>>;
+TYPED_TEST_SUITE(MomentumJoints, MomentumObservers);
+
+TYPED_TEST(MomentumJoints, ResidualAnswersADisturbanceStepOnCoupledJoints) {
+  using F = TypeParam;
+  using S = typename F::JVec::Scalar;
+  constexpr int n = F::kJointCount;
+  const CoupledJoints<n> plant0;
+  CoupledJoints<n> plant = plant0;
+  typename F::Config config;
+  config.gain = plant.gain.template cast<S>();
+  F observer(config, typename F::JVec(plant.inertia.template cast<S>()), S(plant.kT));
+  const typename F::JMat M = plant.M.template cast<S>();
+  const typename F::JMat C = F::JMat::Zero();
+  const int k0 = 100, samples = 1300;
+  double worst_residual = 0, worst_zeta = 0;
+  typename CoupledJoints<n>::JVec tau_prev = plant.G;
+  for (int k = 0; k < samples; ++k) {
+    // Sample k: θ̇_k after τ_prev (and d from sample k₀ on) held over [t_{k−1}, t_k].
+    const bool disturbed = k >= k0;
+    if (k > 0) plant.dtheta += plant.kT * plant.acceleration(tau_prev, disturbed);
+    ASSERT_EQ(observer.step(plant.dtheta.template cast<S>(), tau_prev.template cast<S>(), M, C,
+                            plant.G.template cast<S>()),
+              Status::kOk);
+    for (int j = 0; j < n; ++j) {
+      const double lag = disturbed ? 1 - std::pow(std::exp(-plant.gain(j) * plant.kT), k - k0 + 1) : 0;
+      worst_residual = std::max(
+          worst_residual, std::abs(double(observer.residual()(j)) - lag * plant.d(j)) / plant.d.cwiseAbs().maxCoeff());
+    }
+    if (k >= samples - 100) {  // e^(−20·1.1) ≈ 3e-10: the lag has died out
+      const typename CoupledJoints<n>::JVec zeta =
+          tau_prev - plant.inertia.cwiseProduct(plant.acceleration(tau_prev, true));
+      worst_zeta = std::max(worst_zeta, (observer.estimate().template cast<double>() - zeta)
+                                            .cwiseAbs().maxCoeff() / zeta.cwiseAbs().maxCoeff());
+    }
+    tau_prev = plant.torque(k + 1, k0);
+  }
+  const bool dbl = std::is_same_v<S, double>;
+  EXPECT_LT(worst_residual, dbl ? 1e-12 : 2e-5) << n << " joints";
+  EXPECT_LT(worst_zeta, dbl ? 1e-9 : 1e-5) << n << " joints";
+  this->RecordProperty("worst_residual", sci(worst_residual));
+  this->RecordProperty("worst_zeta", sci(worst_zeta));
+}
+
+TYPED_TEST(MomentumJoints, BadInputsAndConfigurationLeaveTheStateUnchanged) {
+  using F = TypeParam;
+  using S = typename F::JVec::Scalar;
+  using JVec = typename F::JVec;
+  using JMat = typename F::JMat;
+  constexpr int n = F::kJointCount;
+  const CoupledJoints<n> plant;
+  const JVec inertia = plant.inertia.template cast<S>(), G = plant.G.template cast<S>();
+  const JMat M = plant.M.template cast<S>(), C = JMat::Constant(S(0.01));
+  F observer(typename F::Config(), inertia, S(plant.kT));
+  ASSERT_EQ(observer.step(JVec::Zero(), G, M, C, G), Status::kOk);
+  ASSERT_EQ(observer.step(JVec::Constant(S(0.01)), G, M, C, G), Status::kOk);
+  const auto before = observer.state();
+  const auto unchanged = [&] {
+    const auto now = observer.state();
+    return same_bits(now.residual, before.residual) && same_bits(now.momentum, before.momentum) &&
+           same_bits(now.beta, before.beta) && same_bits(now.estimate, before.estimate) &&
+           now.started == before.started;
+  };
+  const S nan = std::numeric_limits<S>::quiet_NaN();
+  JVec v_nan = G;
+  v_nan(n - 1) = nan;
+  JMat m_nan = M;
+  m_nan(n - 1, 0) = nan;
+  EXPECT_EQ(observer.step(v_nan, G, M, C, G), Status::kNonFiniteInput);
+  EXPECT_EQ(observer.step(G, v_nan, M, C, G), Status::kNonFiniteInput);
+  EXPECT_EQ(observer.step(G, G, m_nan, C, G), Status::kNonFiniteInput);
+  EXPECT_EQ(observer.step(G, G, M, m_nan, G), Status::kNonFiniteInput);
+  EXPECT_EQ(observer.step(G, G, M, C, v_nan), Status::kNonFiniteInput);
+  EXPECT_EQ(observer.step_products(G, G, M, v_nan, G, G), Status::kNonFiniteInput);
+  EXPECT_EQ(observer.step_products(G, G, M, G, v_nan, G), Status::kNonFiniteInput);
+  if constexpr (n > 1) {
+    // One triangle filled in (as a model library may return M): not symmetric.
+    const JMat upper = M.template triangularView<Eigen::Upper>();
+    EXPECT_EQ(observer.step(G, G, upper, C, G), Status::kInvalidInput);
+  }
+  EXPECT_EQ(observer.step(G, G, JMat(-M), C, G), Status::kNumericalFailure);  // not positive definite
+  EXPECT_TRUE(unchanged());
+
+  typename F::Config bad;
+  bad.gain(n - 1) = S(-1);
+  const ConfigError e = F::validate(bad, inertia, S(plant.kT));
+  EXPECT_EQ(e.status, Status::kInvalidConfig);
+  EXPECT_STREQ(e.field, "gain");
+  EXPECT_EQ(e.index, n - 1);
+  JVec bad_inertia = inertia;
+  bad_inertia(0) = S(0);
+  EXPECT_STREQ(F::validate(typename F::Config(), bad_inertia, S(plant.kT)).field, "inertia");
+  EXPECT_STREQ(F::validate(typename F::Config(), inertia, S(0)).field, "dt");
+  EXPECT_EQ(observer.configure(bad, inertia, S(plant.kT)), Status::kInvalidConfig);
+  EXPECT_EQ(observer.configure(typename F::Config(), bad_inertia, S(plant.kT)),
+            Status::kInvalidConfig);
+  EXPECT_TRUE(unchanged());
+  EXPECT_TRUE(same_bits(observer.inertias(), inertia));
 }
 
 }  // namespace

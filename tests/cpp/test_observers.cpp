@@ -1,7 +1,8 @@
 // test_observers.cpp — the momentum observer, the extended state observer (ESO) and the
 // model-aided AKF, for double and float, on facts that need no reference implementation:
 //   - momentum observer: with the exact model, the residual answers a step of external torque
-//     as (1 − e^(−K_O t)) d, and ζ̂ then equals the true ζ (zero steady-state error);
+//     as (1 − e^(−K_O t)) d, and ζ̂ then equals the true ζ (zero steady-state error); on the
+//     caller's model (M, C, G of the Delta) it equals the Delta's own;
 //   - ESO: the closed-form poles of its error dynamics, the error recursion they imply on an
 //     exactly simulated inertia plant, and zero steady-state error for a constant ζ;
 //   - model-aided AKF: ζ̂ → ζ for a constant external torque on the Delta plant;
@@ -14,6 +15,7 @@
 //                                               trapezoidal rule's O(T²) error of ∫β, the same
 //                                               with 20 or 100 plant substeps)
 //   momentum ζ̂ vs true ζ after 0.9 s ......... 1e-6 / 2e-5 N·m (2e-7 / 3e-7)
+//   momentum on the caller's model vs the Delta's own, relative to max |ζ̂| ... 1e-12 / 1e-4
 //   ESO characteristic polynomial vs (z − β)³ . 1e-12 / 1e-5
 //   ESO error recursion (residual) ............ 1e-9 / 1e-3 relative to the initial error
 #include <gtest/gtest.h>
@@ -40,12 +42,14 @@ template <> struct Tol<double> {
   static constexpr double kZeta = 1e-6;
   static constexpr double kPoly = 1e-12;
   static constexpr double kRecursion = 1e-9;
+  static constexpr double kSamePath = 1e-12;
 };
 template <> struct Tol<float> {
   static constexpr double kResidual = 5e-4;
   static constexpr double kZeta = 2e-5;
   static constexpr double kPoly = 1e-5;
   static constexpr double kRecursion = 1e-3;
+  static constexpr double kSamePath = 1e-4;
 };
 
 template <typename Derived>
@@ -202,6 +206,40 @@ TYPED_TEST(Observers, MomentumRejectsBadConfigurationAndInputsWithStateUnchanged
   ASSERT_NE(model_status, Status::kOk);
   EXPECT_EQ(observer.step(bad_theta, V3::Zero(), V3::Zero()), model_status);
   EXPECT_TRUE(same_state(observer, before));
+}
+
+// The observer on the caller's model, fed the Delta's M, its Coriolis matrix C (DeltaRobot::
+// coriolis) and G, equals the Delta's own observer, which forms C θ̇ and Cᵀθ̇ as (m_p + m_b) JᵀJ̇θ̇
+// and (m_p + m_b) J̇ᵀJθ̇ without the matrix: a check of that Cᵀθ̇ against the matrix's transpose.
+TYPED_TEST(Observers, MomentumOnTheCallersModelEqualsTheDeltasOwn) {
+  using Scalar = TypeParam;
+  using V3 = Vec3<Scalar>;
+  using M3 = Mat3<Scalar>;
+  const DeltaRobot<Scalar> robot;
+  MomentumObserverConfig<Scalar> config;
+  config.gain = V3(Scalar(20), Scalar(50), Scalar(80));
+  MomentumObserver<Scalar> delta(config, robot, Scalar(1e-3));
+  MomentumObserverN<Scalar, kJoints> generic(config, robot.nominal_inertia(), Scalar(1e-3));
+  double worst = 0, scale = 0;
+  run_delta<Scalar>(V3(Scalar(0.3), Scalar(-0.2), Scalar(0.25)), 1000,
+                    [&](int, const V3& theta, const V3& dtheta, const V3& tau, const V3&) {
+                      M3 M, C;
+                      V3 G;
+                      ASSERT_EQ(robot.mass_matrix(theta, M), Status::kOk);
+                      ASSERT_EQ(robot.coriolis(theta, dtheta, C), Status::kOk);
+                      ASSERT_EQ(robot.gravity(theta, G), Status::kOk);
+                      ASSERT_EQ(delta.step(theta, dtheta, tau), Status::kOk);
+                      ASSERT_EQ(generic.step(dtheta, tau, M, C, G), Status::kOk);
+                      worst = std::max(worst, double((delta.estimate() - generic.estimate())
+                                                         .cwiseAbs()
+                                                         .maxCoeff()));
+                      worst = std::max(worst, double((delta.residual() - generic.residual())
+                                                         .cwiseAbs()
+                                                         .maxCoeff()));
+                      scale = std::max(scale, double(delta.estimate().cwiseAbs().maxCoeff()));
+                    });
+  ASSERT_GT(scale, 0.1);
+  EXPECT_LT(worst, scale * Tol<Scalar>::kSamePath);
 }
 
 // ---- ESO -------------------------------------------------------------------------------------

@@ -1369,5 +1369,63 @@ TYPED_TEST(PerJointRealtime, StepAllocatesNothingAndIsNoexcept) {
   }));
 }
 
+// The momentum observer on the caller's model (N = 1, 3, 6): joint j is stepped on the recorded
+// run's joint j mod 3, with a coupled constant M and a C that moves with the sample.
+template <typename Observer>
+class ModelMomentumRealtime : public ::testing::Test {
+ protected:
+  using S = typename Observer::JVec::Scalar;
+  using JVec = typename Observer::JVec;
+  using JMat = typename Observer::JMat;
+  static constexpr int n = Observer::kJointCount;
+  ModelMomentumRealtime() : data(recorded<S>()) {
+    M = JMat::Constant(S(1e-3));
+    M.diagonal().array() += S(4e-3);
+  }
+  JVec joints(const Vec3<S>& v) const noexcept {
+    JVec out;
+    for (int j = 0; j < n; ++j) out(j) = v(j % kJoints);
+    return out;
+  }
+  const Sample<S>& sample(int k) const noexcept { return data[std::size_t(k) % data.size()]; }
+  JMat C(int k) const noexcept { return JMat::Constant(S(1e-4) * sample(k).dtheta_m(0)); }
+  const std::vector<Sample<S>>& data;
+  JMat M;
+  int ok = 0;
+};
+
+using ModelMomentumObservers =
+    ::testing::Types<MomentumObserverN<double, 1>, MomentumObserverN<double, 3>,
+                     MomentumObserverN<double, 6>, MomentumObserverN<float, 1>,
+                     MomentumObserverN<float, 3>, MomentumObserverN<float, 6>>;
+TYPED_TEST_SUITE(ModelMomentumRealtime, ModelMomentumObservers);
+
+TYPED_TEST(ModelMomentumRealtime, StepAllocatesNothingAndIsNoexcept) {
+  using F = TypeParam;
+  using JVec = typename TestFixture::JVec;
+  using JMat = typename TestFixture::JMat;
+  using std::declval;
+  static_assert(noexcept(declval<F&>().step(declval<const JVec&>(), declval<const JVec&>(),
+                                            declval<const JMat&>(), declval<const JMat&>(),
+                                            declval<const JVec&>())));
+  static_assert(noexcept(declval<F&>().step_products(
+      declval<const JVec&>(), declval<const JVec&>(), declval<const JMat&>(),
+      declval<const JVec&>(), declval<const JVec&>(), declval<const JVec&>())));
+  static_assert(noexcept(declval<F&>().skip()));
+  static_assert(noexcept(declval<F&>().reset()));
+  static_assert(noexcept(declval<F&>().restore(declval<const typename F::State&>())));
+  static_assert(noexcept(declval<F&>().configure(declval<const typename F::Config&>(),
+                                                 declval<const JVec&>(),
+                                                 declval<typename TestFixture::S>())));
+  static_assert(std::is_nothrow_default_constructible_v<F>);
+  F f;
+  EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
+    const Sample<typename TestFixture::S>& s = this->sample(k);
+    const JVec w = this->joints(s.dtheta_m), tau = this->joints(s.tau_prev);
+    this->ok += f.step(w, tau, this->M, this->C(k), tau) == Status::kOk;
+    consume(f.estimate());
+  }));
+}
+
 }  // namespace
 }  // namespace deltaest

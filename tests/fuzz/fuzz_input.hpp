@@ -234,7 +234,8 @@ class Snapshot {
 
 /// A status a per-sample function may return (kInvalidConfig is configure()'s alone).
 inline bool known(Status s) noexcept {
-  return int(s) >= int(Status::kOk) && int(s) <= int(Status::kNumericalFailure);
+  return int(s) >= int(Status::kOk) && int(s) <= int(Status::kInvalidInput) &&
+         s != Status::kInvalidConfig;
 }
 
 /// One call of a per-sample function under the contract: `call()` makes the call and returns its

@@ -12,6 +12,7 @@ enum class Status : int {
   kSingular,            ///< singular configuration (parallel or serial), see docs/conventions.md
   kNumericalFailure,    ///< a factorisation failed or a result was not finite
   kInvalidConfig,       ///< a configuration value is invalid (see ConfigError for which)
+  kInvalidInput,        ///< an input is outside its domain (a mass matrix that is not symmetric)
 };
 
 /// A short, human-readable description of `status` (static storage, never null).
@@ -23,6 +24,7 @@ constexpr const char* to_string(Status status) noexcept {
     case Status::kSingular: return "configuration is singular";
     case Status::kNumericalFailure: return "numerical failure (factorisation failed or result not finite)";
     case Status::kInvalidConfig: return "configuration value is invalid";
+    case Status::kInvalidInput: return "input is outside its domain (e.g. a mass matrix that is not symmetric)";
   }
   return "unknown status";
 }

@@ -32,7 +32,7 @@ from .model import (
     mass_matrix,
     nominal_inertia,
 )
-from .observers import Eso, ModelAidedAkf, MomentumObserver
+from .observers import Eso, ModelAidedAkf, MomentumObserver, MomentumObserverN
 from .simulation import SplitMix64, mse, simulate
 from .trajectory import (
     AdeptTrajectory,
@@ -57,6 +57,7 @@ __all__ = [
     "Lfdm",
     "ModelAidedAkf",
     "MomentumObserver",
+    "MomentumObserverN",
     "PaperTrajectory",
     "PdController",
     "SplitMix64",

@@ -1,7 +1,8 @@
 """The observers deltaest compares the paper's estimators with, written for clarity.
 
 - :class:`MomentumObserver`: the generalised momentum observer on the Delta's M, C, G, its
-  residual turned into an estimate of the paper's ζ;
+  residual turned into an estimate of the paper's ζ; :class:`MomentumObserverN` the same on any
+  number of joints with M, C, G from the caller;
 - :class:`Eso`: Gao's linear extended state observer per joint, as a current observer;
 - :class:`ModelAidedAkf`: the paper's AKF whose random walk only follows what the robot model
   leaves out.
@@ -87,6 +88,71 @@ class MomentumObserver:
 
     def skip(self) -> Array:
         """A sample without θ or θ̇: r and ζ̂ held; the next step records p and β afresh."""
+        self._prev = None
+        return self.zeta_hat.copy()
+
+
+class MomentumObserverN:
+    """The momentum observer of any robot of ``joints`` joints, with the model from the caller.
+
+    At every sample the caller gives M(θ_k), C(θ_k, θ̇_k) and G(θ_k); the equations are
+    :class:`MomentumObserver`'s, with β = G − Cᵀθ̇ and ζ̂ = τ − Ī θ̈, θ̈ the solution of
+    M θ̈ = τ − C θ̇ − G − r (one nominal Ī_j per joint).
+
+    Args:
+        joints: n; inertia: Ī [kg·m²], a scalar or one per joint (the Table 2 robot's by
+        default); gain: K_O [1/s], a scalar or one per joint; dt: T [s].
+    """
+
+    def __init__(
+        self,
+        joints: int = 3,
+        inertia: ArrayLike | None = None,
+        gain: ArrayLike = 100.0,
+        dt: float = 1e-3,
+    ) -> None:
+        self.joints = joints
+        default = nominal_inertia(DeltaParams()) if inertia is None else inertia
+        self.inertia = as_per_joint(default, "inertia", positive=True, joints=joints)
+        self.gain = as_per_joint(gain, "gain", positive=True, joints=joints)
+        self.dt = _positive(dt, "dt")
+        self.reset()
+
+    def reset(self) -> None:
+        self.r = np.zeros(self.joints)
+        self.zeta_hat = np.zeros(self.joints)
+        self._prev: tuple[Array, Array] | None = None  # (p, β) of the last sample
+
+    def step(
+        self, dtheta: ArrayLike, tau: ArrayLike, M: ArrayLike, C: ArrayLike, G: ArrayLike
+    ) -> Array:
+        """θ̇ [rad/s] at t_k, τ held over the last interval, M, C, G at the sample → ζ̂ [N·m]."""
+        n = self.joints
+        dtheta = as_vector(dtheta, n, "dtheta")
+        tau = as_vector(tau, n, "tau")
+        G = as_vector(G, n, "G")
+        M = np.array(M, dtype=np.float64)
+        C = np.array(C, dtype=np.float64)
+        for name, m in (("M", M), ("C", C)):
+            if m.shape != (n, n) or not np.all(np.isfinite(m)):
+                raise ValueError(f"{name} must be a finite ({n}, {n}) matrix, got {m!r}")
+        if not np.allclose(M, M.T, rtol=0.0, atol=1e-12 * np.abs(M).max()):
+            raise ValueError(f"M must be symmetric, got {M!r}")
+        p = M @ dtheta
+        beta = G - C.T @ dtheta
+        r = self.r
+        if self._prev is not None:
+            p_prev, beta_prev = self._prev
+            d = tau - 0.5 * (beta_prev + beta) - (p - p_prev) / self.dt
+            a = np.exp(-self.gain * self.dt)
+            r = a * self.r + (1.0 - a) * d
+        ddtheta = np.linalg.solve(M, tau - C @ dtheta - G - r)
+        zeta = tau - self.inertia * ddtheta
+        self.r, self._prev, self.zeta_hat = r, (p, beta), zeta
+        return zeta.copy()
+
+    def skip(self) -> Array:
+        """A sample without θ̇ or the model: r and ζ̂ held; the next step records p and β afresh."""
         self._prev = None
         return self.zeta_hat.copy()
 
