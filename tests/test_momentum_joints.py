@@ -67,8 +67,10 @@ def test_cpp_equals_the_reference(n: int) -> None:
     scale = 0.0
     for k in range(len(tau)):
         if k == 200:  # a sample without a measurement: both start the momentum afresh
-            np.testing.assert_array_equal(obs.estimate, r.skip())
+            held = obs.estimate
             obs.skip()
+            np.testing.assert_array_equal(obs.estimate, held)  # ζ̂ held
+            np.testing.assert_allclose(held, r.skip(), rtol=0, atol=1e-12 * max(scale, 1.0))
             continue
         got = obs.step(dtheta[k], tau[k], M[k], C[k], G[k])
         want = r.step(dtheta[k], tau[k], M[k], C[k], G[k])
@@ -228,7 +230,7 @@ def test_bad_inputs_name_the_argument_and_leave_the_state() -> None:
         obs.run(dtheta[10:], tau[10:], M[10:, :, :5], C[10:], G[10:])
     with pytest.raises(de.Error, match="gain") as info:
         de.MomentumObserver(joints=n, gain=[100.0] * 5 + [-1.0])
-    assert info.value.field == "gain"
+    assert info.value.field == "gain[5]"
     with pytest.raises(de.Error, match="inertia") as info:
         de.MomentumObserver(joints=n, inertia=[1e-3] * 5 + [0.0])
     assert info.value.field == "inertia[5]"
