@@ -36,7 +36,7 @@ portable_tests
 # double and float), deltaest_observer_tests and deltaest_joint_tests (the estimators on 1 and 6
 # joints), without AkfLongRun (10^6 steps, minutes under emulation; it runs in the sanitizer
 # build). deltaest_realtime_tests stays with the x86-64 stage above: each of its test processes
-# first records a 2 s closed loop, which under emulation adds up over its 95 tests
+# first records a 2 s closed loop, which under emulation adds up over its 101 tests
 # (docs/embedded.md).
 aarch64_tests() {
   local dir=build/cpp-tests-aarch64
