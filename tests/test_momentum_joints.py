@@ -55,6 +55,16 @@ def test_joints_dispatches_to_the_observer_on_the_callers_model(n: int) -> None:
     with pytest.raises(de.Error, match="robot= gives the Delta's own model") as info:
         de.MomentumObserver(de.DeltaRobot(), joints=n)
     assert info.value.field == "robot"
+    # Every joint count has its per-joint inertias as an array, three joints too.
+    np.testing.assert_array_equal(obs.inertia, np.full(n, 1e-3))
+
+
+@pytest.mark.parametrize("cls", [de.MomentumObserver, de.MomentumObserverConfig])
+@pytest.mark.parametrize("joints", [0, 2, 7, 2.5, "6", True])
+def test_an_unsupported_joint_count_is_named(cls: type, joints: object) -> None:
+    with pytest.raises(de.Error, match="joints must be one of 1, 3, 6") as info:
+        cls(joints=joints)
+    assert info.value.field == "joints"
 
 
 @pytest.mark.parametrize("n", [1, 3, 6])
@@ -178,7 +188,7 @@ def test_a_step_of_external_torque_on_a_two_link_arm_is_a_first_order_lag() -> N
 # ---- run, pickling, errors ---------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("n", [1, 6])
+@pytest.mark.parametrize("n", [1, 3, 6])
 def test_run_equals_step_and_pickle_continues_the_run(n: int) -> None:
     dtheta, tau, M, C, G = random_models(n, 300, seed=9)
     a = de.MomentumObserver(joints=n, inertia=2e-3, gain=70.0)
@@ -217,6 +227,10 @@ def test_bad_inputs_name_the_argument_and_leave_the_state() -> None:
     upper = np.triu(M[k])
     refused("M", "M must be symmetric", dtheta[k], tau[k], upper, C[k], G[k])
     refused("M", "positive definite", dtheta[k], tau[k], -M[k], C[k], G[k])
+    # M positive definite, but a torque too large for double: not M's fault.
+    with pytest.raises(de.Error, match="not finite") as info:
+        obs.step(dtheta[k], np.full(n, 1e308), M[k] * 1e-10, C[k], G[k])
+    assert info.value.field is None and pickle.dumps(obs) == before
     # run stops at the bad sample, the observer as after the one before it.
     Ms = M[10:].copy()
     Ms[4] = np.triu(Ms[4])

@@ -7,6 +7,8 @@
 // observer pickles and copies with its whole state (state()/restore()). run() is bind_batch.cpp's.
 #include <pybind11/pybind11.h>
 
+#include <Eigen/Cholesky>
+
 #include <string>
 
 #include "config_class.hpp"
@@ -128,10 +130,15 @@ void check_model_step(Status status, const std::string& what, const typename F::
                     " for max |M| = " + float_repr(M.cwiseAbs().maxCoeff()),
                 "M", status);
   }
+  if (status == Status::kNumericalFailure &&
+      Eigen::LLT<typename F::JMat>(M).info() != Eigen::Success) {
+    raise_error(what + ": M must be positive definite (its Cholesky factorisation failed)", "M",
+                status);
+  }
   if (status == Status::kNumericalFailure) {
-    raise_error(what + ": M must be positive definite (its Cholesky factorisation failed) and "
-                       "the result finite: " + to_string(status),
-                "M", status);
+    raise_error(what + ": the model's terms or the estimate are not finite (an input too large "
+                       "for double?): " + to_string(status),
+                "", status);
   }
   check(status, what);
 }
@@ -253,6 +260,11 @@ void bind_joint_momentum(py::module_& m) {
                ", dt=" + float_repr(o.dt()) + ")";
       });
   def_joint_properties(cls);
+  if constexpr (n == kJoints) {  // a new class, not the Delta's: the per-joint Ī as for any N
+    cls.def_property_readonly(
+        "inertia", [](const F& o) { return to_numpy(o.inertias()); },
+        "Nominal inertia I_j of every joint, shape (3,) [kg m^2].");
+  }
   def_copy_and_pickle(
       cls,
       [](const F& o) {

@@ -1370,7 +1370,8 @@ TYPED_TEST(PerJointRealtime, StepAllocatesNothingAndIsNoexcept) {
 }
 
 // The momentum observer on the caller's model (N = 1, 3, 6): joint j is stepped on the recorded
-// run's joint j mod 3, with a coupled constant M and a C that moves with the sample.
+// run's joint j mod 3, with a coupled constant M and a C that moves with the sample; step and
+// step_products in turn.
 template <typename Observer>
 class ModelMomentumRealtime : public ::testing::Test {
  protected:
@@ -1422,7 +1423,11 @@ TYPED_TEST(ModelMomentumRealtime, StepAllocatesNothingAndIsNoexcept) {
   EXPECT_ALLOCATION_FREE(count_allocations(kNoAllocCalls, [&](int k) {
     const Sample<typename TestFixture::S>& s = this->sample(k);
     const JVec w = this->joints(s.dtheta_m), tau = this->joints(s.tau_prev);
-    this->ok += f.step(w, tau, this->M, this->C(k), tau) == Status::kOk;
+    const JMat C = this->C(k);
+    const Status status =
+        k % 2 ? f.step(w, tau, this->M, C, tau)
+              : f.step_products(w, tau, this->M, C * w, C.transpose() * w, tau);
+    this->ok += status == Status::kOk;
     consume(f.estimate());
   }));
 }

@@ -136,7 +136,7 @@ class MomentumObserverN:
         for name, m in (("M", M), ("C", C)):
             if m.shape != (n, n) or not np.all(np.isfinite(m)):
                 raise ValueError(f"{name} must be a finite ({n}, {n}) matrix, got {m!r}")
-        if not np.allclose(M, M.T, rtol=0.0, atol=1e-12 * np.abs(M).max()):
+        if np.abs(M - M.T).max() > 1000 * np.finfo(np.float64).eps * np.abs(M).max():
             raise ValueError(f"M must be symmetric, got {M!r}")
         p = M @ dtheta
         beta = G - C.T @ dtheta

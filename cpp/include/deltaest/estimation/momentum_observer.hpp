@@ -278,7 +278,10 @@ class MomentumObserver {
   /// `config` for `robot` (copied) sampled every `dt` = T [s]. Throws ConfigException naming the
   /// bad field when validate() fails (host code; firmware uses configure()).
   MomentumObserver(const Config& config, const DeltaRobot<Scalar>& robot, Scalar dt)
-      : robot_(robot), core_(config, robot.nominal_inertia(), dt) {}
+      : robot_(robot) {
+    detail::require(validate(config, dt));
+    core_.set(config, V3::Constant(robot.nominal_inertia()), dt);
+  }
 #endif
 
   /// ok() when `config` and `dt` can build an observer, otherwise the first bad field.
@@ -290,9 +293,11 @@ class MomentumObserver {
   /// validate() fails.
   Status configure(const Config& config, const DeltaRobot<Scalar>& robot, Scalar dt) noexcept {
     if (const ConfigError e = validate(config, dt); !e.ok()) return e.status;
-    const Status s = core_.configure(config, robot.nominal_inertia(), dt);
-    if (s == Status::kOk) robot_ = robot;
-    return s;
+    robot_ = robot;
+    // The robot's Ī as it is (a validated robot may still have an Ī that overflows): the
+    // core's own check of a caller's inertia does not apply.
+    core_.set(config, V3::Constant(robot.nominal_inertia()), dt);
+    return Status::kOk;
   }
 
   /// One sample: `theta` [rad] and `dtheta` [rad/s] measured at t_k, `tau` held over
