@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 source scripts/venv.sh
 
 apt_packages=(
-  g++ cmake ninja-build git                     # C++ toolchain
+  g++ cmake ninja-build git ccache              # C++ toolchain (ccache: see below)
   python3-dev python3-venv                      # headers for the extension, venv for PEP 668
   libeigen3-dev libgtest-dev libbenchmark-dev   # Eigen, GoogleTest, Google Benchmark
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm qemu-user g++-aarch64-linux-gnu googletest  # docs/embedded.md
@@ -36,6 +36,11 @@ if [ ! -x "$DELTAEST_PYTHON" ]; then
   echo "== creating the virtual environment $DELTAEST_VENV"
   python3 -m venv "$DELTAEST_VENV"
 fi
+# The compiler cache (scripts/ccache.sh): the wheel's build of the library is then served
+# again to the test command's portable build, which compiles it with the same flags.
+source scripts/ccache.sh
+CMAKE_ARGS="${CMAKE_ARGS:+$CMAKE_ARGS }${DELTAEST_CCACHE_ARGS}"
+export CMAKE_ARGS
 pip=("$DELTAEST_PYTHON" -m pip install -q --disable-pip-version-check)
 echo "== installing deltaest (C++ core + Python bindings) into $DELTAEST_VENV"
 "${pip[@]}" "scikit-build-core>=0.10" "pybind11>=2.12"

@@ -6,6 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/venv.sh
+source scripts/ccache.sh
 
 # ---- C++, portable Release build --------------------------------------------------------------
 # The build a user installs (no ISA flags), for what needs Release: deltaest_realtime_tests
@@ -18,12 +19,14 @@ source scripts/venv.sh
 portable_tests() {
   local dir=build/cpp-tests
   echo "== C++ tests, portable Release build (deltaest_realtime_tests)"
-  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  # shellcheck disable=SC2086  # DELTAEST_CCACHE_ARGS: words, or empty (scripts/ccache.sh)
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release $DELTAEST_CCACHE_ARGS \
     -DDELTAEST_BUILD_TESTS=ON -DDELTAEST_BUILD_PYTHON=OFF > build-cpp-tests.log \
     || { cat build-cpp-tests.log; exit 1; }
   rm -f build-cpp-tests.log
   cmake --build "$dir" -j 2 --target deltaest_realtime_tests record_run
   ctest --test-dir "$dir" --output-on-failure -j 2 -L '^deltaest_realtime_tests$'
+  if [ -n "$DELTAEST_CCACHE_ARGS" ]; then ccache --show-stats | grep -iE 'hits|misses' || true; fi
 }
 portable_tests
 
