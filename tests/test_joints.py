@@ -164,11 +164,38 @@ def test_the_three_joint_filter_keeps_its_api() -> None:
 
 
 @pytest.mark.parametrize("cls", [de.Akf, de.AkfDecoupled, de.AkfConfig])
-@pytest.mark.parametrize("joints", [0, 2, 4, 7, 2.5, "6", True])
+@pytest.mark.parametrize("joints", [0, 2, 4, 7, 2.5, "6", True, np.True_, 2**70, -(2**70)])
 def test_an_unsupported_joint_count_is_named(cls: type, joints: object) -> None:
     with pytest.raises(de.Error, match=r"joints must be one of 1, 3, 6.*got " + repr(joints)) as e:
         cls(joints=joints)
     assert e.value.field == "joints"
+
+
+@pytest.mark.parametrize("joints", [6, 2**70, True, np.True_, 6.0])
+def test_a_joint_class_built_directly_names_a_wrong_count(joints: object) -> None:
+    """_core.Akf1 is for one joint: any other joints= is refused as deltaest.Error, a count
+    beyond 64 bits and NumPy's bool included."""
+    with pytest.raises(de.Error, match=r"is for joints=1, got joints=") as e:
+        de._core.Akf1(joints=joints)
+    assert e.value.field == "joints"
+    assert de._core.Akf1(joints=np.int64(1)).joints == 1
+
+
+@pytest.mark.parametrize("scalar", [np.float32, np.float16, np.int64, np.uint8, float])
+def test_numpy_scalars_are_numbers_for_every_joint(scalar: type) -> None:
+    """A NumPy scalar of any numeric type is one number for every joint, like a Python float
+    (np.float32 is not a subclass of float, np.int64 not of int); NumPy's bool is not a number."""
+    value = scalar(3)
+    akf = de.Akf(joints=6, inertia=value * 1e-3 if scalar is float else value)
+    np.testing.assert_array_equal(akf.inertias, np.full(6, float(akf.inertias[0])))
+    obs = de.MomentumObserver(joints=6, gain=value, inertia=1e-3)
+    np.testing.assert_array_equal(obs.gain, np.full(6, 3.0))
+    lfdm = de.Lfdm(joints=6, sigma=value, inertia=1e-3)
+    np.testing.assert_array_equal(lfdm.sigma, np.full(6, 3.0))
+    with pytest.raises(de.Error, match=r"inertia must be a number or 6 numbers, got np.True_"):
+        de.Akf(joints=6, inertia=np.True_)
+    with pytest.raises(de.Error, match=r"inertia must be a number, got np.True_"):
+        de.Akf(inertia=np.True_)
 
 
 def test_wrong_sizes_name_the_argument_and_the_state_is_unchanged() -> None:

@@ -60,7 +60,7 @@ def test_joints_dispatches_to_the_observer_on_the_callers_model(n: int) -> None:
 
 
 @pytest.mark.parametrize("cls", [de.MomentumObserver, de.MomentumObserverConfig])
-@pytest.mark.parametrize("joints", [0, 2, 7, 2.5, "6", True])
+@pytest.mark.parametrize("joints", [0, 2, 7, 2.5, "6", True, 2**70])
 def test_an_unsupported_joint_count_is_named(cls: type, joints: object) -> None:
     with pytest.raises(de.Error, match="joints must be one of 1, 3, 6") as info:
         cls(joints=joints)

@@ -235,6 +235,32 @@ def test_configs_compare_repr_pickle_and_copy(cls: type) -> None:
     assert repr(changed) == repr(_changed(cls))  # the copy is independent
 
 
+def _pickled_classes() -> list[type]:
+    """Every class of the C++ core with a pickled state."""
+    return [
+        cls
+        for _, cls in sorted(vars(de._core).items())
+        if isinstance(cls, type) and "__getstate__" in vars(cls)
+    ]
+
+
+@pytest.mark.parametrize("cls", _pickled_classes(), ids=lambda c: c.__name__)
+def test_every_pickle_protocol_round_trips(cls: type) -> None:
+    """Protocols 0 and 1 (and a bare __reduce__) rebuild the object as protocol 2 and up do,
+    instead of copying the C++ object through its Python base, which ended the interpreter."""
+    obj = cls(de.DeltaRobot(de.DeltaParams(la=0.19))) if cls is de._core.Amb else cls()
+    state = pickle.dumps(obj, pickle.HIGHEST_PROTOCOL)
+    for protocol in range(pickle.HIGHEST_PROTOCOL + 1):
+        twin = pickle.loads(pickle.dumps(obj, protocol))
+        assert type(twin) is cls and twin is not obj
+        assert pickle.dumps(twin, pickle.HIGHEST_PROTOCOL) == state, protocol
+    rebuild, args, reduced = obj.__reduce__()
+    twin = rebuild(*args)
+    twin.__setstate__(reduced)
+    assert pickle.dumps(twin, pickle.HIGHEST_PROTOCOL) == state
+    assert len(_pickled_classes()) >= 40  # the core's classes are found, not none of them
+
+
 def test_robot_and_friction_pickle() -> None:
     robot = de.DeltaRobot(de.DeltaParams(la=0.25, ma=0.4))
     twin = pickle.loads(pickle.dumps(robot))
@@ -422,7 +448,8 @@ def test_pickled_estimators_continue_bit_for_bit(make) -> None:
     """Stepped, then pickled (and copied): every twin continues exactly like the original."""
     original = make()
     _drive(original, np.random.default_rng(1), 200)
-    twins = [pickle.loads(pickle.dumps(original)), copy.deepcopy(original), copy.copy(original)]
+    twins = [pickle.loads(pickle.dumps(original, protocol)) for protocol in (0, 1, None)]
+    twins += [copy.deepcopy(original), copy.copy(original)]
     ahead = _drive(original, np.random.default_rng(2), 100)
     for twin in twins:
         assert type(twin) is type(original) and twin is not original

@@ -48,9 +48,25 @@ py::array_t<double> readonly_numpy(const Eigen::MatrixBase<Derived>& v) {
   return a;
 }
 
+/// True for Python's bool and NumPy's (which is not a subclass of bool).
+inline bool is_boolean(const py::handle& v) {
+  if (py::isinstance<py::bool_>(v)) return true;
+  const std::string type = py::str(py::type::of(v).attr("__name__"));
+  return type == "bool" || type == "bool_";
+}
+
+/// True for a single number that is not a bool: a Python int or float, or a NumPy scalar of any
+/// numeric type (np.float32 is not a subclass of float, np.int64 not of int).
+inline bool is_scalar_number(const py::handle& v) {
+  if (is_boolean(v)) return false;
+  if (PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr())) return true;
+  const py::object generic = py::module_::import("numpy").attr("number");
+  return py::isinstance(v, generic);
+}
+
 /// A Python number (int, float, NumPy scalar; not bool or str) as a double, or deltaest.Error.
 inline double to_number(const py::handle& v, const std::string& name) {
-  if (!py::isinstance<py::bool_>(v) && !py::isinstance<py::str>(v) &&
+  if (!is_boolean(v) && !py::isinstance<py::str>(v) &&
       (PyFloat_Check(v.ptr()) || PyIndex_Check(v.ptr()) ||
        py::hasattr(py::type::of(v), "__float__"))) {
     try {
@@ -65,7 +81,7 @@ inline double to_number(const py::handle& v, const std::string& name) {
 inline long long to_integer(const py::handle& v, const std::string& name, long long lo,
                             long long hi) {
   const std::string what = lo == 0 ? " must be a non-negative integer" : " must be an integer";
-  if (!py::isinstance<py::bool_>(v) && PyIndex_Check(v.ptr())) {
+  if (!is_boolean(v) && PyIndex_Check(v.ptr())) {
     const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(v.ptr()));
     int overflow = 0;
     const long long x = PyLong_AsLongLongAndOverflow(i.ptr(), &overflow);
@@ -81,22 +97,18 @@ inline long long to_integer(const py::handle& v, const std::string& name, long l
 
 /// True or False (also NumPy's bool), or deltaest.Error.
 inline bool to_flag(const py::handle& v, const std::string& name) {
-  if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
-  if (std::string(py::str(py::type::of(v).attr("__name__"))) == "bool" ||
-      std::string(py::str(py::type::of(v).attr("__name__"))) == "bool_") {
-    return py::bool_(py::reinterpret_borrow<py::object>(v));
-  }
+  if (is_boolean(v)) return py::bool_(py::reinterpret_borrow<py::object>(v));
   raise_error(name + " must be true or false, got " + repr_of(v), name);
 }
 
 /// A vector given as one number (used for every entry) or as an array-like of N numbers.
 template <int N>
 Eigen::Matrix<double, N, 1> per_entry(const py::handle& v, const std::string& name) {
-  if (py::isinstance<py::bool_>(v)) {
+  if (is_boolean(v)) {
     raise_error(name + " must be a number or " + std::to_string(N) + " numbers, got " + repr_of(v),
                 name);
   }
-  if (PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr())) {
+  if (is_scalar_number(v)) {
     return Eigen::Matrix<double, N, 1>::Constant(to_number(v, name));
   }
   return to_vector<N>(v, name.c_str());
@@ -128,13 +140,20 @@ void under(const std::string& name, F&& f) {
   }
 }
 
-/// copy.copy, copy.deepcopy (C++ copies) and pickle (`get` returns a tuple, `set` rebuilds the
-/// object from it) for a bound class: the whole object, state included.
+/// copy.copy, copy.deepcopy (C++ copies) and pickle (`get` returns the state, `set` rebuilds the
+/// object from it) for a bound class: the whole object, state included. `__reduce__` gives every
+/// pickle protocol, 0 and 1 included, what protocol 2 and up use (copyreg.__newobj__, then
+/// __setstate__): object's own reduction for the old protocols would copy the C++ object
+/// through its Python base and end the interpreter.
 template <typename T, typename Get, typename Set>
 void def_copy_and_pickle(py::class_<T>& cls, Get get, Set set) {
   cls.def("__copy__", [](const T& x) { return T(x); });
   cls.def("__deepcopy__", [](const T& x, const py::dict&) { return T(x); }, py::arg("memo"));
   cls.def(py::pickle(get, set));
+  cls.def("__reduce__", [](const py::object& self) {
+    return py::make_tuple(py::module_::import("copyreg").attr("__newobj__"),
+                          py::make_tuple(py::type::of(self)), self.attr("__getstate__")());
+  });
 }
 
 /// Raises deltaest.Error for `e` unless it is ok: the message describe(e), the field its path
@@ -350,9 +369,8 @@ class __attribute__((visibility("hidden"))) ConfigClass {
           return d;
         },
         "The fields as a dict (nested configurations as objects, vectors as arrays).");
-    cls_.def("__copy__", [](const T& c) { return T(c); });
-    cls_.def("__deepcopy__", [](const T& c, const py::dict&) { return T(c); }, py::arg("memo"));
-    cls_.def(py::pickle(
+    def_copy_and_pickle(
+        cls_,
         [st](const T& c) {
           py::dict d;
           for (const Field& f : st->fields) d[py::str(f.name)] = f.get(c);
@@ -362,7 +380,7 @@ class __attribute__((visibility("hidden"))) ConfigClass {
           py::kwargs kw;
           for (const auto& [k, v] : d) kw[k] = v;
           return st->make(cls_name, kw);
-        }));
+        });
     py::tuple names(st->fields.size());
     for (std::size_t i = 0; i < st->fields.size(); ++i) names[i] = py::str(st->fields[i].name);
     cls_.attr("_fields") = names;

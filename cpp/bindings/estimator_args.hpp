@@ -108,9 +108,9 @@ inline void dispatch_on_joints(const py::object& cls, const py::dict& others) {
                                const py::kwargs& kw) -> py::object {
         if (kw.contains("joints")) {
           const py::object v = kw["joints"];
-          const bool integer = !py::isinstance<py::bool_>(v) && PyIndex_Check(v.ptr());
+          const bool integer = !is_boolean(v) && PyIndex_Check(v.ptr());
           const py::object n = integer ? py::object(py::int_(v)) : py::object(py::none());
-          if (!integer || (!others.contains(n) && n.cast<long long>() != kJoints)) {
+          if (!integer || (!others.contains(n) && !n.equal(py::int_(kJoints)))) {
             raise_error(name + ": joints must be one of " + kCompiledJoints +
                             " (the joint counts the library compiles), got " + repr_of(v),
                         "joints");
@@ -125,8 +125,8 @@ inline void dispatch_on_joints(const py::object& cls, const py::dict& others) {
 /// unless it is `n` (a class built directly rather than through dispatch_on_joints).
 inline void check_joints(const py::object& joints, int n, const std::string& what) {
   if (joints.is_none()) return;
-  if (py::isinstance<py::bool_>(joints) || !PyIndex_Check(joints.ptr()) ||
-      joints.cast<long long>() != n) {
+  if (is_boolean(joints) || !PyIndex_Check(joints.ptr()) ||
+      !py::int_(joints).equal(py::int_(n))) {
     raise_error(what + " is for joints=" + std::to_string(n) + ", got joints=" + repr_of(joints),
                 "joints");
   }
