@@ -162,6 +162,59 @@ def test_structural_errors(tmp_path) -> None:
         load_log(tmp_path / "e.npz")
 
 
+@pytest.mark.parametrize("reader", ["load_log", "iter_log"])
+def test_a_row_with_more_fields_than_the_header_is_refused(tmp_path, reader) -> None:
+    """np.loadtxt reads only the columns it uses: a row with an extra field would be read with
+    its values shifted into the wrong columns, in one pass and in chunks alike."""
+    import deltaest as de
+
+    rows: list[list[object]] = [[i * 1e-3, 0.1, 0.2, 0.3, 1, 2, 3] for i in range(6)]
+    rows[3] = [3e-3, 0.1, 0.1, 0.2, 0.3, 1, 2, 3]  # one value too many: 0.1 repeated
+    path = _csv(tmp_path / "extra.csv", BASIC, rows)
+    with pytest.raises(LogError, match=r"row 3 \(line 5\): has 8 fields, the header 7"):
+        if reader == "load_log":
+            load_log(path)
+        else:
+            for _ in de.iter_log(path, chunk=2):
+                pass
+    # A row that leaves out an unused trailing column is refused too (the header has 8).
+    path = _csv(tmp_path / "short.csv", [*BASIC, "note"],
+                [[i * 1e-3, 0, 0, 0, 0, 0, 0, 5] for i in range(3)] + [[3e-3] + [0] * 6])
+    with pytest.raises(LogError, match=r"row 3 \(line 5\): has 7 fields, the header 8"):
+        load_log(path)
+
+
+@pytest.mark.parametrize("cell", ['"0.1"', "1_0", "'2'"])
+def test_cells_np_loadtxt_refuses_name_their_row(tmp_path, cell) -> None:
+    """Quoted numbers and digit separators, which Python's float() would take but the parser
+    refuses, are named with their row and column instead of a message without a place."""
+    rows: list[list[object]] = [[i * 1e-3, 0, 0, 0, 0, 0, 0] for i in range(3)]
+    rows[2][5] = cell
+    with pytest.raises(LogError, match=r"row 2 \(line 4\), column tau2: not a number: "):
+        load_log(_csv(tmp_path / "q.csv", BASIC, rows))
+
+
+def test_a_byte_order_mark_is_not_part_of_the_first_column(tmp_path) -> None:
+    """Spreadsheets write "CSV UTF-8" with a byte-order mark before the header."""
+    rows = [[i * 1e-3, 0.1, 0.2, 0.3, 1, 2, 3] for i in range(4)]
+    plain = load_log(_csv(tmp_path / "plain.csv", BASIC, rows))
+    path = tmp_path / "bom.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + (tmp_path / "plain.csv").read_bytes())
+    log = load_log(path)
+    np.testing.assert_array_equal(log.theta, plain.theta)
+    np.testing.assert_array_equal(log.t, plain.t)
+
+
+def test_log_options_that_contradict_or_do_not_apply_are_refused(tmp_path) -> None:
+    rows = [[i * 1e-3, 0.1, 0.2, 0.3, 1, 2, 3] for i in range(4)]
+    path = _csv(tmp_path / "run.csv", BASIC, rows)
+    with pytest.raises(LogError, match=r"give angle_unit='deg' or counts_per_rev=4096, not both"):
+        load_log(path, counts_per_rev=4096, angle_unit="deg")
+    with pytest.raises(LogError, match=r"joints \(names in a ROS 2 bag\) does not apply to a csv"):
+        load_log(path, joints=["a", "b", "c"])
+    assert load_log(path, counts_per_rev=4096).theta[0, 0] == pytest.approx(0.1 * 2 * np.pi / 4096)
+
+
 def test_parquet_nulls_name_the_row(tmp_path) -> None:
     pa = pytest.importorskip("pyarrow")
     pq = pytest.importorskip("pyarrow.parquet")
@@ -266,6 +319,24 @@ def test_ros2_bag_options_and_errors(tmp_path) -> None:
     with pytest.raises(LogError, match="Imu messages cover"):
         _write_bag(tmp_path / "late.mcap", 10, imu_offset_ns=-5_000_000)
         load_log(tmp_path / "late.mcap", joints=["a", "b", "c"])
+
+
+def test_ros2_bag_joint_names_are_three_distinct_names(tmp_path) -> None:
+    """A repeated name would read one joint twice and lose another; fewer than three names would
+    fail deep inside the reader."""
+    pytest.importorskip("mcap_ros2.reader")
+    _write_bag(tmp_path / "dup.mcap", 5, names=("spare", "a", "a", "c"))
+    with pytest.raises(LogError, match=r"row 0, column /joint_states: JointState names joint 'a'"
+                                       r" more than once"):
+        load_log(tmp_path / "dup.mcap", joints=["a", "c", "spare"])
+    with pytest.raises(LogError, match=r"JointState names \['a'\] more than once"):
+        load_log(tmp_path / "dup.mcap")  # the first three names: spare, a, a
+    _write_bag(tmp_path / "ok.mcap", 5)
+    for joints, message in ((["a", "b"], "joints must name three joints, got \\['a', 'b'\\]"),
+                            (["a", "a", "b"], r"joints names \['a'\] more than once"),
+                            ("abc", "joints must name three joints, got \\['abc'\\]")):
+        with pytest.raises(LogError, match=message):
+            load_log(tmp_path / "ok.mcap", joints=joints)
 
 
 def test_log_error_is_a_deltaest_error_that_travels(tmp_path) -> None:

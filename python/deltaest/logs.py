@@ -318,10 +318,15 @@ def _csv_chunks(
     use: list[int] = []
     batch: list[tuple[int, str]] = []  # (line number, text) of the rows not yet parsed
     parsed = 0  # rows parsed so far
+    commas = 0  # the header's field separators, which every row must have too
+    ragged = False  # a row in the batch has another number of separators
 
     def parse() -> tuple[dict[str, np.ndarray], np.ndarray]:
-        nonlocal parsed, recorded
+        nonlocal parsed, recorded, ragged
         assert header is not None
+        if ragged:  # np.loadtxt reads the columns it uses and never counts a row's fields
+            _locate_csv_error(path, header, batch, use, first_row=parsed)
+            ragged = False
         data: np.ndarray | None = None
         try:
             data = np.loadtxt(
@@ -340,7 +345,7 @@ def _csv_chunks(
         return out, lines
 
     try:
-        with path.open() as f:
+        with path.open(encoding="utf-8-sig") as f:  # -sig: a byte-order mark, as Excel writes
             for number, ln in enumerate(f, start=1):
                 ln = ln.removesuffix("\n")
                 if not ln.strip() or ln.lstrip().startswith("#"):
@@ -357,7 +362,9 @@ def _csv_chunks(
                                        row=None)
                     _require_columns(header, wanted, str(path))
                     use = [header.index(c) for c in wanted]
+                    commas = ln.count(",")
                     continue
+                ragged = ragged or ln.count(",") != commas
                 batch.append((number, ln))
                 if len(batch) == rows:
                     yield parse()
@@ -391,8 +398,9 @@ def _locate_csv_error(
     path: Path, header: list[str], rows: list[tuple[int, str]], use: list[int],
     first_row: int = 0,
 ) -> None:
-    """Raises the LogError for the first row that np.loadtxt refused (``rows`` are the data rows
-    from row ``first_row`` on)."""
+    """Raises the LogError for the first row with another number of fields than the header, or
+    with a cell that np.loadtxt refuses (``rows`` are the data rows from row ``first_row`` on).
+    A cell is read as np.loadtxt reads it: no quotes, no digit separators (``1_0``)."""
     for row, (line, text) in enumerate(rows, start=first_row):
         cells = next(csv.reader([text]))
         if len(cells) != len(header):
@@ -400,12 +408,16 @@ def _locate_csv_error(
                 f"has {len(cells)} fields, the header {len(header)}", path=str(path), row=row,
                 line=line,
             )
+        raw = text.split(",")
         for i in use:
+            cell = raw[i] if len(raw) == len(header) else cells[i]
             try:
-                float(cells[i])
+                if "_" in cell or '"' in cell or "'" in cell:
+                    raise ValueError(cell)
+                float(cell)
             except ValueError:
                 raise LogError(
-                    f"not a number: {cells[i].strip()!r}", path=str(path), row=row,
+                    f"not a number: {cell.strip()!r}", path=str(path), row=row,
                     column=header[i], line=line,
                 ) from None
 
@@ -507,6 +519,22 @@ def _stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
+def _joint_names(
+    names: Sequence[str], path: Path, row: int | None = None, column: str | None = None
+) -> list[str]:
+    """The three joint names a bag is read by, or LogError: three distinct strings."""
+    out = [names] if isinstance(names, str) else list(names)
+    if len(out) != 3 or not all(isinstance(n, str) for n in out):
+        raise LogError(f"joints must name three joints, got {out!r}", path=str(path), row=row,
+                       column=column)
+    repeated = sorted({n for n in out if out.count(n) > 1})
+    if repeated:
+        what = "JointState names" if row is not None else "joints names"
+        raise LogError(f"{what} {repeated} more than once: {out!r}", path=str(path), row=row,
+                       column=column)
+    return out
+
+
 def _read_mcap(
     path: Path,
     *,
@@ -532,7 +560,7 @@ def _read_mcap(
     eff: list[list[float]] = []
     imu_t: list[int] = []
     acc: list[tuple[float, float, float]] = []
-    names: list[str] | None = list(joints) if joints is not None else None
+    names = _joint_names(joints, path) if joints is not None else None
     try:
         for m in read_ros2_messages(str(path), topics=topics):
             msg = m.ros_msg
@@ -544,12 +572,17 @@ def _read_mcap(
                             f"JointState names {list(msg.name)}: fewer than three joints",
                             path=str(path), row=row, column=joint_topic,
                         )
-                    names = list(msg.name[:3])
+                    names = _joint_names(msg.name[:3], path, row=row, column=joint_topic)
                 idx = []
                 for nm in names:
                     if nm not in msg.name:
                         raise LogError(
                             f"JointState has no joint {nm!r} (it has {list(msg.name)})",
+                            path=str(path), row=row, column=joint_topic,
+                        )
+                    if list(msg.name).count(nm) > 1:
+                        raise LogError(
+                            f"JointState names joint {nm!r} more than once: {list(msg.name)}",
                             path=str(path), row=row, column=joint_topic,
                         )
                     idx.append(list(msg.name).index(nm))
@@ -667,7 +700,7 @@ def load_log(
     """
     path = Path(path)
     fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
-                                                  counts_per_rev)
+                                                  counts_per_rev, joints)
     if fmt == "mcap":
         cols, lines, extra = _read_mcap(
             path, joint_topic=joint_topic, imu_topic=imu_topic, joints=joints
@@ -702,7 +735,7 @@ def load_log(
 
 def _plan(
     path: Path, columns: Mapping[str, str] | None, format: str | None, torque: str,
-    angle_unit: str, counts_per_rev: float | None,
+    angle_unit: str, counts_per_rev: float | None, joints: Sequence[str] | None = None,
 ) -> tuple[str, dict[str, str], list[str], float, dict[str, Any]]:
     """The checks of load_log's options, then (format, the file's name of each schema column,
     the schema columns present, the angle scale, meta). A ROS 2 bag's columns are found only by
@@ -721,6 +754,9 @@ def _plan(
                 path=str(path),
             )
     meta: dict[str, Any] = {"format": fmt}
+    if fmt != "mcap" and joints is not None:
+        raise LogError(f"joints (names in a ROS 2 bag) does not apply to a {fmt} log, got"
+                       f" {joints!r}; a column mapping names a file's columns", path=str(path))
     if fmt == "mcap":
         if mapping:
             raise LogError("a column mapping does not apply to ROS 2 bags; use the topic"
@@ -798,6 +834,11 @@ def _column_names(path: Path, fmt: str) -> list[str]:
 
 
 def _angle_scale(unit: str, counts_per_rev: float | None, path: str) -> float:
+    if counts_per_rev is not None and unit != "rad":
+        raise LogError(
+            f"give angle_unit={unit!r} or counts_per_rev={counts_per_rev!r}, not both (encoder"
+            " counts are their own unit)", path=path,
+        )
     if counts_per_rev is not None:
         if not (isinstance(counts_per_rev, (int, float)) and counts_per_rev > 0
                 and math.isfinite(counts_per_rev)):
@@ -972,7 +1013,7 @@ def iter_log(
     chunk = _chunk_rows(chunk)
     path = Path(path)
     fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
-                                                  counts_per_rev)
+                                                  counts_per_rev, joints)
     if fmt in ("npz", "mcap"):
         return LogStream.of(load_log(path, **options), chunk)
     if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
