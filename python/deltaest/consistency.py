@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from .errors import Error
+
 #: Two-sided probability of the bounds.
 CONFIDENCE = 0.95
 #: Lags of the whiteness test.
@@ -93,7 +95,7 @@ def consistency(
     ok = np.isfinite(nis) & np.all(np.isfinite(innovation), axis=1)
     e = innovation[ok]
     if e.shape[0] < 3:
-        raise ValueError("consistency needs at least three samples with an innovation")
+        raise Error("consistency needs at least three samples with an innovation")
     out = _report(_nis_report(nis[ok], innovation.shape[1]), autocorrelation(e, lags),
                   e.shape[0], names)
     if nees is not None and nees_dof:
@@ -247,7 +249,7 @@ class OnlineConsistency:
         """The JSON-ready report of :func:`consistency`."""
         self._e.finish()
         if self._k < 3:
-            raise ValueError("consistency needs at least three samples with an innovation")
+            raise Error("consistency needs at least three samples with an innovation")
         nis = self._nis.report()
         assert nis is not None
         out = _report(nis, self.autocorrelation(), self._k, self.names)

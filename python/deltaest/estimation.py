@@ -51,7 +51,15 @@ def robot_from(robot: Any) -> _core.DeltaRobot:
     if isinstance(robot, Mapping):
         Scenario({"robot": dict(robot)})  # names an unknown key
         return _core.DeltaRobot(_core.DeltaParams(**dict(robot)))
-    raise TypeError(f"robot must be a DeltaRobot, DeltaParams or mapping, got {robot!r}")
+    raise Error(f"robot must be a DeltaRobot, DeltaParams or mapping, got {robot!r}", "robot")
+
+
+def seconds_after(after: Any) -> float:
+    """``after`` [s] of a metric window (t ≥ t_0 + after): a finite number ≥ 0, or Error."""
+    if (isinstance(after, bool) or not isinstance(after, (int, float, np.floating, np.integer))
+            or not np.isfinite(after) or after < 0):
+        raise Error(f"after must be a finite number of seconds ≥ 0, got {after!r}", "after")
+    return float(after)
 
 
 #: The sections of a scenario-like ``config`` that tune the estimators.
@@ -150,8 +158,11 @@ class EstimationResult:
     def consistency(self, after: float = 0.0) -> dict[str, Any]:
         """The AKF's consistency report (deltaest.consistency) over samples with t ≥ t_0 + after."""
         if "innovation" not in self.akf:
-            raise ValueError("consistency needs the AKF among the estimators")
-        keep = self.t >= self.t[0] + after
+            raise Error("consistency needs the AKF among the estimators", "estimators")
+        keep = self.t >= self.t[0] + seconds_after(after)
+        if np.count_nonzero(keep) < 3:
+            raise Error(f"after = {after!r} s leaves {np.count_nonzero(keep)} samples of the log"
+                        f" ({self.t[-1] - self.t[0]:g} s long); consistency needs three", "after")
         nees = self.akf.get("nees")
         return consistency(
             self.akf["innovation"][keep], self.akf["nis"][keep],

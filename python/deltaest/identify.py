@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .errors import Error
 from .estimation import estimate, robot_from
 from .logs import Log, LogError, load_log
 from .scenario import Scenario
@@ -224,16 +225,16 @@ def identify_friction(
 ) -> FrictionFit:
     """Fit eq. (36) per joint (module docstring). ``estimator``: "amb" or "akf" for ζ̂ (None:
     the AMB with an accelerometer, else the AKF). ``config``: [akf] tuning for estimate().
-    Raises LogError for a log that cannot be used, ValueError for a bad option."""
+    Raises LogError for a log that cannot be used, deltaest.Error for a bad option."""
     if not isinstance(log, Log):
         log = load_log(log)
     model = robot_from(robot)
     if estimator is None:
         estimator = "amb" if log.accel is not None else "akf"
     if estimator not in ("amb", "akf"):
-        raise ValueError(f"estimator must be 'amb' or 'akf', got {estimator!r}")
+        raise Error(f"estimator must be 'amb' or 'akf', got {estimator!r}", "estimator")
     if window < SG_ORDER + 2 or window % 2 == 0:
-        raise ValueError(f"window must be odd and at least {SG_ORDER + 2}, got {window}")
+        raise Error(f"window must be odd and at least {SG_ORDER + 2}, got {window!r}", "window")
     if log.n < 4 * window:
         raise LogError(f"has {log.n} rows, too few to identify friction (at least {4 * window})",
                        path=log.source)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -698,7 +699,7 @@ def load_log(
     velocity, effort), ``imu_topic`` (Imu: linear_acceleration; None to ignore), ``joints`` the
     three joint names in order (default: the first three of the first message).
     """
-    path = Path(path)
+    path = _path_of(path)
     fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
                                                   counts_per_rev, joints)
     if fmt == "mcap":
@@ -833,6 +834,13 @@ def _column_names(path: Path, fmt: str) -> list[str]:
         raise LogError(f"cannot read {fmt.upper()}: {exc}", path=str(path)) from exc
 
 
+def _path_of(path: Any, name: str = "log") -> Path:
+    """``path`` (a str or os.PathLike) as a Path, or deltaest.Error naming ``name``."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise Error(f"{name} must be the path of a log file, got {path!r}", name)
+    return Path(path)
+
+
 def _angle_scale(unit: str, counts_per_rev: float | None, path: str) -> float:
     if counts_per_rev is not None and unit != "rad":
         raise LogError(
@@ -856,8 +864,13 @@ def save_log(log: Log, path: str | Path, *, format: str | None = None) -> Path:
     bit), NPZ or Parquet, chosen by the suffix unless ``format`` is given. The sample time T is
     recorded too (a ``# dt = …`` line, an NPZ array ``dt``, Parquet metadata), so that the log
     reads back with exactly the same T."""
-    path = Path(path)
+    path = _path_of(path, "path")
+    if not isinstance(log, Log):
+        raise Error(f"log must be a Log, got {type(log).__name__}", "log")
     fmt = _format(path, format)
+    if not path.parent.is_dir():
+        raise LogError(f"cannot write: the folder {str(path.parent)!r} does not exist",
+                       path=str(path))
     cols = log.columns()
     if fmt == "csv":
         data = np.column_stack(list(cols.values()))
@@ -1011,7 +1024,7 @@ def iter_log(
     row)."""
     options = {k: v for k, v in locals().items() if k not in ("path", "chunk")}  # load_log's
     chunk = _chunk_rows(chunk)
-    path = Path(path)
+    path = _path_of(path)
     fmt, file_name, present, scale, meta = _plan(path, columns, format, torque, angle_unit,
                                                   counts_per_rev, joints)
     if fmt in ("npz", "mcap"):

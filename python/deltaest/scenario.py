@@ -234,6 +234,9 @@ class Scenario(Mapping[str, Any]):
             data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
         except OSError as exc:
             raise Error(f"cannot read scenario file {path}: {exc.strerror}", "path") from exc
+        except UnicodeDecodeError as exc:
+            raise Error(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})",
+                        "path") from exc
         except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
             raise Error(f"{path}: not valid {suffix[1:].upper()}: {exc}", "path") from exc
         if isinstance(data, dict) and isinstance(data.get("scenario"), dict):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -11,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .logs import Log, make_log, save_log
 from .errors import Error
+from .logs import Log, make_log, save_log
 from .scenario import Scenario
 
 ESTIMATORS = ("akf", "lfdm", "amb")
@@ -206,7 +207,19 @@ class SimulationResult:
 
     def mse(self, start: float = 0.0, end: float = math.inf) -> dict[str, np.ndarray]:
         """MSE(j) = (1/n) Σ (ζ(j) − ζ̂(j))² per joint for each estimator of the run (eq. 38;
-        the baselines where the loop ran them), over every sample with start ≤ t < end."""
+        the baselines where the loop ran them), over every sample with start ≤ t < end. Raises
+        :class:`Error` for a window that is not one (end ≤ start, not numbers) or holds no
+        sample."""
+        for name, bound in (("start", start), ("end", end)):
+            if isinstance(bound, bool) or not isinstance(bound, numbers.Real) or math.isnan(bound):
+                raise Error(f"{name} must be a time in s, got {bound!r}", name)
+        if not end > start:
+            raise Error(f"end = {end:g} s must be after start = {start:g} s", "end")
+        if not np.any((self.t >= start) & (self.t < end)):
+            raise Error(
+                f"the window {start:g} s ≤ t < {end:g} s holds no sample: the run records t ="
+                f" {self.t[0]:g} … {self.t[-1]:g} s", "start",
+            )
         if self.record_every > 1:
             rows, count = self._block_rows(start, end, "start" if start > 0 else "end")
             sums = self._blocks["block_sq_error"][rows].sum(axis=0)

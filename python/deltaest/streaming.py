@@ -28,6 +28,7 @@ import numpy as np
 from . import _core
 from .consistency import OnlineConsistency
 from .envelopes import FigureData
+from .errors import Error
 from .estimation import (
     CHUNK,
     OBSERVERS,
@@ -40,6 +41,7 @@ from .estimation import (
     make_lfdm,
     make_momentum,
     robot_from,
+    seconds_after,
 )
 from .logs import STREAM_CHUNK, Log, LogChunk, LogError, LogStream, iter_log
 from .scenario import Scenario
@@ -186,14 +188,14 @@ class EstimationStream:
         given to :func:`estimate_stream` (the default) or 0."""
         self._finished()
         if "akf" not in self.estimators:
-            raise ValueError("consistency needs the AKF among the estimators")
+            raise Error("consistency needs the AKF among the estimators", "estimators")
         return self._consistency[self._after(after)].report()
 
     def _after(self, after: float | None) -> float:
-        after = self.after if after is None else float(after)
+        after = self.after if after is None else seconds_after(after)
         if after not in self._consistency:
-            raise ValueError(f"after: the stream accumulated the consistency for after = 0 and "
-                             f"{self.after:g} s only, got {after:g}")
+            raise Error(f"after: the stream accumulated the consistency for after = 0 and "
+                        f"{self.after:g} s only, got {after:g}", "after")
         return after
 
     def autocorrelation(self, after: float | None = None) -> tuple[np.ndarray, int]:
@@ -399,7 +401,5 @@ def estimate_stream(
         log = iter_log(log, chunk=chunk)
     model = robot_from(robot)
     names, friction_model = choose(estimators, friction, "accel" in log.groups, log.source)
-    if not (isinstance(after, (int, float)) and np.isfinite(after) and after >= 0):
-        raise ValueError(f"after must be a finite number of seconds ≥ 0, got {after!r}")
-    return EstimationStream(log, model, names, _tuning(config), friction_model, float(after),
+    return EstimationStream(log, model, names, _tuning(config), friction_model, seconds_after(after),
                             progress)

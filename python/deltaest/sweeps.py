@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import Error
 from .paper.metrics import Windows
 from .scenario import SECTIONS, TOP_LEVEL, Scenario
 from .simulation import ESTIMATORS, OBSERVERS, failure_lines, simulate
@@ -82,10 +83,11 @@ def _check_key(dotted: str, where: str) -> tuple[str, ...]:
         return parts
     if len(parts) == 2 and parts[0] in SECTIONS and parts[1] in SECTIONS[parts[0]]:
         return parts
-    raise ValueError(
+    raise Error(
         f"[{where}] {dotted!r} is not a scenario key: give a top-level key "
         f"({', '.join(sorted(TOP_LEVEL))}) or SECTION.KEY with a section of "
-        f"{', '.join(sorted(SECTIONS))}"
+        f"{', '.join(sorted(SECTIONS))}",
+        f"{where}.{dotted}",
     )
 
 
@@ -116,28 +118,28 @@ class Distribution:
 
 
 def _distribution(dotted: str, spec: Any) -> Distribution:
-    where = f"[random] {dotted!r}"
+    where, key = f"[random] {dotted!r}", f"random.{dotted}"
     if not (isinstance(spec, Mapping) and len(spec) == 1):
-        raise ValueError(
-            f"{where} must be one distribution, e.g. {{ uniform = [0.1, 0.4] }}; got {spec!r}"
+        raise Error(
+            f"{where} must be one distribution, e.g. {{ uniform = [0.1, 0.4] }}; got {spec!r}", key
         )
     ((kind, args),) = spec.items()
     if kind not in DISTRIBUTIONS:
-        raise ValueError(f"{where}: distribution must be one of {DISTRIBUTIONS}, got {kind!r}")
+        raise Error(f"{where}: distribution must be one of {DISTRIBUTIONS}, got {kind!r}", key)
     if not (
         isinstance(args, Sequence)
         and len(args) == 2
         and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in args)
         and all(math.isfinite(x) for x in args)
     ):
-        raise ValueError(f"{where}: {kind} takes two finite numbers, got {args!r}")
+        raise Error(f"{where}: {kind} takes two finite numbers, got {args!r}", key)
     a, b = float(args[0]), float(args[1])
     if kind == "uniform" and not a <= b:
-        raise ValueError(f"{where}: uniform needs low <= high, got {args!r}")
+        raise Error(f"{where}: uniform needs low <= high, got {args!r}", key)
     if kind == "normal" and not b >= 0.0:
-        raise ValueError(f"{where}: normal needs a standard deviation >= 0, got {b!r}")
+        raise Error(f"{where}: normal needs a standard deviation >= 0, got {b!r}", key)
     if kind == "loguniform" and not 0.0 < a <= b:
-        raise ValueError(f"{where}: loguniform needs 0 < low <= high, got {args!r}")
+        raise Error(f"{where}: loguniform needs 0 < low <= high, got {args!r}", key)
     return Distribution(kind, a, b)
 
 
@@ -155,9 +157,9 @@ class SweepSpec:
     def from_dict(cls, data: Mapping[str, Any], base_dir: Path | None = None) -> SweepSpec:
         unknown = set(data) - {"scenario", "grid", "random"}
         if unknown:
-            raise ValueError(
+            raise Error(
                 f"unknown sweep table(s) {sorted(unknown)}; a sweep has [scenario], [grid], "
-                "[random]"
+                "[random]", min(unknown),
             )
         scenario = data.get("scenario", {})
         if isinstance(scenario, (str, Path)):  # a scenario file, relative to the spec
@@ -166,26 +168,27 @@ class SweepSpec:
                 path = base_dir / path
             scenario = Scenario.from_file(path).to_dict()
         if not isinstance(scenario, Mapping):
-            # A bad spec is a bad value, reported as ValueError like every other input.
-            raise ValueError("[scenario] must be a table or the path of a scenario file")  # noqa: TRY004
+            # A bad spec is a bad value, reported as deltaest.Error like every other input.
+            raise Error("[scenario] must be a table or the path of a scenario file", "scenario")
         scenario = Scenario(scenario).to_dict()  # validates the keys
 
         grid_in = data.get("grid", {})
         if not isinstance(grid_in, Mapping):
-            raise ValueError("[grid] must be a table of dotted keys with lists of values")  # noqa: TRY004
+            raise Error("[grid] must be a table of dotted keys with lists of values", "grid")
         grid: dict[str, list[Any]] = {}
         for dotted, values in grid_in.items():
             keys = dotted.split(",")
             for key in keys:
                 _check_key(key, "grid")
             if not isinstance(values, list) or not values:
-                raise ValueError(f"[grid] {dotted!r} must be a non-empty list, got {values!r}")
+                raise Error(f"[grid] {dotted!r} must be a non-empty list, got {values!r}",
+                            f"grid.{dotted}")
             if len(keys) > 1 and not all(
                 isinstance(v, list) and len(v) == len(keys) for v in values
             ):
-                raise ValueError(
+                raise Error(
                     f"[grid] {dotted!r} sets {len(keys)} keys together: each value must be a "
-                    f"list of {len(keys)}, got {values!r}"
+                    f"list of {len(keys)}, got {values!r}", f"grid.{dotted}",
                 )
             grid[dotted] = list(values)
 
@@ -195,14 +198,16 @@ class SweepSpec:
         if random_in:
             runs = random_in.pop("runs", None)
             if not (isinstance(runs, int) and not isinstance(runs, bool) and runs >= 1):
-                raise ValueError(f"[random] runs must be a whole number >= 1, got {runs!r}")
+                raise Error(f"[random] runs must be a whole number >= 1, got {runs!r}",
+                            "random.runs")
             seed = random_in.pop("seed", DEFAULT_ROOT_SEED)
             if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-                raise ValueError(f"[random] seed must be a whole number >= 0, got {seed!r}")
+                raise Error(f"[random] seed must be a whole number >= 0, got {seed!r}",
+                            "random.seed")
             for dotted, spec in random_in.items():
                 _check_key(dotted, "random")
                 if dotted in {k for g in grid for k in g.split(",")}:
-                    raise ValueError(f"{dotted!r} is in both [grid] and [random]")
+                    raise Error(f"{dotted!r} is in both [grid] and [random]", f"random.{dotted}")
                 dists[dotted] = _distribution(dotted, spec)
         return cls(scenario, grid, dists, runs, seed)
 
@@ -212,13 +217,16 @@ class SweepSpec:
         try:
             data = tomllib.loads(path.read_text())
         except OSError as exc:
-            raise ValueError(f"cannot read sweep file {path}: {exc.strerror}") from exc
+            raise Error(f"cannot read sweep file {path}: {exc.strerror}", "spec") from exc
+        except UnicodeDecodeError as exc:
+            raise Error(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}",
+                        "spec") from exc
         except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path}: not valid TOML: {exc}") from exc
+            raise Error(f"{path}: not valid TOML: {exc}", "spec") from exc
         try:
             return cls.from_dict(data, base_dir=path.parent)
         except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from exc
+            raise Error(f"{path}: {exc}", getattr(exc, "field", None)) from exc
 
     @property
     def swept(self) -> list[str]:
