@@ -208,6 +208,9 @@ def test_a_byte_order_mark_is_not_part_of_the_first_column(tmp_path) -> None:
 def test_log_options_that_contradict_or_do_not_apply_are_refused(tmp_path) -> None:
     rows = [[i * 1e-3, 0.1, 0.2, 0.3, 1, 2, 3] for i in range(4)]
     path = _csv(tmp_path / "run.csv", BASIC, rows)
+    with pytest.raises(LogError, match=r"the file's column 'tau1' would be read as theta1 and as"
+                                       r" tau1"):
+        load_log(path, columns={"theta1": "tau1"})
     with pytest.raises(LogError, match=r"give angle_unit='deg' or counts_per_rev=4096, not both"):
         load_log(path, counts_per_rev=4096, angle_unit="deg")
     with pytest.raises(LogError, match=r"joints \(names in a ROS 2 bag\) does not apply to a csv"):

@@ -765,6 +765,13 @@ def _plan(
         return fmt, {}, [], scale, meta
     file_name = {c: mapping.get(c, c) for c in COLUMNS}
     available = _column_names(path, fmt)
+    for c, name in file_name.items():
+        twins = [d for d, other in file_name.items() if other == name and d != c]
+        if twins and name in available:
+            raise LogError(
+                f"the file's column {name!r} would be read as {c} and as {twins[0]}: the column"
+                " mapping names it for one of them", path=str(path),
+            )
     present = [
         c for c in COLUMNS
         if _group_of(c) in REQUIRED or _group_present(_group_of(c), file_name, available,
