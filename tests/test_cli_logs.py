@@ -46,6 +46,24 @@ def test_estimate_writes_the_estimates_and_the_mse(sim_log, tmp_path, capsys) ->
     assert "earlier run" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--estimators", ""], "--estimators needs comma-separated names, got ''"),
+     (["--estimators", "akf,,lfdm"], "--estimators needs comma-separated names, got 'akf,,lfdm'"),
+     (["--joints", "a,b,c"], "--joints applies to ROS 2 bags (.mcap) only, not to run.csv"),
+     (["--imu-topic", "/arm/imu"], "--imu-topic applies to ROS 2 bags (.mcap) only"),
+     (["--joint-topic", "/arm/js"], "--joint-topic applies to ROS 2 bags (.mcap) only")],
+)
+def test_options_that_would_be_ignored_are_refused(sim_log, tmp_path, capsys, args,
+                                                    message) -> None:
+    """An empty estimator list ran the defaults, and the bag options did nothing on a CSV."""
+    _, path = sim_log
+    out = tmp_path / "o"
+    assert main(["estimate", str(path), "--out", str(out), *args]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_estimate_options(sim_log, tmp_path) -> None:
     _, path = sim_log
     text = path.read_text().replace("theta1,", "joint_a_pos,", 1)

@@ -33,6 +33,8 @@ DESCRIPTION = (
 )
 #: Seconds at the start of the log left out of the consistency report by default.
 WARMUP = 0.5
+#: The options that only a ROS 2 bag reads, with their defaults.
+BAG_OPTIONS = {"joint_topic": "/joint_states", "imu_topic": "/imu", "joints": None}
 
 
 def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None:
@@ -58,9 +60,9 @@ def add_log_arguments(parser: argparse.ArgumentParser, default_out: str) -> None
                         help="sample time T (default: recorded in the file, else inferred)")
     parser.add_argument("--jitter", type=utils.nonnegative_float, default=0.1, metavar="F",
                         help="accepted timing jitter, a fraction of T (default 0.1)")
-    parser.add_argument("--joint-topic", default="/joint_states",
+    parser.add_argument("--joint-topic", default=BAG_OPTIONS["joint_topic"],
                         help="ROS 2 bags: the sensor_msgs/JointState topic")
-    parser.add_argument("--imu-topic", default="/imu",
+    parser.add_argument("--imu-topic", default=BAG_OPTIONS["imu_topic"],
                         help="ROS 2 bags: the sensor_msgs/Imu topic ('' for none)")
     parser.add_argument("--joints", metavar="A,B,C",
                         help="ROS 2 bags: the three joint names in order")
@@ -80,13 +82,20 @@ def config_from_args(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str
 
 
 def _reader_options(args: argparse.Namespace) -> dict[str, Any]:
+    if Path(args.log).suffix.lower() != ".mcap":
+        for key, default in BAG_OPTIONS.items():
+            if getattr(args, key) != default:
+                raise utils.CliError(
+                    f"--{key.replace('_', '-')} applies to ROS 2 bags (.mcap) only, not to"
+                    f" {Path(args.log).name}"
+                )
     return {
         "columns": parse_mapping(args.mapping), "torque": args.torque,
         "angle_unit": args.angle_unit, "counts_per_rev": args.counts_per_rev,
         "accel_includes_gravity": args.accel_includes_gravity, "dt": args.dt,
         "jitter": args.jitter, "joint_topic": args.joint_topic,
         "imu_topic": args.imu_topic or None,
-        "joints": None if not args.joints else [s.strip() for s in args.joints.split(",")],
+        "joints": None if args.joints is None else utils.names(args.joints, "--joints"),
     }
 
 
@@ -112,7 +121,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     robot, config = config_from_args(args)
-    estimators = None if not args.estimators else [s.strip() for s in args.estimators.split(",")]
+    estimators = None if args.estimators is None else utils.names(args.estimators, "--estimators")
     log = stream_from_args(args)
     out = utils.prepare_out(args.out, args.force)
     friction = config.pop("friction", None)

@@ -75,6 +75,14 @@ class CliError(Exception):
     """A problem with the command line or its files; reported in one line, exit status 2."""
 
 
+def names(text: str, option: str) -> list[str]:
+    """A comma-separated list of names ("akf, lfdm"), or CliError for an empty list or name."""
+    parts = [part.strip() for part in text.split(",")]
+    if not all(parts):
+        raise CliError(f"{option} needs comma-separated names, got {text!r}")
+    return parts
+
+
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser that raises :class:`CliError` instead of printing usage and exiting."""
 
