@@ -104,7 +104,7 @@ def test_run_checks_shapes() -> None:
         akf.run(np.zeros((4, 6)), np.zeros((5, 3)))
     with pytest.raises(ValueError, match=r"z must have shape \(N, 6\), got \(4,\)"):
         akf.run(np.zeros(4), np.zeros((4, 3)))
-    with pytest.raises(ValueError, match=r"dropped must be a boolean array of shape \(4,\)"):
+    with pytest.raises(ValueError, match=r"dropped must be n = 4 booleans .*, got shape \(3,\)"):
         akf.run(np.zeros((4, 6)), np.zeros((4, 3)), np.zeros(3, dtype=bool))
     assert akf.run(np.zeros((0, 6)), np.zeros((0, 3))).shape == (0, 3)
 

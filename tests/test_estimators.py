@@ -306,7 +306,7 @@ def test_invalid_configuration_is_rejected() -> None:
         de.Akf(inertia=[1e-3] * 3)
     with pytest.raises(ValueError, match="inertia must be a number, got 'a'"):
         de.Lfdm(inertia="a")
-    with pytest.raises(ValueError, match="r0 must be an array of numbers, got 'x'"):
+    with pytest.raises(ValueError, match="r0 must be an array of real numbers, got 'x' \\(a string\\)"):
         de.AkfConfig(r0="x")
     with pytest.raises(de.Error, match=r"^dt must be finite and positive, got -1e-09$"):
         de.Akf(dt=-1e-9)

@@ -177,7 +177,7 @@ def test_energy_is_conserved_without_torque_or_friction() -> None:
         (lambda r: r.ik([0.0, 0.0]), "shape"),
         (lambda r: r.ik([[0.0, 0.0, -0.4]]), "shape"),
         (lambda r: r.ik([0.0, np.nan, -0.4]), "finite"),
-        (lambda r: r.ik("abc"), "array of numbers"),
+        (lambda r: r.ik("abc"), "array of real numbers"),
         (lambda r: r.fk([0.0, 0.0, np.inf]), "finite"),
         (lambda r: r.fk([0.0, 0.0, 3.0]), "out of reach"),
         (lambda r: r.jacobian([0.0, 0.0]), "shape"),

@@ -141,10 +141,12 @@ def test_an_exception_of_the_plant_reaches_the_caller() -> None:
 
 
 def test_bad_multibody_settings_are_refused() -> None:
-    with pytest.raises(de.Error, match="plant.mujoco_substeps must be at least 1, got 0"):
+    with pytest.raises(de.Error, match="^mujoco_substeps must be at least 1, got 0") as info:
         de.PlantConfig(kind="mujoco", mujoco_substeps=0)
-    with pytest.raises(de.Error, match="plant.constraint_timeconst must be finite"):
-        de.Scenario({"plant": {"constraint_timeconst": -1.0}})
+    assert info.value.field == "mujoco_substeps"
+    with pytest.raises(de.Error, match="plant.constraint_timeconst must be finite") as info:
+        de.Scenario({"plant": {"kind": "mujoco", "constraint_timeconst": -1.0}})
+    assert info.value.field == "plant.constraint_timeconst"
 
 
 @needs_mujoco

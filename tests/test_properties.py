@@ -133,6 +133,12 @@ def invalid_forms(values: np.ndarray) -> list[Callable[[], Any]]:
         lambda: [*list(v[:-1]), None],
         lambda: {"a": 1.0},
         lambda: v.astype(complex) + 1j,
+        lambda: v.astype(complex),
+        lambda: v > 0,
+        lambda: [bool(x) for x in v],
+        lambda: [True, *list(v[1:])],
+        lambda: np.array([True, *list(v[1:])], dtype=object),
+        lambda: [str(x) for x in v],
     ]
 
 

@@ -1,8 +1,10 @@
 // bind_batch.cpp — `run(...)` for every estimator: the arguments of `step` with a leading axis of
 // N samples, the loop in C++ with the GIL released. Each sample calls the same `step` as the
-// per-sample binding, so the results are bit-identical to N calls of `step`. A sample whose step
-// fails stops the run with ValueError naming its index; the estimator is then left as it was
-// after the last good sample (a failed step changes nothing). Attached to the classes that
+// per-sample binding, so the results are bit-identical to N calls of `step`. An argument of the
+// wrong shape or type (bools, complex numbers, a `dropped` that is not booleans or 0/1) raises
+// deltaest.Error naming it before any sample, the estimator unchanged. A sample whose step fails
+// stops the run with deltaest.Error naming its index; the estimator is then left as it was after
+// the last good sample (a failed step changes nothing). Attached to the classes that
 // bind_estimation.cpp and bind_observers.cpp register, so it must run after them.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -37,35 +39,63 @@ using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
 
 /// `obj` as a C-contiguous float64 array of shape (n, cols), or (n, cols, cols) for `square`,
-/// n taken from the first one (n < 0).
+/// n taken from the first one (n < 0); deltaest.Error naming `name` otherwise (to_array's
+/// refusals: bools, complex numbers, strings, what is not numbers at all; then the shape).
 Array batch(const py::handle& obj, const char* name, py::ssize_t cols, py::ssize_t& n,
             bool square = false) {
-  Array arr;
-  try {
-    arr = Array::ensure(obj);
-  } catch (const py::error_already_set&) {
-    arr = Array();
-  }
-  if (!arr) {
-    throw py::value_error(std::string(name) + " must be an array of numbers, got " +
-                          std::string(py::repr(obj)));
-  }
+  const Array arr = to_array(obj, name);
   if (arr.ndim() != (square ? 3 : 2) || arr.shape(1) != cols ||
       (square && arr.shape(2) != cols) || (n >= 0 && arr.shape(0) != n)) {
     const std::string c = std::to_string(cols);
-    throw py::value_error(std::string(name) + " must have shape (" +
-                          (n >= 0 ? std::to_string(n) : std::string("N")) + ", " + c +
-                          (square ? ", " + c : std::string()) + "), got " + shape_of(arr));
+    raise_error(std::string(name) + " must have shape (" +
+                    (n >= 0 ? std::to_string(n) : std::string("N")) + ", " + c +
+                    (square ? ", " + c : std::string()) + "), got " + shape_of(arr),
+                name);
   }
   n = arr.shape(0);
   return arr;
+}
+
+/// `dropped` as n flags: a bool array (or list), or integers that are all 0 or 1; deltaest.Error
+/// naming `dropped` otherwise, with the first entry at fault (a float, 2, ...).
+BoolArray dropped_flags(const py::handle& obj, py::ssize_t n) {
+  const std::string what = "dropped must be n = " + std::to_string(n) +
+                           " booleans (or the integers 0 and 1), one per sample";
+  py::array arr;
+  try {
+    arr = py::array::ensure(obj);
+  } catch (const py::error_already_set&) {
+    arr = py::array();
+  }
+  if (!arr) raise_error(what + ", got " + repr_of(obj), "dropped");
+  if (arr.ndim() != 1 || arr.shape(0) != n) {
+    raise_error(what + ", got shape " + shape_of(arr), "dropped");
+  }
+  const char kind = arr.dtype().kind();
+  if (kind == 'b') return BoolArray::ensure(arr);
+  if (kind == 'i' || kind == 'u') {  // all 0 or 1 (NumPy's test: a long run's flags are not a Python loop)
+    const py::module_ np = py::module_::import("numpy");
+    const py::object ok = np.attr("logical_or")(arr.attr("__eq__")(0), arr.attr("__eq__")(1));
+    if (ok.attr("all")().cast<bool>()) return BoolArray::ensure(arr);
+  }
+  // Another dtype (float, object, ...) is refused too, naming the first entry that is not 0
+  // or 1 where there is one.
+  const py::list items = arr.attr("tolist")();
+  std::string at;
+  for (py::ssize_t k = 0; k < n && at.empty(); ++k) {
+    const py::object v = items[static_cast<std::size_t>(k)];
+    if (!v.equal(py::int_(0)) && !v.equal(py::int_(1))) {
+      at = " with dropped[" + std::to_string(k) + "] = " + repr_of(v);
+    }
+  }
+  raise_error(what + ", got dtype " + std::string(py::str(arr.dtype())) + at, "dropped");
 }
 
 Array empty(py::ssize_t n, py::ssize_t cols) {
   return cols == 0 ? Array(n) : Array({n, cols});
 }
 
-/// Raises ValueError for the sample that failed, after the GIL is back.
+/// Raises deltaest.Error for the sample that failed, after the GIL is back.
 void check_sample(const std::string& what, py::ssize_t failed, Status status) {
   if (failed < 0) return;
   raise_error(what + ": sample " + std::to_string(failed) + ": " + to_string(status) +
@@ -125,13 +155,7 @@ void def_akf_run(py::handle cls_handle, const char* name) {
         const Array ua = batch(u, "u", kJoints, n);
         const bool has_dropped = !dropped.is_none(), has_truth = !truth.is_none();
         BoolArray da;  // (a default-constructed array is an empty one, not a null handle)
-        if (has_dropped) {
-          da = BoolArray::ensure(dropped);
-          if (!da || da.ndim() != 1 || da.shape(0) != n) {
-            throw py::value_error("dropped must be a boolean array of shape (" +
-                                  std::to_string(n) + ",)");
-          }
-        }
+        if (has_dropped) da = dropped_flags(dropped, n);
         Array ta;
         if (has_truth) ta = batch(truth, "truth", kStates, n);
         Array zeta = empty(n, kJoints), x, p_diag, innov, nis, nees;
@@ -239,8 +263,9 @@ void def_akf_run(py::handle cls_handle, const char* name) {
           "), e = z - H x_prior, and 'nis' (N,), e^T S^-1 e with S = H P_prior H^T + R(k-1), "
           "NaN at dropped samples; truth (N, " + S + ") the true state (NaN where unknown) "
           "gives 'nees' (N,), the NEES over the known entries. A sample that fails raises "
-          "ValueError naming its index; the filter is then left as after the sample before "
-          "it."));
+          "deltaest.Error naming its index; the filter is then left as after the sample "
+          "before it. A wrong shape or dtype of an argument raises deltaest.Error naming it, "
+          "the filter unchanged; dropped: booleans or the integers 0 and 1."));
 }
 
 /// run(a, b, ...) for an estimator whose step takes `sizeof...(Cols)` arrays of the given widths
@@ -333,7 +358,7 @@ void bind_batch(py::module_& m) {
       m.attr("Lfdm"), "Lfdm",
       "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
       "of step. dtheta, tau: (N, 3). Returns zeta_f (N, 3) [N m]. A sample that fails raises "
-      "ValueError naming its index; the filter is then left as after the sample before it.",
+      "deltaest.Error naming its index; the filter is then left as after the sample before it.",
       "dtheta", "tau");
   def_run<Lfdm<double, 1>, 1, 1>(
       m.attr("Lfdm1"), "Lfdm1",
@@ -347,7 +372,7 @@ void bind_batch(py::module_& m) {
       m.attr("Amb"), "Amb",
       "N samples in one call, the loop in C++ with the GIL released; bit-identical to N calls "
       "of step. theta, dtheta, accel, tau: (N, 3). Returns zeta_hat (N, 3) [N m]. A sample "
-      "that fails raises ValueError naming its index; the estimate is then that of the sample "
+      "that fails raises deltaest.Error naming its index; the estimate is then that of the sample "
       "before it.",
       "theta", "dtheta", "accel", "tau");
 

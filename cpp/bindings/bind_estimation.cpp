@@ -37,16 +37,12 @@ void akf_restore(Filter& f, const py::tuple& t) {
 }
 
 /// `config` as the AkfConfig of `Filter`'s joint count (None: the defaults), or deltaest.Error
-/// naming "config".
+/// naming "config" (require_akf_config; `cls` is the Python class that dispatches on joints).
 template <typename Filter>
-typename Filter::Config akf_config_of(const py::object& config) {
+typename Filter::Config akf_config_of(const py::object& config, const std::string& cls) {
   using Cfg = typename Filter::Config;
   if (config.is_none()) return Cfg();
-  if (!py::isinstance<Cfg>(config)) {
-    raise_error("config must be an AkfConfig(joints=" + std::to_string(Filter::kJointCount) +
-                    "), got " + repr_of(config),
-                "config");
-  }
+  require_akf_config<Filter::kJointCount>(config, cls);
   return config.cast<Cfg>();
 }
 
@@ -91,17 +87,24 @@ void bind_akf_like(py::module_& m, const char* name, const char* doc) {
             py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
             py::arg("joints") = py::none(), init_doc);
   } else {
-    cls.def(py::init([py_name](const py::object& config, const py::object& robot,
-                               const py::object& inertia, const py::object& dt,
-                               const py::object& joints) {
+    cls.def(py::init([py_name, name](const py::object& config, const py::object& robot,
+                                     const py::object& inertia, const py::object& dt,
+                                     const py::object& joints) {
               check_joints(joints, n, py_name);
-              return build_estimator<Filter>(akf_config_of<Filter>(config), robot, inertia,
-                                             to_number(dt, "dt"));
+              return build_estimator<Filter>(akf_config_of<Filter>(config, name), robot,
+                                             inertia, to_number(dt, "dt"));
             }),
             py::arg("config") = py::none(), py::kw_only(), py::arg("robot") = py::none(),
             py::arg("inertia") = py::none(), py::arg("dt") = kPaperSampleTime,
             py::arg("joints") = n, init_doc);
   }
+  // The config of the Delta's filter is typed (pybind11 refuses another before the lambda).
+  def_init_diagnosis(
+      cls, py_name,
+      estimator_params(Param(
+          "config", Param::kPositional,
+          [name](const py::handle& v) { require_akf_config<n>(v, name); },
+          py::type::of<typename Filter::Config>())));
   cls.def(
          "step",
          [step_what](Filter& f, const py::object& z, const py::object& u) {
@@ -272,8 +275,9 @@ void bind_lfdm(py::module_& m) {
                 "number; for joints != 3 also one per joint) for a robot that is not a Delta, "
                 "else from the Table 2 robot; dt: sample time T [s]; joints: the number of "
                 "joints (" +
-                std::string(kCompiledJoints) + "). Raises deltaest.Error naming a bad value."))
-      .def(
+                std::string(kCompiledJoints) + "). Raises deltaest.Error naming a bad value."));
+  def_init_diagnosis(lfdm, py_name, estimator_params(Param("sigma")));
+  lfdm.def(
           "step",
           [py_name](LfdmD& f, const py::object& dtheta, const py::object& tau) {
             const JVec v = to_vector<n>(dtheta, "dtheta");
@@ -356,8 +360,11 @@ void bind_estimation(py::module_& m) {
                        "J^-1 (a - Jdot dtheta), with a the measured platform acceleration and J, "
                        "Jdot from the robot model.");
   amb.def(py::init<const Robot&>(), py::arg("robot"),
-          "Keeps a copy of robot; I is robot.nominal_inertia.")
-      .def(
+          "Keeps a copy of robot; I is robot.nominal_inertia.");
+  def_init_diagnosis(amb, "Amb", {Param("robot", Param::kRequired, &require_robot)},
+                     {{"robot", "a DeltaRobot; DeltaRobot() is the Table 2 robot"},
+                      {"joints", "the AMB uses the Delta's kinematics: three joints only"}});
+  amb.def(
           "step",
           [](AmbD& f, const py::object& theta, const py::object& dtheta, const py::object& accel,
              const py::object& tau) {

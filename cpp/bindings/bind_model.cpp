@@ -3,6 +3,7 @@
 
 #include "config_class.hpp"
 #include "convert.hpp"
+#include "signature.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "deltaest/model/friction.hpp"
 
@@ -43,8 +44,11 @@ void bind_model(py::module_& m) {
   def_copy_and_pickle(
       friction, [](const Friction<double>& f) { return py::make_tuple(f.params()); },
       [](const py::tuple& t) { return Friction<double>(t[0].cast<FParams>()); });
-  friction.def(py::init<const FParams&>(), py::arg("params") = FParams())
-      .def_property_readonly(
+  friction.def(py::init<const FParams&>(), py::arg("params") = FParams());
+  def_init_diagnosis(friction, "Friction",
+                     {Param("params", Param::kPositional, instance_of<FParams>("params"),
+                            py::type::of<FParams>())});
+  friction.def_property_readonly(
           "params", [](const Friction<double>& f) { return f.params(); },
           "A copy of the coefficients: changing it does not change this model.")
       .def("__repr__", [](const Friction<double>& f) {
@@ -63,8 +67,11 @@ void bind_model(py::module_& m) {
   def_copy_and_pickle(
       robot, [](const Robot& r) { return py::make_tuple(r.params()); },
       [](const py::tuple& t) { return Robot(t[0].cast<Params>()); });
-  robot.def(py::init<const Params&>(), py::arg("params") = Params())
-      .def_property_readonly(
+  robot.def(py::init<const Params&>(), py::arg("params") = Params());
+  def_init_diagnosis(robot, "DeltaRobot",
+                     {Param("params", Param::kPositional, instance_of<Params>("params"),
+                            py::type::of<Params>())});
+  robot.def_property_readonly(
           "params", [](const Robot& r) { return r.params(); },
           "A copy of the parameters: changing it does not change this robot.")
       .def_property_readonly("nominal_inertia", &Robot::nominal_inertia,

@@ -56,8 +56,10 @@ void bind_momentum_observer(py::module_& m) {
           py::arg("robot") = py::none(), py::kw_only(), py::arg("gain") = MoCfg().gain(0),
           py::arg("dt") = kPaperSampleTime,
           "robot: the model (a DeltaRobot; None for the Table 2 robot); gain: K_O [1/s], one "
-          "number or shape (3,); dt: sample time T [s]. Raises deltaest.Error naming a bad value.")
-      .def(
+          "number or shape (3,); dt: sample time T [s]. Raises deltaest.Error naming a bad value.");
+  def_init_diagnosis(cls, "MomentumObserver",
+                     {Param("robot"), Param("gain", Param::kKeyword), Param("dt", Param::kKeyword)});
+  cls.def(
           "step",
           [](Mo& o, const py::object& theta, const py::object& dtheta, const py::object& tau) {
             const Vec3<double> th = to_vec3(theta, "theta");
@@ -193,8 +195,12 @@ void bind_joint_momentum(py::module_& m) {
           keep("gain: K_O [1/s], one number or " + vec + "; inertia: the nominal I_j [kg m^2] "
                "of zeta = tau - I theta'' (eq. 2), one number or " + vec + " (the Table 2 "
                "robot's on every joint by default); dt: sample time T [s]; joints: " + N +
-               ". Raises deltaest.Error naming a bad value."))
-      .def(
+               ". Raises deltaest.Error naming a bad value."));
+  def_init_diagnosis(cls, py_name,
+                     {Param("robot"), Param("gain", Param::kKeyword),
+                      Param("inertia", Param::kKeyword), Param("dt", Param::kKeyword),
+                      Param("joints", Param::kKeyword)});
+  cls.def(
           "step",
           [py_name](F& o, const py::object& dtheta, const py::object& tau, const py::object& M,
                     const py::object& C, const py::object& G) {
@@ -328,8 +334,9 @@ void bind_eso(py::module_& m) {
                "number; for joints != 3 also one per joint) for a robot that is not a Delta, "
                "else from the Table 2 robot; dt: sample time T [s]; joints: the number of "
                "joints (" +
-               std::string(kCompiledJoints) + "). Raises deltaest.Error naming a bad value."))
-      .def(
+               std::string(kCompiledJoints) + "). Raises deltaest.Error naming a bad value."));
+  def_init_diagnosis(cls, py_name, estimator_params(Param("bandwidth")));
+  cls.def(
           "step",
           [py_name](EsoD& o, const py::object& theta, const py::object& tau) {
             const JVec th = to_vector<n>(theta, "theta");
@@ -429,8 +436,16 @@ void bind_model_aided_akf(py::module_& m) {
           "config: the AKF's tuning (an AkfConfig, Table 4 by default); robot: the model (a "
           "DeltaRobot; None for the Table 2 robot), whose nominal inertia is the AKF's I; "
           "friction: a Friction model whose torque is predicted too, or None; dt: sample time "
-          "T [s]. Raises deltaest.Error naming a bad value.")
-      .def(
+          "T [s]. Raises deltaest.Error naming a bad value.");
+  def_init_diagnosis(
+      cls, "ModelAidedAkf",
+      {Param("config", Param::kPositional,
+             [](const py::handle& v) { require_akf_config<kJoints>(v, ""); },
+             py::type::of<AkfCfg>()),
+       Param("robot", Param::kKeyword), Param("friction", Param::kKeyword),
+       Param("dt", Param::kKeyword)},
+      {{"joints", "the model-aided AKF uses the Delta's model: three joints only"}});
+  cls.def(
           "step",
           [](Maa& o, const py::object& z, const py::object& u) {
             const MeasVec<double> zv = to_vector<kMeasurements>(z, "z");

@@ -14,6 +14,7 @@
 
 #include "config_class.hpp"
 #include "convert.hpp"
+#include "signature.hpp"
 #include "deltaest/control/adaptive_gain.hpp"
 #include "deltaest/control/control_loop.hpp"
 #include "deltaest/control/pd_controller.hpp"
@@ -37,8 +38,12 @@ const Choices<TrajectoryKind> kTrajectoryKinds = {{"paper", TrajectoryKind::kPap
                                                   {"circle", TrajectoryKind::kCircle},
                                                   {"adept", TrajectoryKind::kAdept}};
 
+/// The fields each kind of a configuration reads: a field and the kinds that read it.
+template <typename Kind>
+using FieldKinds = std::vector<std::pair<const char*, std::vector<Kind>>>;
+
 /// The trajectory fields each kind uses (docs/simulation.md, "Reference trajectories").
-const std::vector<std::pair<const char*, std::vector<TrajectoryKind>>> kTrajectoryFieldKinds = {
+const FieldKinds<TrajectoryKind> kTrajectoryFieldKinds = {
     {"kind", {TrajectoryKind::kPaper, TrajectoryKind::kCircle, TrajectoryKind::kAdept}},
     {"center", {TrajectoryKind::kPaper, TrajectoryKind::kCircle}},
     {"radius", {TrajectoryKind::kPaper, TrajectoryKind::kCircle}},
@@ -50,13 +55,51 @@ const std::vector<std::pair<const char*, std::vector<TrajectoryKind>>> kTrajecto
     {"dwell", {TrajectoryKind::kAdept}},
     {"start", {TrajectoryKind::kPaper, TrajectoryKind::kCircle, TrajectoryKind::kAdept}}};
 
-TrajectoryKind kind_named(const py::handle& v) {
+const Choices<PlantKind> kPlantKinds = {{"analytic", PlantKind::kAnalytic},
+                                        {"mujoco", PlantKind::kMujoco}};
+
+/// The plant fields each kind reads (docs/simulation.md, "Plant integration" and "The multibody
+/// plant"): the analytic plant its integrator's, the MuJoCo plant its own RK4 and model's.
+const FieldKinds<PlantKind> kPlantFieldKinds = {
+    {"kind", {PlantKind::kAnalytic, PlantKind::kMujoco}},
+    {"integrator", {PlantKind::kAnalytic}},
+    {"substeps", {PlantKind::kAnalytic}},
+    {"tolerance", {PlantKind::kAnalytic}},
+    {"max_steps", {PlantKind::kAnalytic}},
+    {"forearm", {PlantKind::kMujoco}},
+    {"mujoco_substeps", {PlantKind::kMujoco}},
+    {"jdot", {PlantKind::kMujoco}},
+    {"constraint_timeconst", {PlantKind::kMujoco}}};
+
+/// The value of `choices` named `v`, or deltaest.Error naming "kind".
+template <typename Kind>
+Kind kind_named(const Choices<Kind>& choices, const py::handle& v) {
   if (py::isinstance<py::str>(v)) {
     const std::string s = v.cast<std::string>();
-    for (const auto& [name, k] : kTrajectoryKinds)
+    for (const auto& [name, k] : choices)
       if (s == name) return k;
   }
-  raise_error("kind must be one of " + choice_names(kTrajectoryKinds) + ", got " + repr_of(v), "kind");
+  raise_error("kind must be one of " + choice_names(choices) + ", got " + repr_of(v), "kind");
+}
+
+TrajectoryKind kind_named(const py::handle& v) { return kind_named(kTrajectoryKinds, v); }
+
+/// The static method keys_of(kind) of `cls`: the fields that a configuration of that kind reads,
+/// in order (deltaest.Scenario refuses the others, given a value of their own).
+template <typename T, typename Kind>
+void def_keys_of(py::class_<T>& cls, const Choices<Kind>& choices,
+                 const FieldKinds<Kind>& table, const char* doc) {
+  cls.def_static(
+      "keys_of",
+      [&choices, &table](const std::string& kind) {
+        const Kind k = kind_named(choices, py::str(kind));
+        py::list keys;
+        for (const auto& [name, kinds] : table) {
+          if (std::find(kinds.begin(), kinds.end(), k) != kinds.end()) keys.append(name);
+        }
+        return py::tuple(keys);
+      },
+      py::arg("kind"), doc);
 }
 
 /// The Python names of the Estimator values, in order.
@@ -296,7 +339,7 @@ void bind_configs(py::module_& m) {
   ConfigClass<Traj> traj(m, "TrajectoryConfig",
                          "A desired trajectory (docs/simulation.md). Built with kind=..., the "
                          "other fields start from the defaults of that kind.");
-  traj.base([](const py::kwargs& kw) {
+  py::class_<Traj>& traj_cls = traj.base([](const py::kwargs& kw) {
         return kw.contains("kind") ? Traj::defaults(kind_named(kw["kind"])) : Traj();
       })
       .choice(
@@ -315,18 +358,9 @@ void bind_configs(py::module_& m) {
           [](const Traj& t) { return t.start_home; },
           [](Traj& t, bool home) { t.start_home = home; },
           "home: at rest at theta = 0; trajectory: at rest at IK(p_d(0)).")
-      .finish()
-      .def_static(
-          "keys_of",
-          [](const std::string& kind) {
-            const TrajectoryKind k = kind_named(py::str(kind));
-            py::list keys;
-            for (const auto& [name, kinds] : kTrajectoryFieldKinds) {
-              if (std::find(kinds.begin(), kinds.end(), k) != kinds.end()) keys.append(name);
-            }
-            return py::tuple(keys);
-          },
-          py::arg("kind"), "The fields a trajectory of this kind uses, in order.");
+      .finish();
+  def_keys_of(traj_cls, kTrajectoryKinds, kTrajectoryFieldKinds,
+              "The fields a trajectory of this kind uses, in order.");
 
   const Choices<Compensation> compensations = {{"none", Compensation::kNone},
                                                {"akf", Compensation::kAkf},
@@ -402,11 +436,11 @@ void bind_configs(py::module_& m) {
                        "finite, 0 = none.")
       .finish();
 
-  ConfigClass<PlantCfg>(m, "PlantConfig",
-                        "Which plant, and how it integrates one sample (docs/simulation.md).")
-      .choice(
-          "kind",
-          Choices<PlantKind>{{"analytic", PlantKind::kAnalytic}, {"mujoco", PlantKind::kMujoco}},
+  ConfigClass<PlantCfg> plant(m, "PlantConfig",
+                              "Which plant, and how it integrates one sample "
+                              "(docs/simulation.md).");
+  py::class_<PlantCfg>& plant_cls = plant.choice(
+          "kind", kPlantKinds,
           [](const PlantCfg& c) { return c.kind; }, [](PlantCfg& c, PlantKind v) { c.kind = v; },
           "analytic: the model of eq. (1); mujoco: the MuJoCo multibody plant "
           "(pip install 'deltaest[mujoco]').")
@@ -436,6 +470,8 @@ void bind_configs(py::module_& m) {
       .number("constraint_timeconst", &PlantCfg::constraint_timeconst,
               "mujoco only: time constant of the constraint stabilisation [s]; 0 = two RK4 steps.")
       .finish();
+  def_keys_of(plant_cls, kPlantKinds, kPlantFieldKinds,
+              "The fields a plant of this kind reads, in order (substeps: RK4 only).");
 
   const Choices<int> compensate = {{"none", 0},     {"akf", 1},      {"lfdm", 2},
                                    {"amb", 3},      {"true", 4},     {"momentum", 5},
@@ -489,13 +525,14 @@ void bind_simulation(py::module_& m) {
   m.def("_simulate", &run, py::arg("config"),
         "Run one closed-loop experiment in C++; returns a dict of arrays. Use deltaest.simulate.");
 
-  py::class_<ExternalPlant, PyExternalPlant>(
+  py::class_<ExternalPlant, PyExternalPlant> external(
       m, "ExternalPlant",
       "A plant that simulate() drives instead of the analytic one (docs/simulation.md, \"The "
       "multibody plant\"). Subclasses define set_state(theta, dtheta), step(tau), "
       "set_robot(params), sample(tau) -> (theta, dtheta, ddtheta, p, accel) and stats() -> "
-      "(evaluations, steps, rejected).")
-      .def(py::init<>());
+      "(evaluations, steps, rejected).");
+  external.def(py::init<>());
+  def_init_diagnosis(external, "ExternalPlant", {});
   m.def("_simulate_external", &run_external, py::arg("config"), py::arg("plant"),
         "Run one closed-loop experiment in C++ on an ExternalPlant. Use deltaest.simulate.");
 
@@ -507,8 +544,12 @@ void bind_simulation(py::module_& m) {
            raise_if_invalid(PdD::validate(config, t));
            return PdD(config, t);
          }),
-         py::arg("config") = Pd(), py::kw_only(), py::arg("dt") = kPaperSampleTime)
-      .def(
+         py::arg("config") = Pd(), py::kw_only(), py::arg("dt") = kPaperSampleTime);
+  def_init_diagnosis(pd, "PdController",
+                     {Param("config", Param::kPositional, instance_of<Pd>("config"),
+                            py::type::of<Pd>()),
+                      Param("dt", Param::kKeyword)});
+  pd.def(
           "step",
           [](PdD& c, const py::object& e) {
             Vec3<double> tau;

@@ -25,6 +25,7 @@
 #include "deltaest/config_error.hpp"
 #include "deltaest/format.hpp"
 #include "errors.hpp"
+#include "signature.hpp"
 
 namespace deltaest::python {
 
@@ -48,25 +49,19 @@ py::array_t<double> readonly_numpy(const Eigen::MatrixBase<Derived>& v) {
   return a;
 }
 
-/// True for Python's bool and NumPy's (which is not a subclass of bool).
-inline bool is_boolean(const py::handle& v) {
-  if (py::isinstance<py::bool_>(v)) return true;
-  const std::string type = py::str(py::type::of(v).attr("__name__"));
-  return type == "bool" || type == "bool_";
-}
-
-/// True for a single number that is not a bool: a Python int or float, or a NumPy scalar of any
-/// numeric type (np.float32 is not a subclass of float, np.int64 not of int).
+/// True for a single real number that is not a bool: a Python int or float, or a NumPy scalar
+/// of an integer or floating type (np.float32 is not a subclass of float, np.int64 not of int).
 inline bool is_scalar_number(const py::handle& v) {
   if (is_boolean(v)) return false;
   if (PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr())) return true;
-  const py::object generic = py::module_::import("numpy").attr("number");
-  return py::isinstance(v, generic);
+  const py::module_ np = py::module_::import("numpy");
+  return py::isinstance(v, np.attr("integer")) || py::isinstance(v, np.attr("floating"));
 }
 
-/// A Python number (int, float, NumPy scalar; not bool or str) as a double, or deltaest.Error.
+/// A Python number (int, float, NumPy scalar; not bool, complex or str) as a double, or
+/// deltaest.Error.
 inline double to_number(const py::handle& v, const std::string& name) {
-  if (!is_boolean(v) && !py::isinstance<py::str>(v) &&
+  if (!is_boolean(v) && !is_complex(v) && !py::isinstance<py::str>(v) &&
       (PyFloat_Check(v.ptr()) || PyIndex_Check(v.ptr()) ||
        py::hasattr(py::type::of(v), "__float__"))) {
     try {
@@ -344,6 +339,10 @@ class __attribute__((visibility("hidden"))) ConfigClass {
               "; the others keep their defaults. Raises deltaest.Error naming a bad or unknown "
               "keyword.")
                  .c_str());
+    std::vector<Param> params;
+    if (st->joints > 0) params.emplace_back("joints", Param::kKeyword);
+    for (const Field& f : st->fields) params.emplace_back(f.name, Param::kKeyword);
+    def_init_diagnosis(cls_, cls_name, std::move(params));  // positional arguments
     cls_.def("__eq__", [st](const T& a, const py::object& b) -> py::object {
       if (!py::isinstance<T>(b)) return py::reinterpret_borrow<py::object>(Py_NotImplemented);
       const T& bb = b.cast<const T&>();

@@ -35,10 +35,72 @@ inline std::string shape_of(const py::array& arr) {
   return shape + (arr.ndim() == 1 ? ",)" : ")");
 }
 
-/// `obj` as a C-contiguous float64 array, or deltaest.Error "<name> must be an array of numbers".
+/// True for Python's bool and NumPy's (which is not a subclass of bool).
+inline bool is_boolean(const py::handle& v) {
+  if (py::isinstance<py::bool_>(v)) return true;
+  const std::string type = py::str(py::type::of(v).attr("__name__"));
+  return type == "bool" || type == "bool_";
+}
+
+/// True for Python's complex and NumPy's complex scalars.
+inline bool is_complex(const py::handle& v) {
+  return PyComplex_Check(v.ptr()) ||
+         py::isinstance(v, py::module_::import("numpy").attr("complexfloating"));
+}
+
+namespace detail {
+
+/// The first entry of `obj` that a float64 array must not take, described for a message
+/// ("True (a bool) at z[2]", "an array of dtype complex128 and shape (6,)"); empty when there is
+/// none. NumPy's forcecast would turn True into 1.0, drop an imaginary part (with only a
+/// ComplexWarning) and parse a string. Lists and tuples are searched entry by entry (NumPy gives
+/// [True, 0.5] the dtype float64), object arrays through tolist(); anything else is left to NumPy.
+inline std::string first_not_real(const py::handle& obj, const std::string& at, int depth = 0) {
+  const auto found = [&](const char* what) {
+    return repr_of(obj) + " (" + what + ")" + (depth > 0 ? " at " + at : std::string());
+  };
+  if (PyFloat_Check(obj.ptr()) || (PyLong_Check(obj.ptr()) && !PyBool_Check(obj.ptr()))) return {};
+  if (depth > 32) return {};  // deeper than any array NumPy builds (or a list holding itself)
+  if (py::isinstance<py::array>(obj)) {
+    const py::array a = py::reinterpret_borrow<py::array>(obj);
+    const char kind = a.dtype().kind();
+    if (kind == 'i' || kind == 'u' || kind == 'f') return {};
+    if (kind == 'O') return first_not_real(a.attr("tolist")(), at, depth + 1);
+    return "an array of dtype " + std::string(py::str(a.dtype())) + " and shape " +
+           shape_of(a) + (depth > 0 ? " at " + at : std::string());
+  }
+  if (PyList_Check(obj.ptr()) || PyTuple_Check(obj.ptr())) {
+    py::ssize_t i = 0;
+    for (const py::handle item : py::reinterpret_borrow<py::sequence>(obj)) {
+      std::string bad = first_not_real(item, at + "[" + std::to_string(i++) + "]", depth + 1);
+      if (!bad.empty()) return bad;
+    }
+    return {};
+  }
+  if (is_boolean(obj)) return found("a bool");
+  if (is_complex(obj)) return found("a complex number");
+  if (PyUnicode_Check(obj.ptr()) || PyBytes_Check(obj.ptr())) return found("a string");
+  return {};
+}
+
+}  // namespace detail
+
+/// deltaest.Error "<name> must be an array of real numbers, got ..." for a bool, complex or
+/// string entry of `obj` (detail::first_not_real); nothing otherwise.
+inline void require_real(const py::handle& obj, const char* name) {
+  if (const std::string bad = detail::first_not_real(obj, name); !bad.empty()) {
+    raise_error(std::string(name) + " must be an array of real numbers, got " + bad, name);
+  }
+}
+
+/// `obj` as a C-contiguous float64 array, or deltaest.Error naming `name`: "must be an array
+/// of real numbers" for bools, complex numbers and strings (require_real), "must be an array of
+/// numbers" for what NumPy cannot convert. Ints, float32, any byte order, lists and tuples are
+/// numbers.
 inline py::array_t<double, py::array::c_style | py::array::forcecast> to_array(
     const py::handle& obj, const char* name) {
   using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  require_real(obj, name);
   Array arr;
   try {
     arr = Array::ensure(obj);

@@ -15,16 +15,51 @@
 #include "deltaest/estimation/akf.hpp"
 #include "deltaest/model/delta_robot.hpp"
 #include "errors.hpp"
+#include "signature.hpp"
 
 namespace deltaest::python {
+
+/// deltaest.Error naming "robot" unless `robot` is a DeltaRobot (for DeltaParams, the message
+/// says how to build the robot of them).
+inline void require_robot(const py::handle& robot) {
+  if (py::isinstance<DeltaRobot<double>>(robot)) return;
+  const std::string hint = py::isinstance<DeltaParams<double>>(robot)
+                               ? "; DeltaRobot(params) builds one from DeltaParams"
+                               : "";
+  raise_error("robot must be a DeltaRobot, got " + repr_of(robot) + hint, "robot");
+}
 
 /// `robot` as a DeltaRobot (the Table 2 robot for None), or deltaest.Error naming "robot".
 inline DeltaRobot<double> robot_of(const py::object& robot) {
   if (robot.is_none()) return DeltaRobot<double>();
-  if (!py::isinstance<DeltaRobot<double>>(robot)) {
-    raise_error("robot must be a DeltaRobot, got " + repr_of(robot), "robot");
-  }
+  require_robot(robot);
   return robot.cast<DeltaRobot<double>>();
+}
+
+/// deltaest.Error naming "config" unless `config` is the AkfConfig of `n` joints; for the
+/// AkfConfig of another joint count the message says how `cls` ("Akf", "AkfDecoupled"; empty:
+/// a filter of three joints only) builds the filter of that count.
+template <int n>
+void require_akf_config(const py::handle& config, const std::string& cls) {
+  if (py::isinstance<AkfConfig<double, n>>(config)) return;
+  std::string hint;
+  const std::string type = py::str(py::type::of(config).attr("__name__"));
+  if (type.rfind("AkfConfig", 0) == 0 && py::hasattr(config, "joints")) {
+    const std::string joints = py::str(config.attr("joints"));
+    hint = cls.empty() ? "; this filter is for the Delta's three joints"
+                       : "; " + cls + "(config, joints=" + joints + ") builds the filter of " +
+                             joints + " joints";
+  }
+  raise_error("config must be an AkfConfig(joints=" + std::to_string(n) + "), got " +
+                  repr_of(config) + hint,
+              "config");
+}
+
+/// The parameters `first`, then the keyword-only robot, inertia, dt and joints of an estimator
+/// that build_estimator() builds (for the diagnosis of signature.hpp).
+inline std::vector<Param> estimator_params(Param first) {
+  return {std::move(first), Param("robot", Param::kKeyword), Param("inertia", Param::kKeyword),
+          Param("dt", Param::kKeyword), Param("joints", Param::kKeyword)};
 }
 
 /// Ī from `robot` (a DeltaRobot), else from `inertia` (a number, for a robot that is not a

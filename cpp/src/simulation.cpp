@@ -265,10 +265,7 @@ SimulationResult simulate(const SimulationConfig<Scalar>& cfg) {
 }
 
 SimulationResult simulate(const SimulationConfig<double>& cfg, ExternalPlant& external) {
-  detail::require(cfg.validate());
-  if (const std::string why = cfg.plant.validate(); !why.empty()) {
-    throw std::invalid_argument(why);
-  }
+  detail::require(cfg.validate());  // the plant's settings too (the analytic plant's unused)
   const DeltaRobot<double> robot(cfg.robot);
   ExternalAdapter plant(external);
   return run(cfg, robot, plant);

@@ -4,7 +4,9 @@ A scenario is a nested dictionary with the sections of docs/simulation.md ("Scen
 
     duration, dt, substeps, seed, compensate,     the fields of SimulationConfig
     akf_model_friction
-    [plant]       the fields of PlantConfig (integrator, tolerance, max_steps)
+    [plant]       the fields of PlantConfig that its kind reads (analytic: integrator,
+                  tolerance, max_steps; mujoco: forearm, mujoco_substeps, jdot,
+                  constraint_timeconst)
     [robot]       the fields of DeltaParams (Table 2)
     [model]       the same keys: the controller's model of the robot, where it differs from
                   the plant (any key not given takes the plant's value)
@@ -106,6 +108,12 @@ TRAJECTORIES: tuple[str, ...] = _core.TrajectoryConfig._choices["kind"]
 TRAJECTORY_KEYS: dict[str, frozenset[str]] = {
     kind: frozenset(_core.TrajectoryConfig.keys_of(kind)) for kind in TRAJECTORIES
 }
+PLANTS: tuple[str, ...] = _core.PlantConfig._choices["kind"]
+#: The [plant] keys each kind reads (docs/simulation.md, "Plant integration", "The multibody
+#: plant"); a key of another kind is refused when it is given a value of its own.
+PLANT_KEYS: dict[str, frozenset[str]] = {
+    kind: frozenset(_core.PlantConfig.keys_of(kind)) for kind in PLANTS
+}
 
 
 def _renamed(exc: Error, field: str) -> Error:
@@ -150,6 +158,28 @@ def _check_keys(config: Mapping[str, Any]) -> None:
         )
 
 
+def _check_plant_kind(given: Mapping[str, Any], plant: _core.PlantConfig) -> None:
+    """Refuses a [plant] key that only the other kind of plant reads, given a value other than
+    its default: the analytic plant ignores the MuJoCo plant's keys and the MuJoCo plant the
+    integrator's. (A resolved scenario writes every key out, at its default.)"""
+    default = _core.PlantConfig()
+    for key in given:
+        if key not in PLANT_KEYS[plant.kind] and getattr(plant, key) != getattr(default, key):
+            raise Error(
+                f"plant.{key} = {given[key]!r} does not apply to the {plant.kind!r} plant, "
+                f"which reads "
+                + ", ".join(
+                    k
+                    for k in _core.PlantConfig.keys_of(plant.kind)
+                    if k in SECTIONS["plant"] and k != "kind"
+                )
+                + f" (plant.{key} is a key of the "
+                + " and ".join(repr(k) for k in PLANTS if key in PLANT_KEYS[k])
+                + " plant)",
+                f"plant.{key}",
+            )
+
+
 def to_config(config: Mapping[str, Any]) -> _core.SimulationConfig:
     """The SimulationConfig of a scenario dict. Raises :class:`Error` naming the user's key
     (``akf.n_r``, ``robot.la``, ``duration``) and the bad value."""
@@ -166,15 +196,19 @@ def to_config(config: Mapping[str, Any]) -> _core.SimulationConfig:
                 _set(sim, path, part)
                 continue
             try:
-                _set(sim, path, type(_get(sim, path))(**part))
+                value = type(_get(sim, path))(**part)
             except Error as exc:
                 raise exc.under(section) from None
+            # Setting it checks the whole SimulationConfig, whose errors name their full path
+            # (drive.payload_change, with robot.mp).
+            _set(sim, path, value)
         for key, path in EXTRA_KEYS.get(section, {}).items():
             if key in values:
                 try:
                     _set(sim, path, values[key])
                 except Error as exc:
                     raise _renamed(exc, f"{section}.{key}") from None
+    _check_plant_kind(config.get("plant", {}), sim.plant)
     # The sections first, then the top-level keys (``substeps`` is the plant's), checked together.
     nested = {name: getattr(sim, name) for name in _core.SimulationConfig._nested}
     return _core.SimulationConfig(**nested, **{k: v for k, v in config.items() if k in TOP_LEVEL})

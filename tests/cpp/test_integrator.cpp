@@ -238,20 +238,23 @@ TYPED_TEST(IntegratorTest, FailureLeavesStateAndStepUnchanged) {
 TYPED_TEST(IntegratorTest, ConfigurationChecks) {
   using Scalar = TypeParam;
   DormandPrinceConfig<Scalar> c;
-  EXPECT_EQ(c.invalid(), nullptr);
+  EXPECT_TRUE(c.validate().ok());
   for (Scalar bad : {Scalar(0), Scalar(-1), Scalar(1), std::numeric_limits<Scalar>::epsilon(),
                      std::numeric_limits<Scalar>::quiet_NaN()}) {
     c.tolerance = bad;
-    EXPECT_NE(c.invalid(), nullptr) << bad;
+    EXPECT_STREQ(c.validate().field, "tolerance") << bad;
   }
   c = {};
   c.max_steps = 0;
-  EXPECT_NE(c.invalid(), nullptr);
+  EXPECT_STREQ(c.validate().field, "max_steps");
   PlantConfig<Scalar> p;
-  EXPECT_EQ(p.validate(), "");
+  EXPECT_TRUE(p.validate().ok());
   p.integrator = Integrator::kDormandPrince;
   p.tolerance = Scalar(-1);
-  EXPECT_NE(p.validate().find("plant.tolerance"), std::string::npos) << p.validate();
+  EXPECT_EQ(describe(p.validate()),
+            "tolerance must be finite, at least 16 machine epsilons and below 1, got -1");
+  EXPECT_THROW(Plant<Scalar>(DeltaRobot<Scalar>(), Friction<Scalar>(), Scalar(1e-3), 0),
+               ConfigException);
 }
 
 /// The Delta plant under a torque that holds it against gravity plus a swing that drives the

@@ -209,6 +209,22 @@ TEST(SimulationConfigTest, RecordEveryOfLessThanOneIsRefused) {
   EXPECT_EQ(cfg.recorded_samples(), 3334);  // ceil(10000 / 3)
 }
 
+// The plant's settings are checked with the rest: in [plant], but substeps, a top-level key.
+TEST(SimulationConfigTest, PlantSettingsAreCheckedWithTheRest) {
+  SimulationConfig<double> cfg;
+  cfg.plant.tolerance = 0;
+  EXPECT_EQ(describe(cfg.validate()),
+            "plant.tolerance must be finite, at least 16 machine epsilons and below 1, got 0");
+  cfg.plant = {};
+  cfg.plant.max_steps = 0;
+  EXPECT_EQ(path(cfg.validate()), "plant.max_steps");
+  cfg.plant = {};
+  cfg.plant.substeps = 0;  // checked whatever the integrator: the key is refused as given
+  EXPECT_EQ(describe(cfg.validate()), "substeps must be at least 1, got 0");
+  cfg.plant.substeps = 1;
+  EXPECT_TRUE(cfg.validate().ok());
+}
+
 // A run recorded every m-th sample is the same run: its rows are the full record's rows 0, m,
 // 2m, …, and its block statistics sum (and take the minimum) over every sample of the full record.
 template <typename S>

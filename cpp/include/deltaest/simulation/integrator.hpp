@@ -14,6 +14,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "deltaest/config_error.hpp"
 #include "deltaest/status.hpp"
 #include "deltaest/types.hpp"
 
@@ -65,14 +66,15 @@ struct DormandPrinceConfig {
   /// Step attempts (accepted and rejected) allowed per interval; more returns kNumericalFailure.
   int max_steps = 1000;
 
-  /// Empty when valid, otherwise what is wrong (for the host-side configuration check).
-  const char* invalid() const noexcept {
+  /// ok() when valid, otherwise the bad field ("tolerance", "max_steps") and its value.
+  ConfigError validate() const noexcept {
     if (!(std::isfinite(tolerance) && tolerance >= 16 * std::numeric_limits<Scalar>::epsilon() &&
           tolerance < Scalar(1))) {
-      return "tolerance must be finite, at least 16 machine epsilons and below 1";
+      return detail::invalid("tolerance", double(tolerance),
+                             "finite, at least 16 machine epsilons and below 1");
     }
-    if (max_steps < 1) return "max_steps must be at least 1";
-    return nullptr;
+    if (max_steps < 1) return detail::invalid("max_steps", double(max_steps), "at least 1");
+    return {};
   }
 };
 

@@ -56,28 +56,27 @@ struct PlantConfig {
   /// solref[0]) [s]; 0 = two RK4 steps, the smallest MuJoCo accepts.
   Scalar constraint_timeconst = Scalar(0);
 
-  /// Empty when valid, otherwise "plant.<key> must be …, got …".
-  std::string validate() const {
+  /// ok() when valid, otherwise the first bad field (its own name: "tolerance", "substeps";
+  /// composite configs add the section) and its value.
+  ConfigError validate() const noexcept {
     if (kind != PlantKind::kAnalytic && kind != PlantKind::kMujoco) {
-      return "plant.kind must be analytic or mujoco";
+      return detail::invalid("kind", double(int(kind)), "analytic or mujoco");
     }
     if (forearm != Forearm::kLumped && forearm != Forearm::kUniform) {
-      return "plant.forearm must be lumped or uniform";
+      return detail::invalid("forearm", double(int(forearm)), "lumped or uniform");
     }
     if (mujoco_substeps < 1) {
-      return "plant.mujoco_substeps must be at least 1, got " + std::to_string(mujoco_substeps);
+      return detail::invalid("mujoco_substeps", double(mujoco_substeps), "at least 1");
     }
-    if (!(constraint_timeconst >= 0) || !std::isfinite(double(constraint_timeconst))) {
-      return "plant.constraint_timeconst must be finite and non-negative, got " +
-             format_number(double(constraint_timeconst));
+    if (!detail::is_non_negative(constraint_timeconst)) {
+      return detail::invalid("constraint_timeconst", double(constraint_timeconst),
+                             detail::kNonNegative);
     }
     if (integrator != Integrator::kRk4 && integrator != Integrator::kDormandPrince) {
-      return "plant.integrator must be rk4 or dormand_prince";
+      return detail::invalid("integrator", double(int(integrator)), "rk4 or dormand_prince");
     }
-    if (substeps < 1) return "substeps must be at least 1, got " + std::to_string(substeps);
-    DormandPrinceConfig<Scalar> dp{tolerance, max_steps};
-    if (const char* why = dp.invalid()) return std::string("plant.") + why;
-    return {};
+    if (substeps < 1) return detail::invalid("substeps", double(substeps), "at least 1");
+    return DormandPrinceConfig<Scalar>{tolerance, max_steps}.validate();
   }
 };
 
@@ -88,7 +87,7 @@ class Plant {
   using V3 = Vec3<Scalar>;
   using Config = PlantConfig<Scalar>;
 
-  /// Throws std::invalid_argument on dt ≤ 0 or an invalid `config`.
+  /// Throws std::invalid_argument on dt ≤ 0, ConfigException (one) for an invalid `config`.
   Plant(const DeltaRobot<Scalar>& robot, const Friction<Scalar>& friction, Scalar dt,
         const Config& config)
       : robot_(robot),
@@ -97,9 +96,7 @@ class Plant {
         config_(config),
         dopri_(DormandPrinceConfig<Scalar>{config.tolerance, config.max_steps}) {
     if (!(dt > 0)) throw std::invalid_argument("plant: dt must be positive");
-    if (const std::string why = config.validate(); !why.empty()) {
-      throw std::invalid_argument(why);
-    }
+    detail::require(detail::in_section(config.validate(), "plant"));
   }
 
   /// RK4 with `substeps` equal steps per sample of length `dt`. Throws std::invalid_argument on

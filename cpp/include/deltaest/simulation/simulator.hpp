@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "deltaest/control/control_loop.hpp"
@@ -69,9 +70,8 @@ struct SimulationConfig {
   }
 
   /// ok() when valid, otherwise the first bad field, in the section of docs/simulation.md
-  /// ("robot", "model", "friction", "akf", "lfdm", "controller", "sensors", "trajectory",
-  /// "faults"; "" for duration and dt). The plant's integration settings are checked by the
-  /// Plant.
+  /// ("plant", "robot", "model", "friction", "akf", "lfdm", "controller", "sensors", "drive",
+  /// "trajectory", "faults"; "" for duration, dt and substeps, the top-level keys).
   ConfigError validate() const noexcept {
     using detail::in_section;
     return detail::first_error(
@@ -81,6 +81,7 @@ struct SimulationConfig {
                        : detail::invalid("duration", double(duration), "at least one sample time dt"),
         record_every >= 1 ? ConfigError{}
                           : detail::invalid("record_every", double(record_every), "at least 1"),
+        plant_error(),
         in_section(robot.validate(), "robot"),
         in_section(model ? model->validate() : ConfigError{}, "model"),
         in_section(friction.validate(), "friction"), control.validate(),
@@ -90,6 +91,12 @@ struct SimulationConfig {
   }
 
  private:
+  /// PlantConfig::validate in the section "plant", but for `substeps`: a top-level key.
+  ConfigError plant_error() const noexcept {
+    const ConfigError e = plant.validate();
+    return std::string_view(e.field) == "substeps" ? e : detail::in_section(e, "plant");
+  }
+
   ConfigError payload_error() const noexcept {
     if (!drive.payload_changes() || robot_after_payload_change().validate().ok()) return {};
     return detail::invalid("payload_change", double(drive.payload_change),
