@@ -73,7 +73,7 @@ BoolArray dropped_flags(const py::handle& obj, py::ssize_t n) {
   }
   const char kind = arr.dtype().kind();
   if (kind == 'b') return BoolArray::ensure(arr);
-  if (kind == 'i' || kind == 'u') {  // all 0 or 1 (NumPy's test: a long run's flags are not a Python loop)
+  if (kind == 'i' || kind == 'u') {  // all 0 or 1, by NumPy (no Python loop over a long run)
     const py::module_ np = py::module_::import("numpy");
     const py::object ok = np.attr("logical_or")(arr.attr("__eq__")(0), arr.attr("__eq__")(1));
     if (ok.attr("all")().cast<bool>()) return BoolArray::ensure(arr);

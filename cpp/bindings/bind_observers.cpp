@@ -57,8 +57,10 @@ void bind_momentum_observer(py::module_& m) {
           py::arg("dt") = kPaperSampleTime,
           "robot: the model (a DeltaRobot; None for the Table 2 robot); gain: K_O [1/s], one "
           "number or shape (3,); dt: sample time T [s]. Raises deltaest.Error naming a bad value.");
+  // joints= reaches the class of that joint count (dispatch_on_joints), never this constructor.
   def_init_diagnosis(cls, "MomentumObserver",
-                     {Param("robot"), Param("gain", Param::kKeyword), Param("dt", Param::kKeyword)});
+                     {Param("robot"), Param("gain", Param::kKeyword), Param("dt", Param::kKeyword),
+                      Param("joints", Param::kKeyword)});
   cls.def(
           "step",
           [](Mo& o, const py::object& theta, const py::object& dtheta, const py::object& tau) {

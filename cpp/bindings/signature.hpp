@@ -51,13 +51,20 @@ Param::Check instance_of(std::string name) {
   };
 }
 
+/// Sentences for a name: an unknown keyword's or a missing argument's.
+using Notes = std::vector<std::pair<std::string, std::string>>;
+
 /// What a call of `cls_name`(params) with `args` and `kwargs` got wrong, as deltaest.Error.
 /// `notes` adds a sentence to the error of an unknown keyword or a missing argument of that
 /// name ("joints": "three joints only").
 [[noreturn]] inline void diagnose_call(const std::string& cls_name,
-                                       const std::vector<Param>& params,
-                                       const std::vector<std::pair<std::string, std::string>>& notes,
+                                       const std::vector<Param>& params, const Notes& notes,
                                        const py::args& args, const py::kwargs& kwargs) {
+  const auto note_of = [&notes](const std::string& name) {
+    for (const auto& [n, text] : notes)
+      if (n == name) return " (" + text + ")";
+    return std::string();
+  };
   std::vector<const Param*> positional;
   std::string accepted, keyword_only;
   for (const Param& p : params) {
@@ -68,12 +75,14 @@ Param::Check instance_of(std::string name) {
   if (args.size() > positional.size()) {
     std::string names;
     for (const Param* p : positional) names += (names.empty() ? "" : ", ") + p->name;
-    const std::string takes =
-        params.empty()        ? std::string("no arguments")
-        : positional.empty() ? "keyword arguments only (" + keyword_only + ")"
-            : "at most " + std::to_string(positional.size()) + " positional argument" +
-                  (positional.size() > 1 ? "s" : "") + " (" + names + ")" +
-                  (keyword_only.empty() ? std::string() : " and " + keyword_only + " by keyword");
+    std::string takes = "no arguments";
+    if (!params.empty() && positional.empty()) {
+      takes = "keyword arguments only (" + keyword_only + ")";
+    } else if (!positional.empty()) {
+      takes = "at most " + std::to_string(positional.size()) + " positional argument" +
+              (positional.size() > 1 ? "s" : "") + " (" + names + ")" +
+              (keyword_only.empty() ? std::string() : " and " + keyword_only + " by keyword");
+    }
     raise_error(cls_name + " takes " + takes + ", got " + std::to_string(args.size()) +
                     " positional: " + repr_of(args),
                 "");
@@ -82,13 +91,10 @@ Param::Check instance_of(std::string name) {
   for (std::size_t i = 0; i < args.size(); ++i) bound[py::str(positional[i]->name)] = args[i];
   for (const auto& [k, v] : kwargs) {
     const std::string key = py::str(k);
-    const Param* param = nullptr;
-    for (const Param& p : params)
-      if (p.name == key) param = &p;
-    if (param == nullptr) {
-      std::string note;
-      for (const auto& [n, text] : notes)
-        if (n == key) note = " (" + text + ")";
+    bool known = false;
+    for (const Param& p : params) known = known || p.name == key;
+    if (!known) {
+      std::string note = note_of(key);
       for (const Param& p : params) {
         if (p.keys_of.is_none() || !note.empty()) continue;
         const py::tuple fields = p.keys_of.attr("_fields");
@@ -118,10 +124,8 @@ Param::Check instance_of(std::string name) {
     const py::str key(p.name);
     if (!bound.contains(key)) {
       if (p.required) {
-        std::string note;
-        for (const auto& [n, text] : notes)
-          if (n == p.name) note = " (" + text + ")";
-        raise_error(cls_name + " needs the argument " + p.name + note + ", got none", p.name);
+        raise_error(cls_name + " needs the argument " + p.name + note_of(p.name) + ", got none",
+                    p.name);
       }
       continue;
     }
@@ -135,7 +139,7 @@ Param::Check instance_of(std::string name) {
 template <typename T, typename... Extra>
 void def_init_diagnosis(py::class_<T, Extra...>& cls, std::string cls_name,
                         std::vector<Param> params,
-                        std::vector<std::pair<std::string, std::string>> notes = {}) {
+                        Notes notes = {}) {
   cls.def(py::init([cls_name = std::move(cls_name), params = std::move(params),
                     notes = std::move(notes)](const py::args& args,
                                               const py::kwargs& kwargs) -> T* {
