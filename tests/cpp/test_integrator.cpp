@@ -253,8 +253,16 @@ TYPED_TEST(IntegratorTest, ConfigurationChecks) {
   p.tolerance = Scalar(-1);
   EXPECT_EQ(describe(p.validate()),
             "tolerance must be finite, at least 16 machine epsilons and below 1, got -1");
-  EXPECT_THROW(Plant<Scalar>(DeltaRobot<Scalar>(), Friction<Scalar>(), Scalar(1e-3), 0),
-               ConfigException);
+}
+
+// The plant runs the same check (double only: the file's plant tests instantiate Plant<double>).
+TEST(PlantIntegrator, AnInvalidConfigurationIsRefusedNamingTheField) {
+  try {
+    Plant<double> plant(DeltaRobot<double>(), Friction<double>(), 1e-3, 0);
+    FAIL() << "substeps = 0 accepted";
+  } catch (const ConfigException& e) {
+    EXPECT_STREQ(e.what(), "plant.substeps must be at least 1, got 0");
+  }
 }
 
 /// The Delta plant under a torque that holds it against gravity plus a swing that drives the
