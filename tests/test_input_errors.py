@@ -142,7 +142,8 @@ def test_dropped_must_be_booleans_or_0_and_1(dropped: Any, message: str) -> None
 def test_dropped_as_integers_0_and_1_is_the_boolean_array() -> None:
     flags = np.array([False, True, False, True, True])
     expect = de.Akf().run(_z(), _vec(3, 0.1), flags)
-    for form in (flags.astype(int), flags.astype(np.uint8), flags.tolist(), flags.astype(int).tolist()):
+    forms = (flags.astype(int), flags.astype(np.uint8), flags.tolist(), flags.astype(int).tolist())
+    for form in forms:
         assert np.array_equal(de.Akf().run(_z(), _vec(3, 0.1), form), expect)
 
 
@@ -203,7 +204,9 @@ def test_the_refusal_says_which_entry_and_what_it_is() -> None:
     err = _refused(lambda: de.Akf().step([0.1, True, 0, 0, 0, 0], [0.1] * 3), "z")
     assert str(err) == "z must be an array of real numbers, got True (a bool) at z[1]"
     err = _refused(lambda: de.Akf().step(np.zeros(6), np.zeros(3, complex)), "u")
-    assert str(err) == "u must be an array of real numbers, got an array of dtype complex128 and shape (3,)"
+    assert str(err) == (
+        "u must be an array of real numbers, got an array of dtype complex128 and shape (3,)"
+    )
     err = _refused(lambda: de.Lfdm().step(["0"] * 3, [0.0] * 3), "dtheta")
     assert "'0' (a string) at dtheta[0]" in str(err)
 
@@ -228,8 +231,8 @@ def test_numbers_of_other_types_are_still_numbers() -> None:
     ("call", "field", "message"),
     [
         (lambda: de.Akf(de.AkfConfig(joints=6)), "config",
-         r"^config must be an AkfConfig\(joints=3\), got AkfConfig\(joints=6, .*Akf\(config, "
-         r"joints=6\) builds the filter of 6 joints"),
+         (r"^config must be an AkfConfig\(joints=3\), got AkfConfig\(joints=6, .*Akf\(config, "
+          r"joints=6\) builds the filter of 6 joints")),
         (lambda: de.AkfDecoupled(de.AkfConfig(joints=6)), "config",
          r"AkfDecoupled\(config, joints=6\)"),
         (lambda: de.Akf(de.AkfConfig(), joints=6), "config", r"AkfConfig\(joints=6\), got"),
@@ -238,16 +241,16 @@ def test_numbers_of_other_types_are_still_numbers() -> None:
         (lambda: de.Akf(n_r=1e4), "n_r", r"a key of AkfConfig: Akf\(AkfConfig\(n_r=10000\.0\)\)"),
         (lambda: de.Akf("x"), "config", r"^config must be an AkfConfig\(joints=3\), got 'x'$"),
         (lambda: de.Akf(de.AkfConfig(), None), None,
-         r"^Akf takes at most 1 positional argument \(config\) and robot, inertia, dt, joints by "
-         r"keyword, got 2 positional"),
+         (r"^Akf takes at most 1 positional argument \(config\) and robot, inertia, dt, joints "
+          r"by keyword, got 2 positional")),
         (lambda: de.Amb(de.DeltaParams()), "robot",
          r"^robot must be a DeltaRobot, got DeltaParams\(.*\); DeltaRobot\(params\) builds one"),
         (lambda: de.Amb(), "robot", r"^Amb needs the argument robot \(a DeltaRobot"),
         (lambda: de.Amb(None), "robot", r"^robot must be a DeltaRobot, got None$"),
         (lambda: de.Akf(robot=de.DeltaParams()), "robot", r"DeltaRobot\(params\) builds one"),
         (lambda: de.DeltaRobot(la=0.2), "la",
-         r"^DeltaRobot got an unknown keyword 'la' \(a key of DeltaParams: "
-         r"DeltaRobot\(DeltaParams\(la=0\.2\)\)\); accepted: params$"),
+         (r"^DeltaRobot got an unknown keyword 'la' \(a key of DeltaParams: "
+          r"DeltaRobot\(DeltaParams\(la=0\.2\)\)\); accepted: params$")),
         (lambda: de.DeltaRobot(de.FrictionParams()), "params",
          r"^params must be a DeltaParams, got FrictionParams\("),
         (lambda: de.Friction(gamma1=1), "gamma1", r"Friction\(FrictionParams\(gamma1=1\)\)"),
