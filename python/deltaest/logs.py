@@ -575,18 +575,19 @@ def _read_mcap(
                         )
                     names = _joint_names(msg.name[:3], path, row=row, column=joint_topic)
                 idx = []
+                in_msg = list(msg.name)
                 for nm in names:
-                    if nm not in msg.name:
+                    if nm not in in_msg:
                         raise LogError(
-                            f"JointState has no joint {nm!r} (it has {list(msg.name)})",
+                            f"JointState has no joint {nm!r} (it has {in_msg})",
                             path=str(path), row=row, column=joint_topic,
                         )
-                    if list(msg.name).count(nm) > 1:
+                    if in_msg.count(nm) > 1:
                         raise LogError(
-                            f"JointState names joint {nm!r} more than once: {list(msg.name)}",
+                            f"JointState names joint {nm!r} more than once: {in_msg}",
                             path=str(path), row=row, column=joint_topic,
                         )
-                    idx.append(list(msg.name).index(nm))
+                    idx.append(in_msg.index(nm))
                 for what, values, out, needed in (
                     ("position", msg.position, pos, True),
                     ("effort", msg.effort, eff, True),
