@@ -43,6 +43,21 @@ def _positive(value: float, name: str) -> float:
     return value
 
 
+def _residual(
+    r: Array, prev: tuple[Array, Array] | None, p: Array, beta: Array, tau: Array,
+    gain: Array | float, dt: float,
+) -> Array:
+    """The residual after a sample with momentum p = M θ̇ and β = G − Cᵀθ̇: the trapezoidal
+    momentum balance d = τ − (β_prev + β)/2 − (p − p_prev)/T filtered as r_k = a r_{k−1} +
+    (1 − a) d_k, a = e^{−K_O T}; r unchanged when there is no previous sample (``prev``)."""
+    if prev is None:
+        return r
+    p_prev, beta_prev = prev
+    d = tau - 0.5 * (beta_prev + beta) - (p - p_prev) / dt
+    a = np.exp(-gain * dt)
+    return a * r + (1.0 - a) * d
+
+
 class MomentumObserver:
     """Generalised momentum observer with first-order residual dynamics ṙ = K_O (d − r).
 
@@ -76,12 +91,7 @@ class MomentumObserver:
         tau = as_vector(tau, 3, "tau")
         p = mass_matrix(self.params, theta) @ dtheta
         beta = gravity(self.params, theta) - coriolis(self.params, theta, dtheta).T @ dtheta
-        r = self.r
-        if self._prev is not None:
-            p_prev, beta_prev = self._prev
-            d = tau - 0.5 * (beta_prev + beta) - (p - p_prev) / self.dt
-            a = np.exp(-self.gain * self.dt)
-            r = a * self.r + (1.0 - a) * d
+        r = _residual(self.r, self._prev, p, beta, tau, self.gain, self.dt)
         zeta = tau - self.inertia * forward_dynamics(self.params, theta, dtheta, tau - r)
         self.r, self._prev, self.zeta_hat = r, (p, beta), zeta
         return zeta.copy()
@@ -140,12 +150,7 @@ class MomentumObserverN:
             raise ValueError(f"M must be symmetric, got {M!r}")
         p = M @ dtheta
         beta = G - C.T @ dtheta
-        r = self.r
-        if self._prev is not None:
-            p_prev, beta_prev = self._prev
-            d = tau - 0.5 * (beta_prev + beta) - (p - p_prev) / self.dt
-            a = np.exp(-self.gain * self.dt)
-            r = a * self.r + (1.0 - a) * d
+        r = _residual(self.r, self._prev, p, beta, tau, self.gain, self.dt)
         ddtheta = np.linalg.solve(M, tau - C @ dtheta - G - r)
         zeta = tau - self.inertia * ddtheta
         self.r, self._prev, self.zeta_hat = r, (p, beta), zeta
